@@ -1,0 +1,11 @@
+//! # metropolis
+//!
+//! Metropolis sampling and Metropolis Light Transport, step by step. The library holds all
+//! the logic of the book's chapters: a generic Metropolis–Hastings [`chain`] with its
+//! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
+//! plots of the book, and one module per chapter's problem.
+
+pub mod chain;
+pub mod recording;
+pub mod rng;
+pub mod sum;

@@ -1,0 +1,96 @@
+//! Compensated summation.
+//!
+//! A chain of 10^8 steps adds 10^8 small weights into one bin; a plain `f64` running sum then
+//! loses the low digits of every addend once the total is large. [`Sum`] keeps the rounding
+//! error of each addition in a second `f64` (Neumaier's variant of Kahan summation), so the
+//! result is as accurate as if it had been accumulated in roughly twice the precision.
+
+/// A running sum of `f64` values with Neumaier compensation.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sum {
+    sum: f64,
+    c: f64,
+}
+
+impl Sum {
+    pub const ZERO: Sum = Sum { sum: 0.0, c: 0.0 };
+
+    // ANCHOR: add
+    /// Adds `x`, keeping the rounding error of the addition in `c`.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        let t = self.sum + x;
+        if self.sum.abs() >= x.abs() {
+            self.c += (self.sum - t) + x;
+        } else {
+            self.c += (x - t) + self.sum;
+        }
+        self.sum = t;
+    }
+    // ANCHOR_END: add
+
+    /// Adds another compensated sum.
+    pub fn merge(&mut self, other: &Sum) {
+        self.add(other.sum);
+        self.add(other.c);
+    }
+
+    /// The compensated total.
+    #[inline]
+    pub fn value(&self) -> f64 {
+        self.sum + self.c
+    }
+}
+
+impl std::iter::FromIterator<f64> for Sum {
+    fn from_iter<I: IntoIterator<Item = f64>>(iter: I) -> Self {
+        let mut s = Sum::ZERO;
+        for x in iter {
+            s.add(x);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_small_addends_next_to_a_large_total() {
+        // 1e16 + 1 + 1 + ... : a plain f64 sum drops every 1 (the spacing of f64 near 1e16 is 2).
+        let mut s = Sum::ZERO;
+        let mut plain = 0.0f64;
+        s.add(1e16);
+        plain += 1e16;
+        for _ in 0..1000 {
+            s.add(1.0);
+            plain += 1.0;
+        }
+        assert_eq!(s.value(), 1e16 + 1000.0);
+        assert_eq!(
+            plain, 1e16,
+            "the plain sum should lose the ones (test premise)"
+        );
+    }
+
+    #[test]
+    fn exact_for_ten_million_tenths() {
+        // 0.1 is not representable; 1e7 additions of it drift by ~1e-4 in plain f64.
+        let n = 10_000_000u64;
+        let s: Sum = (0..n).map(|_| 0.1).collect();
+        let exact = 0.1 * n as f64;
+        assert!(
+            (s.value() - exact).abs() <= 1e-9,
+            "{} vs {}",
+            s.value(),
+            exact
+        );
+    }
+
+    #[test]
+    fn cancellation() {
+        let s: Sum = [1.0, 1e100, 1.0, -1e100].into_iter().collect();
+        assert_eq!(s.value(), 2.0);
+    }
+}
