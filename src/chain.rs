@@ -20,7 +20,7 @@
 //! and counted; and the ratio is computed so that `f` may span 1e-300 to 1e300 without
 //! overflow or loss.
 
-use crate::recording::{Recorder, Recording};
+use crate::recording::{Discard, Recorder, Recording};
 use crate::rng::{self, Rng};
 use crate::sum::Sum;
 
@@ -328,6 +328,18 @@ impl<S: Clone, F: Target<S>> Chain<S, F> {
         self.recording = recording;
     }
 
+    /// Moves the chain to `x` (keeping its weight and statistics), e.g. to apply one step
+    /// to many exact samples in a stationarity test.
+    pub fn reset(&mut self, x: S) -> Result<(), ChainError> {
+        let fx = self.target.f(&x);
+        if !(fx.is_finite() && fx >= 0.0) {
+            return Err(ChainError::BadStart(format!("f(x) = {fx}")));
+        }
+        self.x = x;
+        self.fx = fx;
+        Ok(())
+    }
+
     /// The current state.
     pub fn state(&self) -> &S {
         &self.x
@@ -416,14 +428,6 @@ impl<S: Clone, F: Target<S>> Chain<S, F> {
             self.step(rec);
         }
     }
-}
-
-/// A recorder that keeps nothing (used by burn-in).
-struct Discard;
-
-impl<S> Recorder<S> for Discard {
-    #[inline]
-    fn record(&mut self, _x: &S, _w: f64) {}
 }
 
 #[cfg(test)]

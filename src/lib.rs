@@ -5,7 +5,15 @@
 //! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
 //! plots of the book, and one module per chapter's problem.
 
+pub mod autocorr;
 pub mod chain;
+pub mod cli;
+pub mod exercises;
+pub mod gof;
+pub mod histogram;
+pub mod one_dim;
+pub mod output;
 pub mod recording;
 pub mod rng;
 pub mod sum;
+pub mod two_state;

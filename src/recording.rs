@@ -41,6 +41,15 @@ impl<S, A: Recorder<S>, B: Recorder<S>> Recorder<S> for (A, B) {
     }
 }
 
+/// A recorder that keeps nothing (burn-in, or when only the trajectory matters).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Discard;
+
+impl<S> Recorder<S> for Discard {
+    #[inline]
+    fn record(&mut self, _x: &S, _w: f64) {}
+}
+
 /// Weights per class of a discrete state space: `class(x)` maps a state to `0..n`.
 pub struct Tally<S, C: Fn(&S) -> usize> {
     class: C,
@@ -95,7 +104,8 @@ mod tests {
         let mut t = Tally::new(|x: &u8| *x as usize, 3);
         t.record(&0, 1.0);
         t.record(&2, 3.0);
-        (&mut t).record(&2, 1.0);
+        let r = &mut t;
+        r.record(&2, 1.0);
         assert_eq!(t.weight(2), 4.0);
         assert_eq!(t.total(), 5.0);
         assert_eq!(t.fraction(0), 0.2);

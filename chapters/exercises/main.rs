@@ -1,1 +1,58 @@
-fn main() {}
+//! Checks the learner's answers to the exercises in `chapters/exercises/chNN.rs`.
+//!
+//!     cargo run --release --bin exercises            # every chapter
+//!     cargo run --release --bin exercises -- ch02    # one chapter
+
+mod ch01;
+mod ch02;
+
+use clap::Parser;
+use metropolis::exercises::{self, Exercise};
+
+/// Check your answers to the book's exercises.
+#[derive(Parser)]
+#[command(version, about)]
+struct Args {
+    /// Chapters to check (ch01, ch02); all if none given.
+    #[arg(value_parser = ["ch01", "ch02"])]
+    chapters: Vec<String>,
+}
+
+fn chapter(name: &str) -> Vec<Exercise> {
+    match name {
+        "ch01" => exercises::ch01::exercises(
+            ch01::acceptance,
+            ch01::accept,
+            ch01::balance_flows,
+            ch01::acceptance_rate,
+        ),
+        "ch02" => exercises::ch02::exercises(
+            ch02::mutate2_density,
+            ch02::mix_acceptance,
+            ch02::record_expected,
+            ch02::inverse_cdf,
+            ch02::predicted_density,
+        ),
+        _ => unreachable!("clap restricts the chapter names"),
+    }
+}
+
+fn main() {
+    let args = Args::parse();
+    let names: Vec<String> = if args.chapters.is_empty() {
+        vec!["ch01".into(), "ch02".into()]
+    } else {
+        args.chapters
+    };
+    let (mut passed, mut total) = (0, 0);
+    for name in &names {
+        println!("{name} (chapters/exercises/{name}.rs):");
+        let ex = chapter(name);
+        total += ex.len();
+        passed += exercises::report(&ex);
+    }
+    println!("{passed} of {total} exercises pass");
+    if passed < total {
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,211 @@
+//! Stationarity of chapter 2's mutations: start from exact samples of f, apply one step of
+//! the chain, and the distribution must still be f. Each chi-square test below has a
+//! false-alarm rate of 1e-3 (p-value threshold) with a fixed seed, so a pass is
+//! reproducible and a failure means the kernel is wrong.
+//!
+//! The same test must catch a wrong acceptance: an independence sampler whose transition
+//! densities are left out of the ratio (as if it were symmetric) fails it.
+
+use metropolis::chain::{BoxedMutation, Chain, Mutation, Transition};
+use metropolis::gof;
+use metropolis::histogram::Histogram;
+use metropolis::one_dim::{self, Perturbation, Uniform};
+use metropolis::recording::{Discard, Recording};
+use metropolis::rng::{self, Rng};
+
+const SAMPLES: usize = 200_000;
+const BINS: usize = 50;
+const ALPHA: f64 = 1e-3;
+
+/// An independence sampler with p(x) = 2x on [0, 1] (x = sqrt(ξ)): not symmetric.
+struct Linear;
+
+impl Mutation<f64> for Linear {
+    fn name(&self) -> &str {
+        "linear independence sampler"
+    }
+    fn propose(&self, x: &f64, y: &mut f64, rng: &mut Rng) -> Transition {
+        *y = rng::uniform(rng).sqrt();
+        Transition::Densities {
+            forward: 2.0 * *y,
+            reverse: 2.0 * *x,
+        }
+    }
+}
+
+/// The same sampler with its densities forgotten: a broken acceptance.
+struct ForgetsT;
+
+impl Mutation<f64> for ForgetsT {
+    fn name(&self) -> &str {
+        "linear sampler, T left out"
+    }
+    fn propose(&self, x: &f64, y: &mut f64, rng: &mut Rng) -> Transition {
+        Linear.propose(x, y, rng);
+        Transition::Symmetric
+    }
+}
+
+/// One chain step from each of SAMPLES exact samples; the chi-square p-value of the result.
+fn one_step_p_value(mutations: Vec<(f64, BoxedMutation<f64>)>, seed: u64) -> f64 {
+    let mut chain = Chain::new(
+        one_dim::f as fn(&f64) -> f64,
+        mutations,
+        0.3,
+        rng::stream(seed, 0),
+    )
+    .unwrap();
+    chain.set_recording(Recording::Plain);
+    let mut exact_rng = rng::stream(seed, 1);
+    let mut h = Histogram::new(0.0, 1.0, BINS).unwrap();
+    for _ in 0..SAMPLES {
+        chain.reset(one_dim::sample_exact(&mut exact_rng)).unwrap();
+        chain.step(&mut Discard);
+        h.add(*chain.state(), 1.0);
+    }
+    let probs = h.bin_probabilities(one_dim::cdf);
+    gof::chi_square(&h.counts_f64(), &probs, SAMPLES as f64)
+        .unwrap()
+        .p_value
+}
+
+fn boxed(m: impl Mutation<f64> + Send + Sync + 'static) -> BoxedMutation<f64> {
+    Box::new(m)
+}
+
+#[test]
+fn exact_samples_follow_the_pdf() {
+    // The premise of every test below: sample_exact is exact.
+    let mut r = rng::stream(9, 0);
+    let xs: Vec<f64> = (0..SAMPLES)
+        .map(|_| one_dim::sample_exact(&mut r))
+        .collect();
+    let ks = gof::ks(&xs, one_dim::cdf).unwrap();
+    assert!(ks.p_value > ALPHA, "KS p = {}", ks.p_value);
+}
+
+#[test]
+fn mutate1_keeps_f_stationary() {
+    let p = one_step_p_value(vec![(1.0, boxed(Uniform))], 1);
+    assert!(p > ALPHA, "p = {p}");
+}
+
+#[test]
+fn mutate2_keeps_f_stationary() {
+    let p = one_step_p_value(vec![(1.0, boxed(Perturbation::new(0.1).unwrap()))], 2);
+    assert!(p > ALPHA, "p = {p}");
+}
+
+#[test]
+fn the_mix_keeps_f_stationary() {
+    let mix = vec![
+        (0.1, boxed(Uniform)),
+        (0.9, boxed(Perturbation::new(0.1).unwrap())),
+    ];
+    let p = one_step_p_value(mix, 3);
+    assert!(p > ALPHA, "p = {p}");
+}
+
+#[test]
+fn extreme_perturbation_widths_stay_correct() {
+    // 1e-12: every proposal is accepted or nearly so, and the chain barely moves;
+    // 1e6: almost every proposal lands outside [0, 1] and is rejected. Both are correct.
+    for (w, seed) in [(1e-12, 4), (1e6, 5)] {
+        let p = one_step_p_value(vec![(1.0, boxed(Perturbation::new(w).unwrap()))], seed);
+        assert!(p > ALPHA, "width {w}: p = {p}");
+    }
+}
+
+#[test]
+fn a_non_symmetric_mutation_with_its_densities_is_stationary() {
+    let p = one_step_p_value(vec![(1.0, boxed(Linear))], 6);
+    assert!(p > ALPHA, "p = {p}");
+}
+
+#[test]
+fn forgetting_the_transition_densities_is_caught() {
+    let p = one_step_p_value(vec![(1.0, boxed(ForgetsT))], 6);
+    assert!(p < 1e-9, "the broken acceptance passed: p = {p}");
+}
+
+#[test]
+fn long_chain_of_the_mix_matches_the_pdf() {
+    let cfg = one_dim::RunConfig {
+        steps: 2_000_000,
+        bins: BINS,
+        recording: Recording::ExpectedValues,
+        checkpoints: vec![],
+        trace_len: 1_000_000,
+    };
+    let r = one_dim::run(&one_dim::Strategy::mix(0.1, 0.1), &cfg, rng::stream(7, 0)).unwrap();
+    let chi = r.chi_square.unwrap();
+    assert!(chi.p_value > ALPHA, "p = {} (ESS {})", chi.p_value, r.ess);
+    assert!(r.tv < 0.02, "TV {}", r.tv);
+    // And the ergodicity failure is visible to the same test: the chain of mutate2 alone
+    // has so few effective samples (about 30 in 300,000 steps) that the chi-square has
+    // little power, yet it still fails at the same false-alarm rate, and its total variation
+    // is more than ten times the mix's.
+    let cfg = one_dim::RunConfig {
+        steps: 300_000,
+        ..cfg
+    };
+    let r = one_dim::run(
+        &one_dim::Strategy::mutate2_from_below(0.1),
+        &cfg,
+        rng::stream(7, 1),
+    )
+    .unwrap();
+    let chi = r.chi_square.unwrap();
+    assert!(
+        chi.p_value < ALPHA,
+        "mutate2 alone from below passed: {chi:?}, ESS {}",
+        r.ess
+    );
+    assert!(r.tv > 0.2, "TV {}", r.tv);
+}
+
+#[test]
+fn proposal_frequencies_match_the_transition_densities() {
+    // mutate2 from x = 0.3 and the linear sampler: histogram the proposals y and compare
+    // with the densities the mutations claim (chi-square, false alarm 1e-3 each).
+    let n = 400_000;
+    let x = 0.3;
+    let w = Perturbation::new(0.1).unwrap();
+    let mut r = rng::stream(8, 0);
+    let mut h = Histogram::new(0.25, 0.35, 40).unwrap();
+    let mut y = 0.0;
+    for _ in 0..n {
+        w.propose(&x, &mut y, &mut r);
+        h.add(y, 1.0);
+    }
+    assert_eq!(h.outside_count(), 0);
+    let probs: Vec<f64> = (0..h.bins())
+        .map(|i| {
+            let (lo, hi) = h.bin_edges(i);
+            w.density(x, 0.5 * (lo + hi)) * (hi - lo)
+        })
+        .collect();
+    let p = gof::chi_square(&h.counts_f64(), &probs, n as f64)
+        .unwrap()
+        .p_value;
+    assert!(p > ALPHA, "mutate2: p = {p}");
+
+    let mut h = Histogram::new(0.0, 1.0, 40).unwrap();
+    for _ in 0..n {
+        Linear.propose(&x, &mut y, &mut r);
+        h.add(y, 1.0);
+    }
+    let probs = h.bin_probabilities(|y| y * y);
+    let p = gof::chi_square(&h.counts_f64(), &probs, n as f64)
+        .unwrap()
+        .p_value;
+    assert!(p > ALPHA, "linear: p = {p}");
+    // The claimed density must be the one sampled: a uniform claim fails.
+    let uniform = h.bin_probabilities(|y| y);
+    assert!(
+        gof::chi_square(&h.counts_f64(), &uniform, n as f64)
+            .unwrap()
+            .p_value
+            < 1e-9
+    );
+}
