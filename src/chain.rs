@@ -112,8 +112,13 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
     // Form the ratio from two ratios; fall back to logarithms if either leaves the
     // normal range, so that f from 1e-300 to 1e300 neither overflows nor loses digits
     let rf = fy / fx;
-    let rt = reverse / forward;
-    let r = rf * rt;
+    let (rt, r) = match t {
+        Transition::Symmetric => (1.0, rf),
+        Transition::Densities { .. } => {
+            let rt = reverse / forward;
+            (rt, rf * rt)
+        }
+    };
     if rf.is_normal() && rt.is_normal() && r.is_normal() {
         Ok(r.min(1.0))
     } else {
@@ -201,10 +206,12 @@ impl std::fmt::Display for ChainError {
 
 impl std::error::Error for ChainError {}
 
-/// A Metropolis–Hastings chain over states of type `S` with target `F`.
-pub struct Chain<S, F> {
+/// A Metropolis–Hastings chain over states of type `S` with target `F` and mutations of
+/// type `M`: by default boxed trait objects, so any mix of mutation types works; a chain
+/// whose mutations are one enum or struct calls them without dynamic dispatch.
+pub struct Chain<S, F, M = BoxedMutation<S>> {
     target: F,
-    mutations: Vec<BoxedMutation<S>>,
+    mutations: Vec<M>,
     /// Cumulative selection probabilities, the last exactly 1.
     cdf: Vec<f64>,
     stats: Vec<MutationStats>,
@@ -217,16 +224,11 @@ pub struct Chain<S, F> {
     steps: u64,
 }
 
-impl<S: Clone, F: Target<S>> Chain<S, F> {
+impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
     /// A chain from the start state `x0`, with mutations chosen with the given weights
     /// (normalised here), drawing from `rng`. Each recorded sample has weight 1 until
     /// [`Chain::set_weight`] or [`Chain::start_from_pdf`] changes it.
-    pub fn new(
-        target: F,
-        mutations: Vec<(f64, BoxedMutation<S>)>,
-        x0: S,
-        rng: Rng,
-    ) -> Result<Self, ChainError> {
+    pub fn new(target: F, mutations: Vec<(f64, M)>, x0: S, rng: Rng) -> Result<Self, ChainError> {
         if mutations.is_empty() {
             return Err(ChainError::BadMutations("no mutations given".into()));
         }

@@ -9,7 +9,7 @@
 //! error against the exact pdf as it goes.
 
 use crate::autocorr;
-use crate::chain::{BoxedMutation, Chain, Mutation, MutationStats, Transition};
+use crate::chain::{Chain, Mutation, MutationStats, Transition};
 use crate::gof;
 use crate::histogram::Histogram;
 use crate::recording::{Recorder, Recording};
@@ -129,8 +129,46 @@ pub enum Start {
     BelowHalf,
 }
 
-/// The chain of this chapter: states in [0, 1], the target [`f`].
-pub type Chain1D = Chain<f64, fn(&f64) -> f64>;
+/// The target [`f`] as a type, so that a chain calls it directly (no function pointer).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Target;
+
+impl crate::chain::Target<f64> for Target {
+    #[inline]
+    fn f(&self, x: &f64) -> f64 {
+        f(x)
+    }
+}
+
+/// Either of the chapter's two mutations: a mix of them dispatches with a `match` rather
+/// than through a pointer, so the compiler can inline both into the chain's step.
+#[derive(Clone, Copy, Debug)]
+pub enum Mutation1D {
+    /// mutate₁.
+    Uniform(Uniform),
+    /// mutate₂.
+    Perturbation(Perturbation),
+}
+
+impl Mutation<f64> for Mutation1D {
+    fn name(&self) -> &str {
+        match self {
+            Mutation1D::Uniform(m) => m.name(),
+            Mutation1D::Perturbation(m) => m.name(),
+        }
+    }
+
+    #[inline]
+    fn propose(&self, x: &f64, y: &mut f64, rng: &mut Rng) -> Transition {
+        match self {
+            Mutation1D::Uniform(m) => m.propose(x, y, rng),
+            Mutation1D::Perturbation(m) => m.propose(x, y, rng),
+        }
+    }
+}
+
+/// The chain of this chapter: states in [0, 1], the target [`f`], the two mutations.
+pub type Chain1D = Chain<f64, Target, Mutation1D>;
 
 /// A mix of the two mutations and a start.
 #[derive(Clone, Debug)]
@@ -190,14 +228,15 @@ impl Strategy {
         if !(0.0..=1.0).contains(&self.p1) {
             return Err(format!("P(mutate1) = {} is not in [0, 1]", self.p1));
         }
-        let mut muts: Vec<(f64, BoxedMutation<f64>)> = Vec::new();
+        let mut muts = Vec::new();
         if self.p1 > 0.0 {
-            muts.push((self.p1, Box::new(Uniform)));
+            muts.push((self.p1, Mutation1D::Uniform(Uniform)));
         }
         if self.p1 < 1.0 {
-            muts.push((1.0 - self.p1, Box::new(Perturbation::new(self.width)?)));
+            let m = Perturbation::new(self.width)?;
+            muts.push((1.0 - self.p1, Mutation1D::Perturbation(m)));
         }
-        let mut c = Chain::new(f as fn(&f64) -> f64, muts, 0.5, rng).map_err(|e| e.to_string())?;
+        let mut c = Chain::new(Target, muts, 0.5, rng).map_err(|e| e.to_string())?;
         c.set_recording(recording);
         // ANCHOR: start
         match self.start {

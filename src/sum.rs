@@ -2,10 +2,11 @@
 //!
 //! A chain of 10^8 steps adds 10^8 small weights into one bin; a plain `f64` running sum then
 //! loses the low digits of every addend once the total is large. [`Sum`] keeps the rounding
-//! error of each addition in a second `f64` (Neumaier's variant of Kahan summation), so the
+//! error of each addition in a second `f64` (compensated summation in the manner of Kahan and
+//! Neumaier, with Knuth's branch-free two-sum), so the
 //! result is as accurate as if it had been accumulated in roughly twice the precision.
 
-/// A running sum of `f64` values with Neumaier compensation.
+/// A running sum of `f64` values with the rounding error of every addition kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Sum {
     sum: f64,
@@ -16,15 +17,14 @@ impl Sum {
     pub const ZERO: Sum = Sum { sum: 0.0, c: 0.0 };
 
     // ANCHOR: add
-    /// Adds `x`, keeping the rounding error of the addition in `c`.
+    /// Adds `x`, keeping the rounding error of the addition in `c`. The error is found
+    /// with Knuth's two-sum, which needs no branch: whichever of `sum` and `x` is larger,
+    /// `(sum - (t - b)) + (x - b)` is exactly what `t = sum + x` rounded away.
     #[inline]
     pub fn add(&mut self, x: f64) {
         let t = self.sum + x;
-        if self.sum.abs() >= x.abs() {
-            self.c += (self.sum - t) + x;
-        } else {
-            self.c += (x - t) + self.sum;
-        }
+        let b = t - self.sum;
+        self.c += (self.sum - (t - b)) + (x - b);
         self.sum = t;
     }
     // ANCHOR_END: add

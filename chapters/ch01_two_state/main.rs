@@ -1,1 +1,48 @@
-fn main() {}
+//! Chapter 1: the two-state example. Prints the acceptance tables of the deck's mutations,
+//! checks detailed balance, runs chains and writes `summary.json` and the figures.
+//!
+//!     cargo run --release --bin ch01_two_state -- --help
+
+use clap::Parser;
+use metropolis::cli::{CommonArgs, parse_count};
+use metropolis::experiments::ch01;
+
+/// Chapter 1: Metropolis sampling on two states, f(a) = 9, f(b) = 1.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+
+    /// Steps per chain (e.g. 1000000 or 1e6).
+    #[arg(long, default_value = "1000000", value_parser = parse_count)]
+    steps: u64,
+
+    /// Independent chains per mutation and recording mode (the error curves average them).
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    chains: u64,
+}
+
+fn main() {
+    let args = Args::parse();
+    let result = (|| -> Result<(), ch01::Error> {
+        let out = args.common.out_dir("ch01_two_state")?;
+        let cfg = ch01::Config {
+            seed: args.common.seed,
+            steps: args.steps,
+            chains: args.chains as usize,
+        };
+        let bar = args
+            .common
+            .progress(ch01::work(&cfg), "ch01: running chains");
+        let outcome = ch01::run(&cfg, &out, &|n| bar.inc(n))?;
+        bar.finish_and_clear();
+        print!("{}", outcome.report);
+        println!("wrote {}", out.join("summary.json").display());
+        Ok(())
+    })();
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
