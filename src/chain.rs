@@ -28,6 +28,14 @@ use crate::sum::Sum;
 pub trait Target<S> {
     /// f(x) ≥ 0; zero outside the domain.
     fn f(&self, x: &S) -> f64;
+
+    /// f(x), with the chance to store in `x` what evaluating f found out (a ray tracer's
+    /// colour, say), so that recording the state later needs no second evaluation. The chain
+    /// calls this one; by default it is [`Target::f`].
+    #[inline]
+    fn eval(&self, x: &mut S) -> f64 {
+        self.f(x)
+    }
 }
 
 impl<S, F: Fn(&S) -> f64> Target<S> for F {
@@ -261,7 +269,8 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
                 ..Default::default()
             })
             .collect();
-        let fx = target.f(&x0);
+        let mut x0 = x0;
+        let fx = target.eval(&mut x0);
         if !(fx.is_finite() && fx >= 0.0) {
             return Err(ChainError::BadStart(format!("f(x0) = {fx}")));
         }
@@ -289,8 +298,8 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
         sample_p: impl FnOnce(&mut Rng) -> S,
         pdf_p: impl Fn(&S) -> f64,
     ) -> Result<(), ChainError> {
-        let x0 = sample_p(&mut self.rng);
-        let fx = self.target.f(&x0);
+        let mut x0 = sample_p(&mut self.rng);
+        let fx = self.target.eval(&mut x0);
         let p = pdf_p(&x0);
         if !(fx.is_finite() && fx >= 0.0) {
             return Err(ChainError::BadStart(format!("f(x0) = {fx}")));
@@ -333,7 +342,8 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
     /// Moves the chain to `x` (keeping its weight and statistics), e.g. to apply one step
     /// to many exact samples in a stationarity test.
     pub fn reset(&mut self, x: S) -> Result<(), ChainError> {
-        let fx = self.target.f(&x);
+        let mut x = x;
+        let fx = self.target.eval(&mut x);
         if !(fx.is_finite() && fx >= 0.0) {
             return Err(ChainError::BadStart(format!("f(x) = {fx}")));
         }
@@ -383,7 +393,7 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
         };
         // Propose y and find its acceptance probability
         let t = self.mutations[i].propose(&self.x, &mut self.y, &mut self.rng);
-        let fy = self.target.f(&self.y);
+        let fy = self.target.eval(&mut self.y);
         let stats = &mut self.stats[i];
         stats.proposals += 1;
         let a = match acceptance(self.fx, fy, t) {

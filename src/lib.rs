@@ -4,14 +4,16 @@
 //! the logic of the book's chapters: a generic Metropolis–Hastings [`chain`] with its
 //! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
 //! plots of the book, and one module per chapter's problem.
-
 pub mod autocorr;
 pub mod chain;
 pub mod cli;
 pub mod exercises;
 pub mod experiments;
+pub mod film;
 pub mod gof;
 pub mod histogram;
+pub mod image_chain;
+pub mod motion_scene;
 pub mod one_dim;
 pub mod output;
 pub mod plot;

@@ -155,6 +155,7 @@ pub fn detailed_balance_error(m: &TwoStateProposal, a: impl Fn(State, State) -> 
 }
 // ANCHOR_END: detailed_balance
 
+// ANCHOR: exact_iat
 /// The probability P(x → y) that one step moves the chain from x to y ≠ x.
 pub fn move_probability(m: &TwoStateProposal, x: State, y: State) -> f64 {
     m.t(x, y) * acceptance(m, x, y)
@@ -168,6 +169,7 @@ pub fn exact_iat(m: &TwoStateProposal) -> f64 {
         1.0 - move_probability(m, State::A, State::B) - move_probability(m, State::B, State::A);
     (1.0 + lambda) / (1.0 - lambda)
 }
+// ANCHOR_END: exact_iat
 
 /// A chain on the two states with a single mutation, started in `x0`.
 pub fn chain(

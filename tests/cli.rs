@@ -20,11 +20,17 @@ fn read_summary(dir: &std::path::Path) -> serde_json::Value {
 fn ch01_runs_and_writes_its_summary() {
     let out = out_dir("ch01");
     let status = Command::new(env!("CARGO_BIN_EXE_ch01_two_state"))
-        .args(["--steps", "20000", "--chains", "2", "--quiet", "--seed", "5", "--out"])
+        .args([
+            "--steps", "20000", "--chains", "2", "--quiet", "--seed", "5", "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let stdout = String::from_utf8_lossy(&status.stdout);
     assert!(stdout.contains("a(a->b) = 0.111111"), "{stdout}");
     let s = read_summary(&out);
@@ -34,7 +40,14 @@ fn ch01_runs_and_writes_its_summary() {
     let ms = s["mutations"].as_array().unwrap();
     assert_eq!(ms.len(), 3);
     for m in ms {
-        for key in ["name", "steps", "acceptance_rate", "ess", "fraction_a", "error"] {
+        for key in [
+            "name",
+            "steps",
+            "acceptance_rate",
+            "ess",
+            "fraction_a",
+            "error",
+        ] {
             assert!(!m[key].is_null(), "missing {key} in {m}");
         }
         assert_eq!(m["steps"], 20000);
@@ -44,7 +57,12 @@ fn ch01_runs_and_writes_its_summary() {
     assert!((ms[0]["acceptance"]["a->b"].as_f64().unwrap() - 1.0 / 9.0).abs() < 1e-12);
     assert_eq!(ms[1]["acceptance"]["a->b"], 1.0);
     assert!((ms[2]["acceptance"]["a->b"].as_f64().unwrap() - 8.0 / 9.0).abs() < 1e-12);
-    for fig in ["fraction_a.svg", "error_vs_steps.svg", "error_vs_seconds.svg", "error_vs_seconds.png"] {
+    for fig in [
+        "fraction_a.svg",
+        "error_vs_steps.svg",
+        "error_vs_seconds.svg",
+        "error_vs_seconds.png",
+    ] {
         assert!(out.join(fig).is_file(), "{fig}");
     }
     std::fs::remove_dir_all(&out).unwrap();
@@ -76,11 +94,26 @@ fn ch01_is_reproducible_for_a_seed() {
 fn ch02_runs_and_writes_its_summary_csvs_and_figures() {
     let out = out_dir("ch02");
     let status = Command::new(env!("CARGO_BIN_EXE_ch02_one_dimension"))
-        .args(["--mutations", "2000", "--long", "5000", "--max-steps", "20000", "--repeats", "2", "--quiet", "--out"])
+        .args([
+            "--mutations",
+            "2000",
+            "--long",
+            "5000",
+            "--max-steps",
+            "20000",
+            "--repeats",
+            "2",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
-    assert!(status.status.success(), "{}", String::from_utf8_lossy(&status.stderr));
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
     let s = read_summary(&out);
     assert_eq!(s["chapter"], "ch02_one_dimension");
     assert!(s["seed"].is_u64());
@@ -96,7 +129,12 @@ fn ch02_runs_and_writes_its_summary_csvs_and_figures() {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some("bin_lo,bin_hi,density"));
     assert_eq!(lines.count(), 50);
-    for fig in ["hist_mix_10_90_2000_plain.svg", "hist_mutate2_only_5000_ev.svg", "tv_vs_mutations.svg", "tv_vs_seconds.svg"] {
+    for fig in [
+        "hist_mix_10_90_2000_plain.svg",
+        "hist_mutate2_only_5000_ev.svg",
+        "tv_vs_mutations.svg",
+        "tv_vs_seconds.svg",
+    ] {
         assert!(out.join(fig).is_file(), "{fig}");
     }
     assert_eq!(s["error_curves"].as_array().unwrap().len(), 3);
@@ -109,15 +147,27 @@ fn bad_flags_are_rejected_with_a_message() {
         (env!("CARGO_BIN_EXE_ch01_two_state"), vec!["--steps", "0"]),
         (env!("CARGO_BIN_EXE_ch01_two_state"), vec!["--steps=-3"]),
         (env!("CARGO_BIN_EXE_ch01_two_state"), vec!["--chains", "0"]),
-        (env!("CARGO_BIN_EXE_ch02_one_dimension"), vec!["--p1", "1.5"]),
-        (env!("CARGO_BIN_EXE_ch02_one_dimension"), vec!["--width", "NaN"]),
-        (env!("CARGO_BIN_EXE_ch02_one_dimension"), vec!["--bins", "1"]),
+        (
+            env!("CARGO_BIN_EXE_ch02_one_dimension"),
+            vec!["--p1", "1.5"],
+        ),
+        (
+            env!("CARGO_BIN_EXE_ch02_one_dimension"),
+            vec!["--width", "NaN"],
+        ),
+        (
+            env!("CARGO_BIN_EXE_ch02_one_dimension"),
+            vec!["--bins", "1"],
+        ),
     ] {
         let o = Command::new(bin).args(&args).output().unwrap();
         assert!(!o.status.success(), "{args:?} accepted");
         let err = String::from_utf8_lossy(&o.stderr);
         let flag = args[0].split('=').next().unwrap();
-        assert!(err.contains("error") && err.contains(flag), "{args:?}: {err}");
+        assert!(
+            err.contains("error") && err.contains(flag),
+            "{args:?}: {err}"
+        );
     }
 }
 
@@ -138,7 +188,9 @@ fn an_unwritable_output_folder_is_a_clear_error() {
 
 #[test]
 fn the_exercise_runner_reports_unfinished_stubs() {
-    let o = Command::new(env!("CARGO_BIN_EXE_exercises")).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_exercises"))
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("FAIL  1.1"), "{out}");

@@ -17,6 +17,7 @@ const SAMPLES: usize = 200_000;
 const BINS: usize = 50;
 const ALPHA: f64 = 1e-3;
 
+// ANCHOR: forgets_t
 /// An independence sampler with p(x) = 2x on [0, 1] (x = sqrt(ξ)): not symmetric.
 struct Linear;
 
@@ -45,7 +46,9 @@ impl Mutation<f64> for ForgetsT {
         Transition::Symmetric
     }
 }
+// ANCHOR_END: forgets_t
 
+// ANCHOR: one_step
 /// One chain step from each of SAMPLES exact samples; the chi-square p-value of the result.
 fn one_step_p_value(mutations: Vec<(f64, BoxedMutation<f64>)>, seed: u64) -> f64 {
     let mut chain = Chain::new(
@@ -68,6 +71,7 @@ fn one_step_p_value(mutations: Vec<(f64, BoxedMutation<f64>)>, seed: u64) -> f64
         .unwrap()
         .p_value
 }
+// ANCHOR_END: one_step
 
 fn boxed(m: impl Mutation<f64> + Send + Sync + 'static) -> BoxedMutation<f64> {
     Box::new(m)
@@ -96,6 +100,7 @@ fn mutate2_keeps_f_stationary() {
     assert!(p > ALPHA, "p = {p}");
 }
 
+// ANCHOR: mix_stationary
 #[test]
 fn the_mix_keeps_f_stationary() {
     let mix = vec![
@@ -105,6 +110,7 @@ fn the_mix_keeps_f_stationary() {
     let p = one_step_p_value(mix, 3);
     assert!(p > ALPHA, "p = {p}");
 }
+// ANCHOR_END: mix_stationary
 
 #[test]
 fn extreme_perturbation_widths_stay_correct() {
@@ -122,11 +128,13 @@ fn a_non_symmetric_mutation_with_its_densities_is_stationary() {
     assert!(p > ALPHA, "p = {p}");
 }
 
+// ANCHOR: forgets_t_caught
 #[test]
 fn forgetting_the_transition_densities_is_caught() {
     let p = one_step_p_value(vec![(1.0, boxed(ForgetsT))], 6);
     assert!(p < 1e-9, "the broken acceptance passed: p = {p}");
 }
+// ANCHOR_END: forgets_t_caught
 
 #[test]
 fn long_chain_of_the_mix_matches_the_pdf() {

@@ -1,0 +1,335 @@
+//! Chapter 3's image estimator on an analytic L(u, v, t), independent of the ray tracer:
+//! unbiasedness against the exact pixel integrals, stationarity of the perturbation on
+//! (u, v, t), independence of the thread count, and the extremes.
+
+use std::f64::consts::PI;
+
+use metropolis::chain::{Chain, Mutation};
+use metropolis::film::{Rgb, luminance};
+use metropolis::gof;
+use metropolis::histogram::Histogram;
+use metropolis::image_chain::{
+    self, Filter, ImageFunction, ImageMutation, ImageSample, ImageTarget, MetropolisConfig,
+    Perturbation,
+};
+use metropolis::recording::{Discard, Recording};
+use metropolis::rng::{self, Rng};
+
+const COLOUR: Rgb = [1.0, 0.6, 0.2];
+
+/// L = COLOUR · g with g = 0 on the left half (a black region) and
+/// g = (u / w)(1 + sin(2π v / h) / 2)(1/2 + t) on the right half.
+struct Analytic {
+    w: usize,
+    h: usize,
+}
+
+impl Analytic {
+    fn g(&self, u: f64, v: f64, t: f64) -> f64 {
+        let (w, h) = (self.w as f64, self.h as f64);
+        if !(0.0..=w).contains(&u)
+            || !(0.0..=h).contains(&v)
+            || !(0.0..=1.0).contains(&t)
+            || u < 0.5 * w
+        {
+            return 0.0;
+        }
+        (u / w) * (1.0 + 0.5 * (2.0 * PI * v / h).sin()) * (0.5 + t)
+    }
+
+    /// ∫ over pixel (px, py) and t ∈ [0, 1] of g, in closed form.
+    fn pixel(&self, px: usize, py: usize) -> f64 {
+        let (w, h) = (self.w as f64, self.h as f64);
+        if (px as f64) < 0.5 * w {
+            return 0.0;
+        }
+        let iu = (px as f64 + 0.5) / w;
+        let (a, b) = (py as f64, py as f64 + 1.0);
+        let iv = 1.0 + 0.5 * h / (2.0 * PI) * ((2.0 * PI * a / h).cos() - (2.0 * PI * b / h).cos());
+        iu * iv
+    }
+
+    /// An exact sample of f ∝ g: u by inversion (density ∝ u on [w/2, w]), t by inversion
+    /// (∝ 1/2 + t), v by bisection on its CDF.
+    fn sample_exact(&self, rng: &mut Rng) -> ImageSample {
+        let (w, h) = (self.w as f64, self.h as f64);
+        let u = (0.25 * w * w + rng::uniform(rng) * 0.75 * w * w).sqrt();
+        // ∫0^t (1/2 + s) ds = t/2 + t²/2 = ξ  ->  t = (-1 + sqrt(1 + 8ξ)) / 2
+        let t = 0.5 * (-1.0 + (1.0 + 8.0 * rng::uniform(rng)).sqrt());
+        let cdf_v = |v: f64| (v + 0.5 * h / (2.0 * PI) * (1.0 - (2.0 * PI * v / h).cos())) / h;
+        let target = rng::uniform(rng);
+        let (mut lo, mut hi) = (0.0, h);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if cdf_v(mid) < target {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        ImageSample {
+            u,
+            v: 0.5 * (lo + hi),
+            t,
+            ..Default::default()
+        }
+    }
+}
+
+impl ImageFunction for Analytic {
+    fn width(&self) -> usize {
+        self.w
+    }
+    fn height(&self) -> usize {
+        self.h
+    }
+    fn radiance(&self, u: f64, v: f64, t: f64) -> Rgb {
+        let g = self.g(u, v, t);
+        [COLOUR[0] * g, COLOUR[1] * g, COLOUR[2] * g]
+    }
+}
+
+fn config(seed: u64) -> MetropolisConfig {
+    MetropolisConfig {
+        bootstrap: 4096,
+        chains: 16,
+        mutations: 20_000,
+        p_new: 0.1,
+        perturbation: Perturbation::new(2.0, 0.1).unwrap(),
+        recording: Recording::ExpectedValues,
+        filter: Filter::Box,
+        seed,
+    }
+}
+
+#[test]
+fn the_metropolis_image_is_unbiased_on_an_analytic_target() {
+    let img = Analytic { w: 16, h: 12 };
+    let k = 16;
+    let renders: Vec<_> = (0..k)
+        .map(|s| image_chain::render_metropolis(&img, &config(100 + s), &|_| {}).unwrap())
+        .collect();
+    // Regions: the black left half, and the four quarters of the right half
+    let regions: [(usize, usize, usize, usize); 3] =
+        [(8, 16, 0, 6), (8, 16, 6, 12), (8, 12, 0, 12)];
+    for (x0, x1, y0, y1) in regions {
+        let exact: f64 = (x0..x1)
+            .flat_map(|x| (y0..y1).map(move |y| (x, y)))
+            .map(|(x, y)| img.pixel(x, y))
+            .sum();
+        let est: Vec<f64> = renders
+            .iter()
+            .map(|r| {
+                (x0..x1)
+                    .flat_map(|x| (y0..y1).map(move |y| (x, y)))
+                    .map(|(x, y)| r.film.get(x, y).unwrap()[0])
+                    .sum::<f64>()
+            })
+            .collect();
+        let mean = est.iter().sum::<f64>() / k as f64;
+        let var = est.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+        let se = (var / k as f64).sqrt();
+        // Student t with 15 dof: P(|t| > 5) = 1.6e-4 per region
+        assert!(
+            (mean - exact).abs() < 5.0 * se,
+            "region {x0}..{x1} x {y0}..{y1}: {mean} +- {se} vs {exact}"
+        );
+        assert!(se < 0.02 * exact, "no power: se {se} for {exact}");
+    }
+    // The black half gets exactly nothing
+    for r in &renders {
+        for x in 0..8 {
+            for y in 0..12 {
+                assert_eq!(r.film.get(x, y).unwrap(), [0.0; 3]);
+            }
+        }
+    }
+    // b = ∫ luminance(L) over Ω, within its standard error
+    let b_exact = luminance(COLOUR)
+        * (0..16)
+            .flat_map(|x| (0..12).map(move |y| (x, y)))
+            .map(|(x, y)| img.pixel(x, y))
+            .sum::<f64>();
+    let r = &renders[0];
+    assert!(
+        (r.b - b_exact).abs() < 5.0 * r.b_std_error,
+        "b {} +- {} vs {b_exact}",
+        r.b,
+        r.b_std_error
+    );
+    assert_eq!(r.samples, 4096 + 16 * 20_000);
+}
+
+#[test]
+fn the_stratified_image_is_unbiased_too() {
+    let img = Analytic { w: 16, h: 12 };
+    let film = image_chain::render_stratified(&img, 64, 1).unwrap();
+    let (mut est, mut exact) = (0.0, 0.0);
+    for x in 0..16 {
+        for y in 0..12 {
+            est += film.get(x, y).unwrap()[1];
+            exact += COLOUR[1] * img.pixel(x, y);
+        }
+    }
+    // 64 strata per pixel: the total's relative error is far below 1%
+    assert!((est - exact).abs() < 0.005 * exact, "{est} vs {exact}");
+    assert!(image_chain::render_stratified(&img, 0, 1).is_err());
+}
+
+#[test]
+fn the_image_does_not_depend_on_the_number_of_threads() {
+    let img = Analytic { w: 16, h: 12 };
+    let cfg = MetropolisConfig {
+        chains: 24,
+        mutations: 2000,
+        ..config(5)
+    };
+    let run = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| image_chain::render_metropolis(&img, &cfg, &|_| {}).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.film.pixels(), b.film.pixels());
+}
+
+/// One step from exact samples; the chi-square p-values (against the exact marginals) of
+/// the u, v and t coordinates after the step.
+fn one_step_p_values(m: ImageMutation, seed: u64) -> [f64; 3] {
+    let img = Analytic { w: 64, h: 48 };
+    let n = 100_000;
+    let x0 = img.sample_exact(&mut rng::stream(seed, 9));
+    let mut chain = Chain::new(
+        ImageTarget::new(&img),
+        vec![(1.0, m)],
+        x0,
+        rng::stream(seed, 0),
+    )
+    .unwrap();
+    chain.set_recording(Recording::Plain);
+    let mut exact_rng = rng::stream(seed, 1);
+    let mut hs =
+        [(0.0, 64.0), (0.0, 48.0), (0.0, 1.0)].map(|(lo, hi)| Histogram::new(lo, hi, 32).unwrap());
+    for _ in 0..n {
+        chain.reset(img.sample_exact(&mut exact_rng)).unwrap();
+        chain.step(&mut Discard);
+        let y = chain.state();
+        for (h, v) in hs.iter_mut().zip([y.u, y.v, y.t]) {
+            h.add(v, 1.0);
+        }
+    }
+    let (w, h) = (64.0f64, 48.0f64);
+    let cdf_u = |u: f64| ((u * u - 0.25 * w * w) / (0.75 * w * w)).clamp(0.0, 1.0);
+    let cdf_v = |v: f64| {
+        ((v + 0.5 * h / (2.0 * PI) * (1.0 - (2.0 * PI * v / h).cos())) / h).clamp(0.0, 1.0)
+    };
+    let cdf_t = |t: f64| (0.5 * (t + t * t)).clamp(0.0, 1.0);
+    let probs = [
+        hs[0].bin_probabilities(cdf_u),
+        hs[1].bin_probabilities(cdf_v),
+        hs[2].bin_probabilities(cdf_t),
+    ];
+    [0, 1, 2].map(|i| {
+        gof::chi_square(&hs[i].counts_f64(), &probs[i], n as f64)
+            .unwrap()
+            .p_value
+    })
+}
+
+#[test]
+fn the_perturbation_keeps_f_stationary() {
+    for (du, dt, seed) in [
+        (8.0, 0.01, 1),
+        (2.0, 0.3, 2),
+        (1e-9, 1e-9, 3),
+        (1e9, 1e9, 4),
+    ] {
+        let p = one_step_p_values(
+            ImageMutation::Perturb(Perturbation::new(du, dt).unwrap()),
+            seed,
+        );
+        for (axis, pv) in ["u", "v", "t"].iter().zip(p) {
+            assert!(pv > 1e-3, "du {du}, dt {dt}: {axis} marginal p = {pv}");
+        }
+    }
+}
+
+#[test]
+fn the_perturbation_density_matches_its_proposals() {
+    let m = Perturbation::new(8.0, 0.01).unwrap();
+    let x = ImageSample {
+        u: 30.0,
+        v: 20.0,
+        t: 0.5,
+        ..Default::default()
+    };
+    let mut r = rng::stream(6, 0);
+    let mut y = x;
+    let mut hu = Histogram::new(22.0, 38.0, 16).unwrap();
+    let mut ht = Histogram::new(0.49, 0.51, 16).unwrap();
+    let n = 200_000;
+    for _ in 0..n {
+        ImageMutation::Perturb(m).propose(&x, &mut y, &mut r);
+        assert!(m.density(&x, &y) > 0.0);
+        hu.add(y.u, 1.0);
+        ht.add(y.t, 1.0);
+    }
+    let flat = vec![1.0 / 16.0; 16];
+    for h in [&hu, &ht] {
+        let p = gof::chi_square(&h.counts_f64(), &flat, n as f64)
+            .unwrap()
+            .p_value;
+        assert!(p > 1e-3, "p = {p}");
+    }
+    let far = ImageSample { u: 39.0, ..x };
+    assert_eq!(m.density(&x, &far), 0.0);
+    assert!((m.density(&x, &x) - 1.0 / (8.0 * 64.0 * 0.01)).abs() < 1e-9);
+}
+
+#[test]
+fn borders_and_black_images() {
+    let img = Analytic { w: 16, h: 12 };
+    let target = ImageTarget::new(&img);
+    for (u, v, t) in [
+        (16.0, 12.0, 1.0),
+        (16.0, 0.0, 0.0),
+        (8.0, 6.0, 0.0),
+        (0.0, 0.0, 0.0),
+    ] {
+        let mut s = ImageSample {
+            u,
+            v,
+            t,
+            ..Default::default()
+        };
+        let f = metropolis::chain::Target::eval(&target, &mut s);
+        assert!(f.is_finite() && f >= 0.0, "{u} {v} {t}: {f}");
+    }
+    let mut outside = ImageSample {
+        u: 16.0 + 1e-9,
+        v: 1.0,
+        t: 0.5,
+        ..Default::default()
+    };
+    assert_eq!(metropolis::chain::Target::eval(&target, &mut outside), 0.0);
+    struct Black;
+    impl ImageFunction for Black {
+        fn width(&self) -> usize {
+            8
+        }
+        fn height(&self) -> usize {
+            8
+        }
+        fn radiance(&self, _: f64, _: f64, _: f64) -> Rgb {
+            [0.0; 3]
+        }
+    }
+    let e = image_chain::render_metropolis(&Black, &config(1), &|_| {})
+        .err()
+        .unwrap();
+    assert!(e.contains("b = 0"), "{e}");
+    assert!(Perturbation::new(0.0, 0.1).is_err());
+    assert!(Perturbation::new(1.0, f64::NAN).is_err());
+}
