@@ -427,8 +427,8 @@ impl Scene {
     /// The chapter's scene for an image of `width × height` pixels (320 × 240 by default):
     /// four beach balls over a checkered floor under two point lights. From left to right:
     /// a red ball rolling fast to the right, a blue ball rising, a green ball at rest (sharp,
-    /// for comparison) and a small yellow ball racing towards the camera. The sky and the
-    /// deepest shadows are black.
+    /// for comparison) and, in front, a small yellow ball racing towards the camera. The
+    /// sky and the deepest shadows are black.
     pub fn default_scene(width: usize, height: usize) -> Result<Scene, SceneError> {
         let camera = Camera::new(
             DVec3::new(0.0, 2.2, -6.5),
@@ -636,6 +636,19 @@ impl Scene {
     #[inline]
     pub fn luminance(&self, u: f64, v: f64, t: f64) -> f64 {
         luminance(self.radiance(u, v, t))
+    }
+}
+
+/// The scene is the image function chapter 3's chain samples.
+impl crate::image_chain::ImageFunction for Scene {
+    fn width(&self) -> usize {
+        Scene::width(self)
+    }
+    fn height(&self) -> usize {
+        Scene::height(self)
+    }
+    fn radiance(&self, u: f64, v: f64, t: f64) -> Rgb {
+        Scene::radiance(self, u, v, t)
     }
 }
 

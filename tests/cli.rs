@@ -197,3 +197,133 @@ fn the_exercise_runner_reports_unfinished_stubs() {
     assert!(out.contains("not done yet"), "{out}");
     assert!(out.contains("0 of 9 exercises pass"), "{out}");
 }
+
+fn run_ch03(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_ch03_motion_blur"))
+        .args([
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--spp",
+            "1,4",
+            "--reference-spp",
+            "16",
+            "--study-spp",
+            "2",
+            "--chains",
+            "4",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn ch03_runs_writes_its_summary_and_reuses_the_cached_reference() {
+    let out = out_dir("ch03");
+    let o = run_ch03(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(rendered)"), "{stdout}");
+    let s = read_summary(&out);
+    assert_eq!(s["chapter"], "ch03_motion_blur");
+    assert_eq!(s["seed"], 2026);
+    assert_eq!(s["reference_spp"], 16);
+    assert!(s["seconds"].as_f64().unwrap() > 0.0);
+    let es = s["estimators"].as_array().unwrap();
+    // Two budgets × (stratified, Metropolis), then the three perturbation sizes
+    assert_eq!(es.len(), 7, "{es:?}");
+    for e in es {
+        for key in ["name", "samples", "seconds", "rmse", "spp"] {
+            assert!(!e[key].is_null(), "missing {key} in {e}");
+        }
+        let rmse = e["rmse"].as_f64().unwrap();
+        assert!(rmse.is_finite() && rmse > 0.0, "{e}");
+        if e["name"].as_str().unwrap().starts_with("metropolis") {
+            for key in ["b", "b_std_error"] {
+                assert!(e[key].as_f64().unwrap().is_finite(), "{key} in {e}");
+            }
+            for m in ["new sample", "perturbation"] {
+                let a = e["acceptance_rate"][m].as_f64().unwrap();
+                assert!((0.0..=1.0).contains(&a), "{m} in {e}");
+            }
+            // The same budget as stratified sampling, give or take the chains' rounding
+            let spp = e["spp"].as_u64().unwrap();
+            let budget = spp * 32 * 24;
+            let n = e["samples"].as_u64().unwrap();
+            assert!(n <= budget && budget - n < 4, "{n} samples for {budget}");
+        }
+    }
+    let strat: Vec<_> = es.iter().filter(|e| e["name"] == "stratified").collect();
+    assert_eq!(strat[0]["samples"], 32 * 24);
+    assert_eq!(strat[1]["samples"], 4 * 32 * 24);
+    assert!(
+        strat[1]["rmse"].as_f64().unwrap() < strat[0]["rmse"].as_f64().unwrap(),
+        "{strat:?}"
+    );
+    // The three study sizes, with the too-small steps accepted most often
+    let study: Vec<_> = es.iter().filter(|e| e["study"] == true).collect();
+    assert_eq!(study.len(), 3);
+    let rate = |e: &serde_json::Value| e["acceptance_rate"]["perturbation"].as_f64().unwrap();
+    assert!(rate(study[2]) > rate(study[1]) && rate(study[1]) > rate(study[0]));
+    for f in [
+        "reference.png",
+        "stratified_4spp.png",
+        "stratified_4spp.exr",
+        "metropolis_4spp.png",
+        "metropolis_4spp.exr",
+        "metropolis_2spp_80px.png",
+        "metropolis_2spp_0.5px.exr",
+        "rmse_vs_samples.svg",
+        "rmse_vs_samples.png",
+        "rmse_vs_seconds.svg",
+        "rmse_vs_seconds.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // A second run reads the reference instead of rendering it again
+    let reference = out.join("reference_32x24_16_seed2026.exr");
+    let before = std::fs::metadata(&reference).unwrap().modified().unwrap();
+    let o = run_ch03(&out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(cached)"), "{stdout}");
+    assert_eq!(read_summary(&out)["reference_cached"], true);
+    let after = std::fs::metadata(&reference).unwrap().modified().unwrap();
+    assert_eq!(before, after);
+    // A corrupt cache is an error naming the file
+    std::fs::write(&reference, b"not an EXR").unwrap();
+    let o = run_ch03(&out, &[]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("reference_32x24_16_seed2026.exr"),
+        "{stderr}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn ch03_bad_flags_are_rejected_with_a_message() {
+    let bin = env!("CARGO_BIN_EXE_ch03_motion_blur");
+    for (args, needle) in [
+        (vec!["--width", "0"], "--width"),
+        (vec!["--height=-3"], "--height"),
+        (vec!["--spp", "1,0,4"], "--spp"),
+        (vec!["--reference-spp", "1.5"], "--reference-spp"),
+        (vec!["--chains", "0"], "--chains"),
+        (vec!["--p-new", "NaN"], "--p-new"),
+        (vec!["--du=-8"], "--du"),
+        (vec!["--dt", "inf"], "--dt"),
+        (vec!["--filter", "gauss"], "--filter"),
+    ] {
+        let o = Command::new(bin).args(&args).output().unwrap();
+        assert!(!o.status.success(), "{args:?} accepted");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains(needle), "{args:?}: {stderr}");
+    }
+}

@@ -2,7 +2,7 @@
 //! heap allocation per step.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::Cell;
 
 use metropolis::chain::{BoxedMutation, Chain};
 use metropolis::histogram::Histogram;
@@ -11,14 +11,21 @@ use metropolis::recording::{Discard, Recording, Tally};
 use metropolis::rng;
 use metropolis::two_state::{self, State};
 
-/// Counts allocations so that a test can assert a chain step makes none.
+/// Counts allocations per thread so that a test can assert a chain step makes none, while
+/// the other tests of this file allocate on their own threads.
 struct Counting;
 
-static ALLOCATIONS: AtomicU64 = AtomicU64::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+fn allocations() -> u64 {
+    ALLOCATIONS.with(|c| c.get())
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -36,16 +43,14 @@ fn a_step_allocates_nothing() {
         .unwrap();
     let mut h = Histogram::new(0.0, 1.0, 50).unwrap();
     chain.run(1000, &mut h);
-    // Other tests run on other threads of this process: count only while this thread
-    // steps, and repeat so that a stray allocation elsewhere cannot hide ours.
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     chain.run(1_000_000, &mut h);
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert!(
-        after - before < 10,
-        "{} allocations in 1e6 steps",
-        after - before
-    );
+    let after = allocations();
+    assert_eq!(after - before, 0, "allocations in 1e6 steps");
+    // The counter works: a Vec allocates
+    let v: Vec<u64> = std::hint::black_box(Vec::with_capacity(4));
+    assert_eq!(allocations(), after + 1);
+    drop(v);
 }
 
 #[test]

@@ -6,6 +6,7 @@
 
 pub mod ch01;
 pub mod ch02;
+pub mod ch03;
 
 /// An error of an experiment, with a message saying what and where.
 pub type Error = Box<dyn std::error::Error + Send + Sync>;

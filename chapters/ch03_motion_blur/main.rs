@@ -1,0 +1,129 @@
+//! Chapter 3: motion blur, Metropolis sampling over L(u, v, t) against stratified
+//! distribution ray tracing at the same number of samples. Writes the images, the RMSE
+//! figures and `summary.json`.
+//!
+//!     cargo run --release --bin ch03_motion_blur -- --help
+
+use clap::{Parser, ValueEnum};
+use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_probability};
+use metropolis::experiments::ch03;
+use metropolis::image_chain::Filter;
+use metropolis::recording::Recording;
+
+/// The pixel reconstruction filter of the Metropolis images.
+#[derive(Clone, Copy, ValueEnum)]
+enum FilterArg {
+    /// One pixel, weight one.
+    Box,
+    /// A tent of radius one pixel (spreads each sample over 2 x 2 pixels).
+    Tent,
+}
+
+/// Parses an image size in pixels: 1 to 16384.
+fn parse_size(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 16_384 {
+        return Err(format!("{n} pixels is more than the largest size, 16384"));
+    }
+    Ok(n as usize)
+}
+
+/// Parses a samples-per-pixel count: 1 to 1,048,576.
+fn parse_spp(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 1 << 20 {
+        return Err(format!("{n} samples per pixel is more than 1048576"));
+    }
+    Ok(n as usize)
+}
+
+/// Chapter 3: Metropolis sampling of a motion-blurred image against stratified sampling.
+#[derive(Parser)]
+#[command(version, about, long_about = None)]
+struct Args {
+    #[command(flatten)]
+    common: CommonArgs,
+
+    /// Image width in pixels.
+    #[arg(long, default_value = "320", value_parser = parse_size)]
+    width: usize,
+
+    /// Image height in pixels.
+    #[arg(long, default_value = "240", value_parser = parse_size)]
+    height: usize,
+
+    /// Budgets in samples per pixel, comma-separated (e.g. 1,2,4,...,256 for the full study).
+    #[arg(long, default_value = "1,2,4,8,16,32,64", value_delimiter = ',', value_parser = parse_spp)]
+    spp: Vec<usize>,
+
+    /// Samples per pixel of the stratified reference image (cached in the output folder).
+    #[arg(long, default_value = "1024", value_parser = parse_spp)]
+    reference_spp: usize,
+
+    /// Budget (samples per pixel) of the perturbation-size study.
+    #[arg(long, default_value = "16", value_parser = parse_spp)]
+    study_spp: usize,
+
+    /// Metropolis chains per image.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    chains: u64,
+
+    /// Probability of the new-sample mutation (the perturbation otherwise).
+    #[arg(long, default_value = "0.1", value_parser = parse_probability)]
+    p_new: f64,
+
+    /// Largest perturbation of u and v, in pixels.
+    #[arg(long, default_value = "8", value_parser = parse_positive)]
+    du: f64,
+
+    /// Largest perturbation of the time t (the shutter is [0, 1]).
+    #[arg(long, default_value = "0.01", value_parser = parse_positive)]
+    dt: f64,
+
+    /// Record the chain's state once per step instead of expected values.
+    #[arg(long)]
+    plain: bool,
+
+    /// Reconstruction filter of the Metropolis images.
+    #[arg(long, value_enum, default_value = "box")]
+    filter: FilterArg,
+}
+
+fn main() {
+    let args = Args::parse();
+    let result = (|| -> Result<(), ch03::Error> {
+        let out = args.common.out_dir("ch03_motion_blur")?;
+        let mut spp_list = args.spp.clone();
+        spp_list.sort_unstable();
+        spp_list.dedup();
+        let cfg = ch03::Config {
+            spp_list,
+            reference_spp: args.reference_spp,
+            chains: args.chains as usize,
+            p_new: args.p_new,
+            du: args.du,
+            dt: args.dt,
+            recording: if args.plain {
+                Recording::Plain
+            } else {
+                Recording::ExpectedValues
+            },
+            filter: match args.filter {
+                FilterArg::Box => Filter::Box,
+                FilterArg::Tent => Filter::Tent,
+            },
+            study_spp: args.study_spp,
+            ..ch03::Config::new(args.common.seed, args.width, args.height)
+        };
+        let bar = args.common.progress(ch03::work(&cfg), "ch03: rendering");
+        let outcome = ch03::run(&cfg, &out, &|n| bar.inc(n))?;
+        bar.finish_and_clear();
+        print!("{}", outcome.report);
+        println!("wrote {}", out.join("summary.json").display());
+        Ok(())
+    })();
+    if let Err(e) = result {
+        eprintln!("error: {e}");
+        std::process::exit(1);
+    }
+}
