@@ -193,6 +193,7 @@ pub enum Filter {
 }
 
 /// Adds `rgb · w` to the film at (u, v) through the filter.
+#[inline]
 fn splat(film: &mut Film, filter: Filter, u: f64, v: f64, rgb: Rgb, w: f64) {
     match filter {
         Filter::Box => {
@@ -225,8 +226,8 @@ impl Recorder<ImageSample> for FilmRecorder {
     fn record(&mut self, x: &ImageSample, w: f64) {
         // ANCHOR: record
         if x.f > 0.0 && w != 0.0 {
-            let c = [x.rgb[0] / x.f, x.rgb[1] / x.f, x.rgb[2] / x.f];
-            splat(&mut self.film, self.filter, x.u, x.v, c, w);
+            // The colour L / f, times the weight: one division
+            splat(&mut self.film, self.filter, x.u, x.v, x.rgb, w / x.f);
         }
         // ANCHOR_END: record
     }

@@ -53,11 +53,11 @@ struct Args {
     height: usize,
 
     /// Budgets in samples per pixel, comma-separated (e.g. 1,2,4,...,256 for the full study).
-    #[arg(long, default_value = "1,2,4,8,16,32,64", value_delimiter = ',', value_parser = parse_spp)]
+    #[arg(long, default_value = "1,2,4,8,16,32,64,128,256", value_delimiter = ',', value_parser = parse_spp)]
     spp: Vec<usize>,
 
     /// Samples per pixel of the stratified reference image (cached in the output folder).
-    #[arg(long, default_value = "1024", value_parser = parse_spp)]
+    #[arg(long, default_value = "4096", value_parser = parse_spp)]
     reference_spp: usize,
 
     /// Budget (samples per pixel) of the perturbation-size study.

@@ -52,16 +52,16 @@ pub struct Config {
 }
 
 impl Config {
-    /// The chapter's defaults at `width × height`: budgets 1, 2, 4, …, 64 spp, a 1024 spp
-    /// reference, 64 chains, P(new sample) = 0.1, perturbations of ±8 pixels and ±0.01 in time,
+    /// The chapter's defaults at `width × height`: budgets 1, 2, 4, …, 256 spp, a 4096 spp
+    /// reference (16 times the largest budget, so its own noise stays below the errors measured), 64 chains, P(new sample) = 0.1, perturbations of ±8 pixels and ±0.01 in time,
     /// expected values, box filter, the study at 16 spp.
     pub fn new(seed: u64, width: usize, height: usize) -> Config {
         Config {
             seed,
             width,
             height,
-            spp_list: (0..=6).map(|k| 1 << k).collect(),
-            reference_spp: 1024,
+            spp_list: (0..=8).map(|k| 1 << k).collect(),
+            reference_spp: 4096,
             chains: 64,
             p_new: 0.1,
             du: 8.0,
