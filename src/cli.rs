@@ -56,6 +56,38 @@ impl CommonArgs {
     }
 }
 
+/// An error of a chapter run, with a message saying what and where.
+pub type Error = Box<dyn std::error::Error + Send + Sync>;
+
+impl CommonArgs {
+    // ANCHOR: run_chapter
+    /// Runs a chapter's work the way every binary does: makes the output folder
+    /// (`out/<binary>/` by default), shows a progress bar of `work` units, calls `job` with
+    /// the folder and a progress callback, prints the report it returns and where
+    /// `summary.json` went. On any error it prints the message and exits with status 1.
+    pub fn run_chapter(
+        &self,
+        binary: &str,
+        work: u64,
+        job: impl FnOnce(&std::path::Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
+    ) {
+        let result = (|| -> Result<(), Error> {
+            let out = self.out_dir(binary)?;
+            let bar = self.progress(work, binary);
+            let report = job(&out, &|n| bar.inc(n))?;
+            bar.finish_and_clear();
+            print!("{report}");
+            println!("wrote {}", out.join("summary.json").display());
+            Ok(())
+        })();
+        if let Err(e) = result {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
+    // ANCHOR_END: run_chapter
+}
+
 /// Parses a count such as `10000`, `1e7` or `300_000` (a clap value parser), rejecting zero,
 /// fractions, negative and non-finite values with a message.
 pub fn parse_count(s: &str) -> Result<u64, String> {

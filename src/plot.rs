@@ -1260,6 +1260,12 @@ fn extent(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
 }
 
 impl LineChart<'_> {
+    /// Writes `dir/stem.svg` (for the book) and `dir/stem.png` (for a quick look).
+    pub fn write_svg_and_png(&self, dir: &Path, stem: &str) -> Result<(), PlotError> {
+        self.write(&dir.join(format!("{stem}.svg")))?;
+        self.write(&dir.join(format!("{stem}.png")))
+    }
+
     /// Draws the chart and writes it to `path`; the extension (`.svg` or `.png`) picks the
     /// format. Non-finite points, and on log axes points with a coordinate that is not
     /// positive, are skipped; it is an error if no point is left, or the path is unusable.
@@ -1612,6 +1618,12 @@ struct PreparedBars<'c> {
 const VALUE_SIZE: f64 = 12.0;
 
 impl BarChart<'_> {
+    /// Writes `dir/stem.svg` (for the book) and `dir/stem.png` (for a quick look).
+    pub fn write_svg_and_png(&self, dir: &Path, stem: &str) -> Result<(), PlotError> {
+        self.write(&dir.join(format!("{stem}.svg")))?;
+        self.write(&dir.join(format!("{stem}.png")))
+    }
+
     /// Draws the bars and writes them to `path` (`.svg` or `.png`). Errors if there are no
     /// categories or groups, lengths do not match, or no value is finite.
     pub fn write(&self, path: &Path) -> Result<(), PlotError> {

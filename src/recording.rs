@@ -19,6 +19,16 @@ pub enum Recording {
     ExpectedValues,
 }
 
+impl Recording {
+    /// "plain" or "expected values", as reports and summaries print it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Recording::Plain => "plain",
+            Recording::ExpectedValues => "expected values",
+        }
+    }
+}
+
 /// Something that accumulates weighted samples of states `S`.
 pub trait Recorder<S> {
     /// Adds the state `x` with weight `w`.

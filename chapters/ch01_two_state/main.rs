@@ -25,24 +25,13 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let result = (|| -> Result<(), ch01::Error> {
-        let out = args.common.out_dir("ch01_two_state")?;
-        let cfg = ch01::Config {
-            seed: args.common.seed,
-            steps: args.steps,
-            chains: args.chains as usize,
-        };
-        let bar = args
-            .common
-            .progress(ch01::work(&cfg), "ch01: running chains");
-        let outcome = ch01::run(&cfg, &out, &|n| bar.inc(n))?;
-        bar.finish_and_clear();
-        print!("{}", outcome.report);
-        println!("wrote {}", out.join("summary.json").display());
-        Ok(())
-    })();
-    if let Err(e) = result {
-        eprintln!("error: {e}");
-        std::process::exit(1);
-    }
+    let cfg = ch01::Config {
+        seed: args.common.seed,
+        steps: args.steps,
+        chains: args.chains as usize,
+    };
+    args.common
+        .run_chapter("ch01_two_state", ch01::work(&cfg), |out, progress| {
+            Ok(ch01::run(&cfg, out, progress)?.report)
+        });
 }

@@ -45,29 +45,18 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let result = (|| -> Result<(), ch02::Error> {
-        let out = args.common.out_dir("ch02_one_dimension")?;
-        let cfg = ch02::Config {
-            seed: args.common.seed,
-            mutations: args.mutations,
-            long: args.long,
-            bins: args.bins as usize,
-            p1: args.p1,
-            width: args.width,
-            max_steps: args.max_steps,
-            repeats: args.repeats as usize,
-        };
-        let bar = args
-            .common
-            .progress(ch02::work(&cfg), "ch02: running chains");
-        let outcome = ch02::run(&cfg, &out, &|n| bar.inc(n))?;
-        bar.finish_and_clear();
-        print!("{}", outcome.report);
-        println!("wrote {}", out.join("summary.json").display());
-        Ok(())
-    })();
-    if let Err(e) = result {
-        eprintln!("error: {e}");
-        std::process::exit(1);
-    }
+    let cfg = ch02::Config {
+        seed: args.common.seed,
+        mutations: args.mutations,
+        long: args.long,
+        bins: args.bins as usize,
+        p1: args.p1,
+        width: args.width,
+        max_steps: args.max_steps,
+        repeats: args.repeats as usize,
+    };
+    args.common
+        .run_chapter("ch02_one_dimension", ch02::work(&cfg), |out, progress| {
+            Ok(ch02::run(&cfg, out, progress)?.report)
+        });
 }

@@ -91,39 +91,30 @@ struct Args {
 
 fn main() {
     let args = Args::parse();
-    let result = (|| -> Result<(), ch03::Error> {
-        let out = args.common.out_dir("ch03_motion_blur")?;
-        let mut spp_list = args.spp.clone();
-        spp_list.sort_unstable();
-        spp_list.dedup();
-        let cfg = ch03::Config {
-            spp_list,
-            reference_spp: args.reference_spp,
-            chains: args.chains as usize,
-            p_new: args.p_new,
-            du: args.du,
-            dt: args.dt,
-            recording: if args.plain {
-                Recording::Plain
-            } else {
-                Recording::ExpectedValues
-            },
-            filter: match args.filter {
-                FilterArg::Box => Filter::Box,
-                FilterArg::Tent => Filter::Tent,
-            },
-            study_spp: args.study_spp,
-            ..ch03::Config::new(args.common.seed, args.width, args.height)
-        };
-        let bar = args.common.progress(ch03::work(&cfg), "ch03: rendering");
-        let outcome = ch03::run(&cfg, &out, &|n| bar.inc(n))?;
-        bar.finish_and_clear();
-        print!("{}", outcome.report);
-        println!("wrote {}", out.join("summary.json").display());
-        Ok(())
-    })();
-    if let Err(e) = result {
-        eprintln!("error: {e}");
-        std::process::exit(1);
-    }
+    let mut spp_list = args.spp.clone();
+    spp_list.sort_unstable();
+    spp_list.dedup();
+    let cfg = ch03::Config {
+        spp_list,
+        reference_spp: args.reference_spp,
+        chains: args.chains as usize,
+        p_new: args.p_new,
+        du: args.du,
+        dt: args.dt,
+        recording: if args.plain {
+            Recording::Plain
+        } else {
+            Recording::ExpectedValues
+        },
+        filter: match args.filter {
+            FilterArg::Box => Filter::Box,
+            FilterArg::Tent => Filter::Tent,
+        },
+        study_spp: args.study_spp,
+        ..ch03::Config::new(args.common.seed, args.width, args.height)
+    };
+    args.common
+        .run_chapter("ch03_motion_blur", ch03::work(&cfg), |out, progress| {
+            Ok(ch03::run(&cfg, out, progress)?.report)
+        });
 }

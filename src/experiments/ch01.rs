@@ -67,7 +67,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             );
             report.push_str(&format!(
                 "  {:<15} fraction in a {:.5} (error {:.1e}), acceptance rate {:.4}, tau {:.3} (exact {:.3}), ESS {:.0} per chain\n",
-                mode_name(recording),
+                recording.name(),
                 s.fraction_a,
                 s.error,
                 s.acceptance_rate,
@@ -115,13 +115,6 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     Ok(Outcome { report, summary })
 }
 
-fn mode_name(r: Recording) -> &'static str {
-    match r {
-        Recording::Plain => "plain",
-        Recording::ExpectedValues => "expected values",
-    }
-}
-
 fn curve_json(s: &Study) -> Value {
     Value::Array(
         s.error_curve
@@ -140,7 +133,7 @@ fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
     let groups: Vec<BarGroup> = [Recording::Plain, Recording::ExpectedValues]
         .iter()
         .map(|&rec| BarGroup {
-            name: mode_name(rec).to_string(),
+            name: rec.name().to_string(),
             values: studies
                 .iter()
                 .filter(|s| s.recording == rec)
@@ -158,15 +151,13 @@ fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
         y_range: Some((0.0, 1.05)),
         ..Default::default()
     };
-    for ext in ["svg", "png"] {
-        bars.write(&out.join(format!("fraction_a.{ext}")))?;
-    }
+    bars.write_svg_and_png(out, "fraction_a")?;
     let series = |secs: bool| -> Vec<Series> {
         studies
             .iter()
             .map(|s| {
                 Series::new(
-                    format!("{} ({})", s.name, mode_name(s.recording)),
+                    format!("{} ({})", s.name, s.recording.name()),
                     s.error_curve
                         .iter()
                         .map(|(n, t, e)| (if secs { *t } else { *n as f64 }, *e))
@@ -200,9 +191,7 @@ fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
             log_y: true,
             ..Default::default()
         };
-        for ext in ["svg", "png"] {
-            chart.write(&out.join(format!("{file}.{ext}")))?;
-        }
+        chart.write_svg_and_png(out, file)?;
     }
     Ok(())
 }

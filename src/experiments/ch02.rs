@@ -69,13 +69,6 @@ pub fn work(cfg: &Config) -> u64 {
     hist + 3 * cfg.repeats as u64 * cfg.max_steps
 }
 
-fn mode_name(r: Recording) -> &'static str {
-    match r {
-        Recording::Plain => "plain",
-        Recording::ExpectedValues => "expected values",
-    }
-}
-
 fn mode_slug(r: Recording) -> &'static str {
     match r {
         Recording::Plain => "plain",
@@ -92,7 +85,7 @@ fn entry(strategy: &Strategy, recording: Recording, steps: u64, r: &RunResult) -
         .collect();
     json!({
         "name": strategy.name,
-        "recording": mode_name(recording),
+        "recording": recording.name(),
         "steps": steps,
         "acceptance_rate": number(r.acceptance_rate()),
         "mutations": per_mutation,
@@ -136,7 +129,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
                 "{:<14} {:>8} mutations, {:<15}: TV {:.4}, chi-square p {}, acceptance {:.3}, ESS {:.0}, weight above 0.5: {:.3}\n",
                 strategy.name,
                 steps,
-                mode_name(recording),
+                recording.name(),
                 r.tv,
                 r.chi_square.map(|c| format!("{:.2e}", c.p_value)).unwrap_or_else(|| "n/a".into()),
                 r.acceptance_rate(),
@@ -235,7 +228,7 @@ fn write_histogram(
         "{}, {} mutations, {}",
         strategy.name,
         steps,
-        mode_name(recording)
+        recording.name()
     );
     let exact = |x: f64| one_dim::pdf(x);
     HistogramChart {
@@ -302,9 +295,7 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
             log_y: true,
             ..Default::default()
         };
-        for ext in ["svg", "png"] {
-            chart.write(&out.join(format!("{file}.{ext}")))?;
-        }
+        chart.write_svg_and_png(out, file)?;
     }
     Ok(())
 }

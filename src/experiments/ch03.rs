@@ -399,9 +399,7 @@ fn write_figures(out: &Path, stratified: &[Measured], metro: &[Measured]) -> Res
             log_y: true,
             ..Default::default()
         };
-        for ext in ["svg", "png"] {
-            chart.write(&out.join(format!("{file}.{ext}")))?;
-        }
+        chart.write_svg_and_png(out, file)?;
     }
     Ok(())
 }

@@ -9,7 +9,7 @@ pub mod ch02;
 pub mod ch03;
 
 /// An error of an experiment, with a message saying what and where.
-pub type Error = Box<dyn std::error::Error + Send + Sync>;
+pub use crate::cli::Error;
 
 /// Reports progress: called with a number of units done since the last call.
 pub type Progress<'a> = &'a (dyn Fn(u64) + Sync);
