@@ -109,9 +109,11 @@ fn the_metropolis_image_is_unbiased_on_an_analytic_target() {
     let renders: Vec<_> = (0..k)
         .map(|s| image_chain::render_metropolis(&img, &config(100 + s), &|_| {}).unwrap())
         .collect();
-    // Regions: the black left half, and the four quarters of the right half
+    // Regions: the top and the bottom of the lit right half, and its left half (the black
+    // left half of the image is checked pixel by pixel below)
     let regions: [(usize, usize, usize, usize); 3] =
         [(8, 16, 0, 6), (8, 16, 6, 12), (8, 12, 0, 12)];
+    // ANCHOR: unbiased_regions
     for (x0, x1, y0, y1) in regions {
         let exact: f64 = (x0..x1)
             .flat_map(|x| (y0..y1).map(move |y| (x, y)))
@@ -136,6 +138,7 @@ fn the_metropolis_image_is_unbiased_on_an_analytic_target() {
         );
         assert!(se < 0.02 * exact, "no power: se {se} for {exact}");
     }
+    // ANCHOR_END: unbiased_regions
     // The black half gets exactly nothing
     for r in &renders {
         for x in 0..8 {
@@ -184,6 +187,7 @@ fn the_image_does_not_depend_on_the_number_of_threads() {
         mutations: 2000,
         ..config(5)
     };
+    // ANCHOR: threads
     let run = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -193,6 +197,7 @@ fn the_image_does_not_depend_on_the_number_of_threads() {
     };
     let (a, b) = (run(1), run(2));
     assert_eq!(a.film.pixels(), b.film.pixels());
+    // ANCHOR_END: threads
 }
 
 /// One step from exact samples; the chi-square p-values (against the exact marginals) of
@@ -212,6 +217,7 @@ fn one_step_p_values(m: ImageMutation, seed: u64) -> [f64; 3] {
     let mut exact_rng = rng::stream(seed, 1);
     let mut hs =
         [(0.0, 64.0), (0.0, 48.0), (0.0, 1.0)].map(|(lo, hi)| Histogram::new(lo, hi, 32).unwrap());
+    // ANCHOR: one_step
     for _ in 0..n {
         chain.reset(img.sample_exact(&mut exact_rng)).unwrap();
         chain.step(&mut Discard);
@@ -220,6 +226,7 @@ fn one_step_p_values(m: ImageMutation, seed: u64) -> [f64; 3] {
             h.add(v, 1.0);
         }
     }
+    // ANCHOR_END: one_step
     let (w, h) = (64.0f64, 48.0f64);
     let cdf_u = |u: f64| ((u * u - 0.25 * w * w) / (0.75 * w * w)).clamp(0.0, 1.0);
     let cdf_v = |v: f64| {
@@ -238,6 +245,7 @@ fn one_step_p_values(m: ImageMutation, seed: u64) -> [f64; 3] {
     })
 }
 
+// ANCHOR: perturbation_stationary
 #[test]
 fn the_perturbation_keeps_f_stationary() {
     for (du, dt, seed) in [
@@ -255,6 +263,7 @@ fn the_perturbation_keeps_f_stationary() {
         }
     }
 }
+// ANCHOR_END: perturbation_stationary
 
 #[test]
 fn the_perturbation_density_matches_its_proposals() {
