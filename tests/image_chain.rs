@@ -202,7 +202,7 @@ fn the_image_does_not_depend_on_the_number_of_threads() {
 
 /// One step from exact samples; the chi-square p-values (against the exact marginals) of
 /// the u, v and t coordinates after the step.
-fn one_step_p_values(m: ImageMutation, seed: u64) -> [f64; 3] {
+fn one_step_p_values(m: impl Mutation<ImageSample> + Clone, seed: u64) -> [f64; 3] {
     let img = Analytic { w: 64, h: 48 };
     let n = 100_000;
     let x0 = img.sample_exact(&mut rng::stream(seed, 9));
@@ -264,6 +264,40 @@ fn the_perturbation_keeps_f_stationary() {
     }
 }
 // ANCHOR_END: perturbation_stationary
+
+// ANCHOR: clamped
+/// The perturbation with its proposals clamped onto Ω instead of rejected: the mass that
+/// would have left Ω piles up on the border, so T(x → y) ≠ T(y → x) there.
+#[derive(Clone)]
+struct Clamped(Perturbation);
+
+impl Mutation<ImageSample> for Clamped {
+    fn name(&self) -> &str {
+        "clamped perturbation"
+    }
+    fn propose(
+        &self,
+        x: &ImageSample,
+        y: &mut ImageSample,
+        rng: &mut Rng,
+    ) -> metropolis::chain::Transition {
+        let t = ImageMutation::Perturb(self.0).propose(x, y, rng);
+        y.u = y.u.clamp(0.0, 64.0);
+        y.v = y.v.clamp(0.0, 48.0);
+        y.t = y.t.clamp(0.0, 1.0);
+        t
+    }
+}
+
+#[test]
+fn a_clamping_perturbation_is_caught() {
+    let p = one_step_p_values(Clamped(Perturbation::new(2.0, 0.3).unwrap()), 2);
+    assert!(
+        p[2] < 1e-9,
+        "clamping t passed the stationarity test: p = {:?}",
+        p
+    );
+}
 
 #[test]
 fn the_perturbation_density_matches_its_proposals() {
