@@ -298,6 +298,7 @@ fn a_clamping_perturbation_is_caught() {
         p
     );
 }
+// ANCHOR_END: clamped
 
 #[test]
 fn the_perturbation_density_matches_its_proposals() {
