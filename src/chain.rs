@@ -22,7 +22,7 @@
 
 use crate::recording::{Discard, Recorder, Recording};
 use crate::rng::{self, Rng};
-use crate::sum::Sum;
+use crate::sum::BlockedSum;
 
 /// The function the chain samples in proportion to. Any `Fn(&S) -> f64` is a target.
 pub trait Target<S> {
@@ -151,7 +151,7 @@ pub struct MutationStats {
     pub impossible: u64,
     /// The sum of the acceptance probabilities a(x → y): its mean is a lower-variance
     /// estimate of the acceptance rate.
-    pub acceptance_sum: Sum,
+    pub acceptance_sum: BlockedSum,
 }
 
 impl MutationStats {

@@ -4,7 +4,7 @@
 //! compare the bin contents with the exact probability of each bin. A [`Histogram`] covers the
 //! interval [lo, hi] with `bins` bins of equal width. Every bin keeps two numbers: how many
 //! samples fell into it (a `u64` count) and the sum of their weights (a compensated
-//! [`Sum`], so that 10^8 small weights still add up exactly). Samples outside [lo, hi] are not
+//! [`BlockedSum`](crate::sum::BlockedSum), so that 10^8 small weights still add up exactly). Samples outside [lo, hi] are not
 //! dropped silently: they are tallied in an *outside* count and weight, and weights that are not
 //! finite numbers are counted as *invalid* and otherwise ignored.
 //!
@@ -13,7 +13,7 @@
 //! "outside". [`Histogram::bin_probabilities`] turns an exact CDF into the exact mass of each
 //! bin, the numbers a histogram should approach.
 
-use crate::sum::Sum;
+use crate::sum::BlockedSum as Sum;
 
 /// A weighted histogram on [lo, hi] with equal-width bins.
 #[derive(Clone, Debug)]

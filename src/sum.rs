@@ -52,6 +52,59 @@ impl std::iter::FromIterator<f64> for Sum {
     }
 }
 
+/// Addends per block of a [`BlockedSum`].
+const BLOCK: u32 = 64;
+
+// ANCHOR: blocked
+/// A running sum for many addends of similar size (histogram weights, acceptance
+/// probabilities): blocks of 64 are added in plain `f64`, each block's total then goes into
+/// a compensated [`Sum`]. A block of similar addends rounds by at most about 64 ulp of its
+/// total, and the blocks are summed with compensation, so however many additions there are
+/// the result stays within about 64 ε ≈ 7e-15 of the exact sum, relative (a plain `f64`
+/// sum drifts by up to n ε); but one add costs a plain addition, where [`Sum::add`] has a
+/// chain of six that a chain step would wait on when it hits the same bin again. Unlike
+/// [`Sum`], it does not keep small addends next to a much larger one inside a block.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BlockedSum {
+    total: Sum,
+    block: f64,
+    n: u32,
+}
+
+impl BlockedSum {
+    pub const ZERO: BlockedSum = BlockedSum {
+        total: Sum::ZERO,
+        block: 0.0,
+        n: 0,
+    };
+
+    /// Adds `x` to the current block, and the block to the compensated total when full.
+    #[inline]
+    pub fn add(&mut self, x: f64) {
+        self.block += x;
+        self.n += 1;
+        if self.n == BLOCK {
+            self.total.add(self.block);
+            self.block = 0.0;
+            self.n = 0;
+        }
+    }
+
+    /// Adds another blocked sum.
+    pub fn merge(&mut self, other: &BlockedSum) {
+        self.total.merge(&other.total);
+        self.total.add(other.block);
+    }
+
+    /// The total.
+    pub fn value(&self) -> f64 {
+        let mut t = self.total;
+        t.add(self.block);
+        t.value()
+    }
+}
+// ANCHOR_END: blocked
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -86,6 +139,35 @@ mod tests {
             s.value(),
             exact
         );
+    }
+
+    #[test]
+    fn blocked_sum_is_exact_for_ten_million_tenths_and_merges() {
+        let n = 10_000_000u64;
+        let mut s = BlockedSum::ZERO;
+        let mut plain = 0.0;
+        for _ in 0..n {
+            s.add(0.1);
+            plain += 0.1;
+        }
+        let exact = 0.1 * n as f64;
+        // The bound of the type: 64 ulp relative (the compensated Sum gets within 1e-9 here)
+        assert!(
+            (s.value() - exact).abs() <= 64.0 * f64::EPSILON * exact,
+            "{} vs {}",
+            s.value(),
+            exact
+        );
+        assert!(
+            (plain - exact).abs() > 1e-6,
+            "premise: the plain sum drifts"
+        );
+        let mut a = BlockedSum::ZERO;
+        let mut b = BlockedSum::ZERO;
+        (0..1000).for_each(|_| a.add(0.5));
+        (0..7).for_each(|_| b.add(2.0));
+        a.merge(&b);
+        assert_eq!(a.value(), 514.0);
     }
 
     #[test]

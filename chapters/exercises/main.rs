@@ -1,10 +1,11 @@
 //! Checks the learner's answers to the exercises in `chapters/exercises/chNN.rs`.
 //!
 //!     cargo run --release --bin exercises            # every chapter
-//!     cargo run --release --bin exercises -- ch02    # one chapter
+//!     cargo run --release --bin exercises -- ch03    # one chapter
 
 mod ch01;
 mod ch02;
+mod ch03;
 
 use clap::Parser;
 use metropolis::exercises::{self, Exercise};
@@ -13,8 +14,8 @@ use metropolis::exercises::{self, Exercise};
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Chapters to check (ch01, ch02); all if none given.
-    #[arg(value_parser = ["ch01", "ch02"])]
+    /// Chapters to check (ch01, ch02, ch03); all if none given.
+    #[arg(value_parser = ["ch01", "ch02", "ch03"])]
     chapters: Vec<String>,
 }
 
@@ -33,6 +34,13 @@ fn chapter(name: &str) -> Vec<Exercise> {
             ch02::inverse_cdf,
             ch02::predicted_density,
         ),
+        "ch03" => exercises::ch03::exercises(
+            ch03::sample_colour,
+            ch03::ramp_b,
+            ch03::perturb,
+            ch03::perturbation_density,
+            ch03::acceptance_rates,
+        ),
         _ => unreachable!("clap restricts the chapter names"),
     }
 }
@@ -40,7 +48,7 @@ fn chapter(name: &str) -> Vec<Exercise> {
 fn main() {
     let args = Args::parse();
     let names: Vec<String> = if args.chapters.is_empty() {
-        vec!["ch01".into(), "ch02".into()]
+        vec!["ch01".into(), "ch02".into(), "ch03".into()]
     } else {
         args.chapters
     };
