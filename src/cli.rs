@@ -108,6 +108,24 @@ pub fn parse_count(s: &str) -> Result<u64, String> {
     Ok(x as u64)
 }
 
+/// Parses an image side in pixels: 1 to 16,384.
+pub fn parse_size(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 16_384 {
+        return Err(format!("{n} pixels is more than the largest size, 16384"));
+    }
+    Ok(n as usize)
+}
+
+/// Parses a samples-per-pixel count: 1 to 1,048,576.
+pub fn parse_spp(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 1 << 20 {
+        return Err(format!("{n} samples per pixel is more than 1048576"));
+    }
+    Ok(n as usize)
+}
+
 /// Parses a probability in [0, 1] (a clap value parser).
 pub fn parse_probability(s: &str) -> Result<f64, String> {
     let x: f64 = s

@@ -16,9 +16,12 @@
 //! parallel; they are grouped in a fixed way and their films merged in a fixed order, so an
 //! image depends on the seed and never on the number of threads.
 
+use std::cell::Cell;
+
 use rayon::prelude::*;
 
 use crate::chain::{Chain, Mutation, MutationStats, Target, Transition};
+use crate::exponential::ExponentialPerturbation;
 use crate::film::{Film, Rgb, luminance};
 use crate::recording::{Recorder, Recording};
 use crate::rng::{self, Rng};
@@ -147,13 +150,34 @@ impl Perturbation {
     }
 }
 
-/// The two mutations of chapter 3.
+/// The mutations of chapters 3 and 4.
 #[derive(Clone, Copy, Debug)]
 pub enum ImageMutation {
     /// A new (u, v, t).
     New(NewSample),
     /// A small step.
     Perturb(Perturbation),
+    /// A step of exponentially distributed size (chapter 4).
+    Exponential(ExponentialPerturbation),
+}
+
+/// The perturbation a Metropolis render mixes with the new-sample mutation.
+#[derive(Clone, Copy, Debug)]
+pub enum PerturbationKind {
+    /// Uniform on a box of fixed size (chapter 3).
+    Uniform(Perturbation),
+    /// Exponentially distributed sizes (chapter 4).
+    Exponential(ExponentialPerturbation),
+}
+
+impl PerturbationKind {
+    /// The mutation it stands for.
+    pub fn mutation(&self) -> ImageMutation {
+        match *self {
+            PerturbationKind::Uniform(p) => ImageMutation::Perturb(p),
+            PerturbationKind::Exponential(p) => ImageMutation::Exponential(p),
+        }
+    }
 }
 
 impl Mutation<ImageSample> for ImageMutation {
@@ -161,6 +185,7 @@ impl Mutation<ImageSample> for ImageMutation {
         match self {
             ImageMutation::New(_) => "new sample",
             ImageMutation::Perturb(_) => "perturbation",
+            ImageMutation::Exponential(_) => "exponential perturbation",
         }
     }
 
@@ -176,6 +201,13 @@ impl Mutation<ImageSample> for ImageMutation {
                 y.u = x.u + m.du * (2.0 * rng::uniform(rng) - 1.0);
                 y.v = x.v + m.du * (2.0 * rng::uniform(rng) - 1.0);
                 y.t = x.t + m.dt * (2.0 * rng::uniform(rng) - 1.0);
+            }
+            ImageMutation::Exponential(m) => {
+                // T depends on |y - x| and |y_t - x_t| alone: symmetric too
+                let (du, dv, dt) = m.sample_offset(rng);
+                y.u = x.u + du;
+                y.v = x.v + dv;
+                y.t = x.t + dt;
             }
         }
         Transition::Symmetric
@@ -329,7 +361,7 @@ pub struct MetropolisConfig {
     pub mutations: u64,
     /// Probability of the new-sample mutation (the perturbation otherwise).
     pub p_new: f64,
-    /// The perturbation's sizes.
+    /// The perturbation's sizes ([`render_metropolis_with`] can use another kind instead).
     pub perturbation: Perturbation,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
@@ -337,6 +369,173 @@ pub struct MetropolisConfig {
     pub filter: Filter,
     /// Seed of all streams.
     pub seed: u64,
+}
+
+/// What a render records about its chains, to see how the perturbation behaves.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DiagnosticsConfig {
+    /// Smallest (u, v) step length of the log-spaced bins, in pixels (> 0).
+    pub size_lo: f64,
+    /// Largest (u, v) step length of the bins, in pixels.
+    pub size_hi: f64,
+    /// Number of bins.
+    pub size_bins: usize,
+    /// The region [u0, u1) × [v0, v1) whose indicator is traced along the first chain.
+    pub region: [f64; 4],
+    /// The most steps of the first chain traced.
+    pub trace_len: usize,
+}
+
+/// What was recorded about the chains: proposals and acceptances of the perturbation by the
+/// length of its (u, v) step (all chains), and a trace of the first chain.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ChainDiagnostics {
+    /// The `size_bins + 1` bin edges, log-spaced from `size_lo` to `size_hi`.
+    pub size_edges: Vec<f64>,
+    /// Perturbation proposals per bin of the step length |(du, dv)|.
+    pub proposed: Vec<u64>,
+    /// Of those, the accepted ones.
+    pub accepted: Vec<u64>,
+    /// Perturbation proposals whose step length fell outside the bins.
+    pub outside: u64,
+    /// Along the first chain, one value per step: 1 if the state after the step lies in the
+    /// region, else 0.
+    pub trace: Vec<f64>,
+}
+
+impl ChainDiagnostics {
+    /// Empty bins of `d`, with room for a trace of `trace` values.
+    fn new(d: &DiagnosticsConfig, trace: usize) -> Self {
+        let (a, b) = (d.size_lo.ln(), d.size_hi.ln());
+        ChainDiagnostics {
+            size_edges: (0..=d.size_bins)
+                .map(|i| (a + (b - a) * i as f64 / d.size_bins as f64).exp())
+                .collect(),
+            proposed: vec![0; d.size_bins],
+            accepted: vec![0; d.size_bins],
+            outside: 0,
+            trace: Vec::with_capacity(trace),
+        }
+    }
+
+    /// Counts one perturbation proposal of step length `r`.
+    #[inline]
+    fn add(&mut self, r: f64, accepted: bool) {
+        let n = self.proposed.len();
+        let (lo, hi) = (self.size_edges[0], self.size_edges[n]);
+        if !(r >= lo && r < hi) {
+            self.outside += 1;
+            return;
+        }
+        let i = (((r / lo).ln() / (hi / lo).ln() * n as f64) as usize).min(n - 1);
+        self.proposed[i] += 1;
+        self.accepted[i] += accepted as u64;
+    }
+
+    /// Adds another group's counts (the trace is kept from whichever has one).
+    fn merge(&mut self, other: ChainDiagnostics) {
+        self.proposed
+            .iter_mut()
+            .zip(&other.proposed)
+            .for_each(|(a, b)| *a += b);
+        self.accepted
+            .iter_mut()
+            .zip(&other.accepted)
+            .for_each(|(a, b)| *a += b);
+        self.outside += other.outside;
+        if self.trace.is_empty() {
+            self.trace = other.trace;
+        }
+    }
+}
+
+/// A mutation that leaves the length of its last (u, v) step in a cell, for the diagnostics.
+struct Traced<'c> {
+    mutation: ImageMutation,
+    last: &'c Cell<f64>,
+}
+
+impl Mutation<ImageSample> for Traced<'_> {
+    fn name(&self) -> &str {
+        self.mutation.name()
+    }
+    #[inline]
+    fn propose(&self, x: &ImageSample, y: &mut ImageSample, rng: &mut Rng) -> Transition {
+        let t = self.mutation.propose(x, y, rng);
+        self.last.set((y.u - x.u).hypot(y.v - x.v));
+        t
+    }
+}
+
+/// How one chain of a render with diagnostics runs: the perturbation's step lengths binned,
+/// the first chain's region indicator traced.
+struct TracedChain<'m> {
+    mutations: &'m [(f64, ImageMutation)],
+    perturb_index: Option<usize>,
+    region: [f64; 4],
+    trace_cap: usize,
+}
+
+impl TracedChain<'_> {
+    /// Runs `cfg.mutations` steps into `rec` and `diag`; returns the chain's statistics.
+    #[allow(clippy::too_many_arguments)]
+    fn run<L: ImageFunction>(
+        &self,
+        target: ImageTarget<'_, L>,
+        x0: ImageSample,
+        rng: Rng,
+        cfg: &MetropolisConfig,
+        rec: &mut FilmRecorder,
+        diag: &mut ChainDiagnostics,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<MutationStats>, String> {
+        let last = Cell::new(0.0);
+        let traced = self
+            .mutations
+            .iter()
+            .map(|&(p, mutation)| {
+                (
+                    p,
+                    Traced {
+                        mutation,
+                        last: &last,
+                    },
+                )
+            })
+            .collect();
+        let mut c = Chain::new(target, traced, x0, rng).map_err(|e| e.to_string())?;
+        c.set_recording(cfg.recording);
+        let [u0, u1, v0, v1] = self.region;
+        let chunk = 10_000;
+        let mut done = 0;
+        while done < cfg.mutations {
+            let n = chunk.min(cfg.mutations - done);
+            for _ in 0..n {
+                let s = c.step(rec);
+                if Some(s.mutation) == self.perturb_index {
+                    diag.add(last.get(), s.accepted);
+                }
+                // Within the capacity reserved up front: no allocation here
+                if diag.trace.len() < self.trace_cap {
+                    let x = c.state();
+                    let inside = (u0..u1).contains(&x.u) && (v0..v1).contains(&x.v);
+                    diag.trace.push(inside as u8 as f64);
+                }
+            }
+            progress(n);
+            done += n;
+        }
+        Ok(c.stats().to_vec())
+    }
+}
+
+/// Adds one chain's statistics to a group's.
+fn merge_stats(stats: &mut Vec<MutationStats>, chain: &[MutationStats]) {
+    if stats.is_empty() {
+        *stats = chain.to_vec();
+    } else {
+        stats.iter_mut().zip(chain).for_each(|(a, b)| a.merge(b));
+    }
 }
 
 /// A Metropolis image and what was measured making it.
@@ -351,16 +550,32 @@ pub struct MetropolisImage {
     pub stats: Vec<MutationStats>,
     /// Samples of L in all: bootstrap plus mutations.
     pub samples: u64,
+    /// What was recorded about the chains, if the config asked for it.
+    pub diagnostics: Option<ChainDiagnostics>,
 }
 
 /// Chains are merged in this many fixed groups, whatever the number of threads.
 const GROUPS: usize = 16;
 
-// ANCHOR: render
-/// Renders `image` with Metropolis sampling.
+/// Renders `image` with Metropolis sampling, with the uniform perturbation of
+/// `cfg.perturbation`.
 pub fn render_metropolis<L: ImageFunction>(
     image: &L,
     cfg: &MetropolisConfig,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<MetropolisImage, String> {
+    let p = PerturbationKind::Uniform(cfg.perturbation);
+    render_metropolis_with(image, cfg, p, None, progress)
+}
+
+// ANCHOR: render
+/// Renders `image` with Metropolis sampling, with `perturbation` in place of
+/// `cfg.perturbation` (which is not used), recording `diagnostics` if given.
+pub fn render_metropolis_with<L: ImageFunction>(
+    image: &L,
+    cfg: &MetropolisConfig,
+    perturbation: PerturbationKind,
+    diagnostics: Option<&DiagnosticsConfig>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MetropolisImage, String> {
     if !(0.0..=1.0).contains(&cfg.p_new) {
@@ -376,7 +591,7 @@ pub fn render_metropolis<L: ImageFunction>(
         width: w as f64,
         height: h as f64,
     });
-    let perturb = ImageMutation::Perturb(cfg.perturbation);
+    let perturb = perturbation.mutation();
     let mut mutations = Vec::new();
     if cfg.p_new > 0.0 {
         mutations.push((cfg.p_new, new));
@@ -384,9 +599,21 @@ pub fn render_metropolis<L: ImageFunction>(
     if cfg.p_new < 1.0 {
         mutations.push((1.0 - cfg.p_new, perturb));
     }
+    // The index of the perturbation among the mutations, if it is used
+    let perturb_index = (cfg.p_new < 1.0).then(|| mutations.len() - 1);
+    if let Some(d) = diagnostics
+        && !(d.size_lo > 0.0 && d.size_lo < d.size_hi && d.size_hi.is_finite() && d.size_bins > 0)
+    {
+        return Err(format!(
+            "diagnostics: step-length bins [{}, {}] px ({} bins) need 0 < low < high < ∞ and one bin or more",
+            d.size_lo, d.size_hi, d.size_bins
+        ));
+    }
+    let chunk = 10_000;
     // Run the chains in fixed groups, in parallel
     let groups = GROUPS.min(cfg.chains);
-    let results: Vec<Result<(Film, Vec<MutationStats>), String>> = (0..groups)
+    type GroupResult = (Film, Vec<MutationStats>, Option<ChainDiagnostics>);
+    let results: Vec<Result<GroupResult, String>> = (0..groups)
         .into_par_iter()
         .map(|g| {
             let mut rec = FilmRecorder {
@@ -394,44 +621,61 @@ pub fn render_metropolis<L: ImageFunction>(
                 filter: cfg.filter,
             };
             let mut stats: Vec<MutationStats> = Vec::new();
+            // The first chain (k = 0) is in group 0: only it is traced
+            let trace_len = |d: &DiagnosticsConfig| {
+                if g == 0 {
+                    d.trace_len.min(cfg.mutations as usize)
+                } else {
+                    0
+                }
+            };
+            let mut diag = diagnostics.map(|d| ChainDiagnostics::new(d, trace_len(d)));
             for k in (g..cfg.chains).step_by(groups) {
                 let mut rng = rng::stream(cfg.seed, k as u64);
                 // Start in proportion to f among the bootstrap samples: no start-up bias
                 let x0 = boot.draw(&mut rng);
                 let target = ImageTarget::new(image);
-                let mut c =
-                    Chain::new(target, mutations.clone(), x0, rng).map_err(|e| e.to_string())?;
-                c.set_recording(cfg.recording);
-                let chunk = 10_000;
-                let mut done = 0;
-                while done < cfg.mutations {
-                    let n = chunk.min(cfg.mutations - done);
-                    c.run(n, &mut rec);
-                    progress(n);
-                    done += n;
-                }
-                if stats.is_empty() {
-                    stats = c.stats().to_vec();
-                } else {
-                    stats
-                        .iter_mut()
-                        .zip(c.stats())
-                        .for_each(|(a, b)| a.merge(b));
-                }
+                let (Some(diag), Some(d)) = (diag.as_mut(), diagnostics) else {
+                    let mut c = Chain::new(target, mutations.clone(), x0, rng)
+                        .map_err(|e| e.to_string())?;
+                    c.set_recording(cfg.recording);
+                    let mut done = 0;
+                    while done < cfg.mutations {
+                        let n = chunk.min(cfg.mutations - done);
+                        c.run(n, &mut rec);
+                        progress(n);
+                        done += n;
+                    }
+                    merge_stats(&mut stats, c.stats());
+                    continue;
+                };
+                // With diagnostics: step by step, reading each proposal's step length
+                let trace_cap = if k == 0 { trace_len(d) } else { 0 };
+                let chain = TracedChain {
+                    mutations: &mutations,
+                    perturb_index,
+                    region: d.region,
+                    trace_cap,
+                };
+                let s = chain.run(target, x0, rng, cfg, &mut rec, diag, progress)?;
+                merge_stats(&mut stats, &s);
             }
-            Ok((rec.film, stats))
+            Ok((rec.film, stats, diag))
         })
         .collect();
     // Merge in group order and scale by b / N
     let mut film = Film::new(w, h).map_err(|e| e.to_string())?;
     let mut stats: Vec<MutationStats> = Vec::new();
+    let mut diagnostics: Option<ChainDiagnostics> = None;
     for r in results {
-        let (f, s) = r?;
+        let (f, s, d) = r?;
         film.merge(&f).map_err(|e| e.to_string())?;
-        if stats.is_empty() {
-            stats = s;
-        } else {
-            stats.iter_mut().zip(&s).for_each(|(a, b)| a.merge(b));
+        merge_stats(&mut stats, &s);
+        if let Some(d) = d {
+            match diagnostics.as_mut() {
+                None => diagnostics = Some(d),
+                Some(all) => all.merge(d),
+            }
         }
     }
     let n = cfg.chains as f64 * cfg.mutations as f64;
@@ -443,6 +687,7 @@ pub fn render_metropolis<L: ImageFunction>(
         b_std_error: boot.std_error,
         stats,
         samples: cfg.bootstrap as u64 + cfg.chains as u64 * cfg.mutations,
+        diagnostics,
     })
 }
 // ANCHOR_END: render

@@ -9,6 +9,7 @@ pub mod chain;
 pub mod cli;
 pub mod exercises;
 pub mod experiments;
+pub mod exponential;
 pub mod film;
 pub mod gof;
 pub mod histogram;

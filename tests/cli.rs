@@ -327,3 +327,112 @@ fn ch03_bad_flags_are_rejected_with_a_message() {
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn ch04_runs_its_study_and_writes_its_summary() {
+    let out = out_dir("ch04");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch04_exponential"))
+        .args([
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--spp",
+            "1,4",
+            "--reference-spp",
+            "16",
+            "--study-spp",
+            "2",
+            "--chains",
+            "4",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read_summary(&out);
+    assert_eq!(s["chapter"], "ch04_exponential");
+    assert_eq!(s["reference_spp"], 16);
+    // Chapter 3's keys are all there
+    for key in [
+        "seed",
+        "seconds",
+        "width",
+        "height",
+        "reference_cached",
+        "chains",
+        "p_new",
+        "du",
+        "dt",
+        "recording",
+        "filter",
+        "study_spp",
+        "estimators",
+    ] {
+        assert!(!s[key].is_null(), "missing {key}");
+    }
+    // The chosen ranges are valid and come from the study's rows
+    let c = &s["chosen"];
+    let (r_min, r_max) = (c["r_min"].as_f64().unwrap(), c["r_max"].as_f64().unwrap());
+    assert!(r_min > 0.0 && r_min <= r_max, "{c}");
+    let es = s["estimators"].as_array().unwrap();
+    let study: Vec<_> = es.iter().filter(|e| e["study"] == true).collect();
+    // Six space ranges, then three more time ranges (the first is the space study's)
+    assert_eq!(study.len(), 9, "{study:?}");
+    let best = study
+        .iter()
+        .min_by(|a, b| {
+            a["rmse"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["rmse"].as_f64().unwrap())
+        })
+        .unwrap();
+    // The pick is the study's lowest RMSE overall (the time study includes the best space range)
+    for key in ["r_min", "r_max", "t_min", "t_max"] {
+        assert_eq!(best[key], c[key], "{best} vs {c}");
+    }
+    // Two budgets x (stratified, three fixed, three exponential)
+    assert_eq!(es.len() - study.len(), 14);
+    for e in es {
+        let rmse = e["rmse"].as_f64().unwrap();
+        assert!(rmse.is_finite() && rmse > 0.0, "{e}");
+        assert!(e.get("ess").is_some(), "no ess in {e}");
+        if e["name"] != "stratified" {
+            let budget = e["spp"].as_u64().unwrap() * 32 * 24;
+            let n = e["samples"].as_u64().unwrap();
+            assert!(n <= budget && budget - n < 4, "{n} samples for {budget}");
+        }
+    }
+    // The book's table: one row per method, at the largest budget
+    let table = s["table"].as_array().unwrap();
+    assert_eq!(table.len(), 7);
+    for row in table {
+        for key in [
+            "method",
+            "samples",
+            "seconds",
+            "rmse",
+            "acceptance_rate",
+            "ess",
+        ] {
+            assert!(row.get(key).is_some(), "missing {key} in {row}");
+        }
+    }
+    for f in [
+        "reference.png",
+        "stratified_4spp.exr",
+        "exponential_4spp.png",
+        "exponential_4spp.exr",
+        "metropolis_4spp_8px.png",
+        "step_lengths.svg",
+        "acceptance_by_step_length.svg",
+        "rmse_vs_seconds.svg",
+        "reference_32x24_16_seed2026.exr",
+    ] {
+        assert!(out.join(f).exists(), "{f} not written");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -5,7 +5,7 @@
 //!     cargo run --release --bin ch03_motion_blur -- --help
 
 use clap::{Parser, ValueEnum};
-use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_probability};
+use metropolis::cli::{CommonArgs, parse_positive, parse_probability, parse_size, parse_spp};
 use metropolis::experiments::ch03;
 use metropolis::image_chain::Filter;
 use metropolis::recording::Recording;
@@ -17,24 +17,6 @@ enum FilterArg {
     Box,
     /// A tent of radius one pixel (spreads each sample over 2 x 2 pixels).
     Tent,
-}
-
-/// Parses an image size in pixels: 1 to 16384.
-fn parse_size(s: &str) -> Result<usize, String> {
-    let n = parse_count(s)?;
-    if n > 16_384 {
-        return Err(format!("{n} pixels is more than the largest size, 16384"));
-    }
-    Ok(n as usize)
-}
-
-/// Parses a samples-per-pixel count: 1 to 1,048,576.
-fn parse_spp(s: &str) -> Result<usize, String> {
-    let n = parse_count(s)?;
-    if n > 1 << 20 {
-        return Err(format!("{n} samples per pixel is more than 1048576"));
-    }
-    Ok(n as usize)
 }
 
 /// Chapter 3: Metropolis sampling of a motion-blurred image against stratified sampling.

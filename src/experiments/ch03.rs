@@ -14,8 +14,8 @@ use serde_json::{Map, Value, json};
 pub use super::{Error, Progress};
 use crate::film::{self, Film};
 use crate::image_chain::{
-    self, Filter, MetropolisConfig, MetropolisImage, Perturbation, render_metropolis,
-    render_stratified,
+    self, DiagnosticsConfig, Filter, MetropolisConfig, MetropolisImage, Perturbation,
+    PerturbationKind, render_metropolis_with, render_stratified,
 };
 use crate::motion_scene::Scene;
 use crate::output::{self, number};
@@ -113,22 +113,29 @@ pub fn reference_path(cfg: &Config, out: &Path) -> PathBuf {
 }
 
 /// A seed for render `k`, so that no two renders (and not the reference) share streams.
-fn render_seed(seed: u64, k: u64) -> u64 {
+pub fn render_seed(seed: u64, k: u64) -> u64 {
     seed ^ (k + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
 /// One estimator's measurements.
-struct Measured {
-    name: String,
-    spp: usize,
-    samples: u64,
-    seconds: f64,
-    rmse: f64,
-    metropolis: Option<MetropolisImage>,
+pub struct Measured {
+    /// The estimator's name in reports.
+    pub name: String,
+    /// Its budget in samples per pixel.
+    pub spp: usize,
+    /// Samples of L it spent.
+    pub samples: u64,
+    /// Seconds it took.
+    pub seconds: f64,
+    /// RMSE of its image against the reference.
+    pub rmse: f64,
+    /// The Metropolis render, for a Metropolis estimator.
+    pub metropolis: Option<MetropolisImage>,
 }
 
 impl Measured {
-    fn entry(&self) -> Value {
+    /// Its entry in `summary.json`.
+    pub fn entry(&self) -> Value {
         let mut e = json!({
             "name": self.name,
             "spp": self.spp,
@@ -149,7 +156,8 @@ impl Measured {
         e
     }
 
-    fn line(&self) -> String {
+    /// Its line in the text report.
+    pub fn line(&self) -> String {
         let mut s = format!(
             "{:<28} {:>5} spp {:>11} samples {:>9.3} s  RMSE {:.5}",
             self.name, self.spp, self.samples, self.seconds, self.rmse
@@ -163,13 +171,14 @@ impl Measured {
         s
     }
 
-    fn film(&self) -> Option<&Film> {
+    /// The Metropolis image, if it is one.
+    pub fn film(&self) -> Option<&Film> {
         self.metropolis.as_ref().map(|m| &m.film)
     }
 }
 
 /// Writes `film` as `<stem>.png` (exposure 0) and `<stem>.exr`.
-fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
+pub fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
     film.write_png(&out.join(format!("{stem}.png")), 0.0)?;
     film.write_exr(&out.join(format!("{stem}.exr")))?;
     Ok(())
@@ -177,7 +186,7 @@ fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
 
 /// The reference image: read from the cache in `out` if there, else rendered and cached.
 /// A cache file that cannot be read (corrupt, wrong size) is an error naming it.
-fn reference(
+pub fn reference(
     cfg: &Config,
     scene: &Scene,
     out: &Path,
@@ -198,12 +207,16 @@ fn reference(
     Ok((film, false))
 }
 
-/// What every Metropolis render of the chapter shares.
-struct Setup<'a> {
-    cfg: &'a Config,
-    scene: &'a Scene,
-    reference: &'a Film,
-    progress: Progress<'a>,
+/// What every render of the chapter shares.
+pub struct Setup<'a> {
+    /// The chapter's settings (size, chains, P(new sample), recording, filter).
+    pub cfg: &'a Config,
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The reference image.
+    pub reference: &'a Film,
+    /// Where progress goes.
+    pub progress: Progress<'a>,
 }
 
 /// Renders one Metropolis image with the budget of `spp` samples per pixel and
@@ -212,6 +225,38 @@ fn metropolis(
     setup: &Setup,
     spp: usize,
     (du, dt): (f64, f64),
+    name: String,
+    seed: u64,
+) -> Result<Measured, Error> {
+    let p = PerturbationKind::Uniform(Perturbation::new(du, dt)?);
+    metropolis_with(setup, spp, p, None, name, seed)
+}
+
+/// Renders one stratified image with the budget of `spp` samples per pixel.
+pub fn stratified_render(setup: &Setup, spp: usize, seed: u64) -> Result<(Measured, Film), Error> {
+    let (cfg, scene) = (setup.cfg, setup.scene);
+    let t0 = Instant::now();
+    let film = render_stratified(scene, spp, seed)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    (setup.progress)((spp * cfg.width * cfg.height) as u64);
+    let s = Measured {
+        name: "stratified".into(),
+        spp,
+        samples: (spp * cfg.width * cfg.height) as u64,
+        seconds,
+        rmse: film::rmse(&film, setup.reference, None)?,
+        metropolis: None,
+    };
+    Ok((s, film))
+}
+
+/// Renders one Metropolis image with the budget of `spp` samples per pixel, the given
+/// perturbation and optional chain diagnostics.
+pub fn metropolis_with(
+    setup: &Setup,
+    spp: usize,
+    perturbation: PerturbationKind,
+    diagnostics: Option<DiagnosticsConfig>,
     name: String,
     seed: u64,
 ) -> Result<Measured, Error> {
@@ -228,13 +273,20 @@ fn metropolis(
         chains: cfg.chains,
         mutations,
         p_new: cfg.p_new,
-        perturbation: Perturbation::new(du, dt)?,
+        // Not used: `perturbation` takes its place (this is its bounding box)
+        perturbation: match perturbation {
+            PerturbationKind::Uniform(p) => p,
+            PerturbationKind::Exponential(e) => Perturbation {
+                du: e.r_max,
+                dt: e.t_max,
+            },
+        },
         recording: cfg.recording,
         filter: cfg.filter,
         seed,
     };
     let start = Instant::now();
-    let m = render_metropolis(scene, &mc, progress)?;
+    let m = render_metropolis_with(scene, &mc, perturbation, diagnostics.as_ref(), progress)?;
     let seconds = start.elapsed().as_secs_f64();
     progress(bootstrap as u64);
     Ok(Measured {
@@ -275,18 +327,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     let mut metro = Vec::new();
     let mut seed_index = 1;
     for &spp in &cfg.spp_list {
-        let t0 = Instant::now();
-        let film = render_stratified(&scene, spp, render_seed(cfg.seed, seed_index))?;
-        let seconds = t0.elapsed().as_secs_f64();
-        progress((spp * cfg.width * cfg.height) as u64);
-        let s = Measured {
-            name: "stratified".into(),
-            spp,
-            samples: (spp * cfg.width * cfg.height) as u64,
-            seconds,
-            rmse: film::rmse(&film, &reference, None)?,
-            metropolis: None,
-        };
+        let (s, film) = stratified_render(&setup, spp, render_seed(cfg.seed, seed_index))?;
         let m = metropolis(
             &setup,
             spp,
@@ -335,14 +376,22 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             e
         }))
         .collect();
-    let summary = json!({
-        "chapter": "ch03_motion_blur",
+    let mut summary = summary_settings(cfg, start.elapsed().as_secs_f64(), cached);
+    summary["chapter"] = json!("ch03_motion_blur");
+    summary["estimators"] = Value::Array(entries);
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(Outcome { report, summary })
+}
+
+/// The settings part of `summary.json`, shared with the chapters that build on this one.
+pub fn summary_settings(cfg: &Config, seconds: f64, reference_cached: bool) -> Value {
+    json!({
         "seed": cfg.seed,
-        "seconds": number(start.elapsed().as_secs_f64()),
+        "seconds": number(seconds),
         "width": cfg.width,
         "height": cfg.height,
         "reference_spp": cfg.reference_spp,
-        "reference_cached": cached,
+        "reference_cached": reference_cached,
         "chains": cfg.chains,
         "p_new": number(cfg.p_new),
         "du": number(cfg.du),
@@ -356,10 +405,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             image_chain::Filter::Tent => "tent",
         },
         "study_spp": cfg.study_spp,
-        "estimators": entries,
-    });
-    output::write_json(&out.join("summary.json"), &summary)?;
-    Ok(Outcome { report, summary })
+    })
 }
 
 /// Figures 3.x: RMSE against samples and against seconds, stratified against Metropolis.
