@@ -195,7 +195,7 @@ fn the_exercise_runner_reports_unfinished_stubs() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("FAIL  1.1"), "{out}");
     assert!(out.contains("not done yet"), "{out}");
-    assert!(out.contains("0 of 14 exercises pass"), "{out}");
+    assert!(out.contains("0 of 17 exercises pass"), "{out}");
 }
 
 fn run_ch03(out: &std::path::Path, extra: &[&str]) -> std::process::Output {

@@ -6,6 +6,7 @@
 mod ch01;
 mod ch02;
 mod ch03;
+mod ch04;
 
 use clap::Parser;
 use metropolis::exercises::{self, Exercise};
@@ -14,8 +15,8 @@ use metropolis::exercises::{self, Exercise};
 #[derive(Parser)]
 #[command(version, about)]
 struct Args {
-    /// Chapters to check (ch01, ch02, ch03); all if none given.
-    #[arg(value_parser = ["ch01", "ch02", "ch03"])]
+    /// Chapters to check (ch01, ch02, ch03, ch04); all if none given.
+    #[arg(value_parser = ["ch01", "ch02", "ch03", "ch04"])]
     chapters: Vec<String>,
 }
 
@@ -41,6 +42,11 @@ fn chapter(name: &str) -> Vec<Exercise> {
             ch03::perturbation_density,
             ch03::acceptance_rates,
         ),
+        "ch04" => exercises::ch04::exercises(
+            ch04::sample_radius,
+            ch04::offset_density,
+            ch04::disc_acceptance,
+        ),
         _ => unreachable!("clap restricts the chapter names"),
     }
 }
@@ -48,7 +54,7 @@ fn chapter(name: &str) -> Vec<Exercise> {
 fn main() {
     let args = Args::parse();
     let names: Vec<String> = if args.chapters.is_empty() {
-        vec!["ch01".into(), "ch02".into(), "ch03".into()]
+        vec!["ch01".into(), "ch02".into(), "ch03".into(), "ch04".into()]
     } else {
         args.chapters
     };

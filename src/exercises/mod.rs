@@ -11,6 +11,7 @@
 pub mod ch01;
 pub mod ch02;
 pub mod ch03;
+pub mod ch04;
 
 /// The outcome of checking one exercise: `Err` explains what is wrong.
 pub type Verdict = Result<(), String>;
