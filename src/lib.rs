@@ -5,6 +5,8 @@
 //! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
 //! plots of the book, and one module per chapter's problem.
 pub mod autocorr;
+pub mod bvh;
+pub mod camera;
 pub mod chain;
 pub mod cli;
 pub mod exercises;
@@ -14,11 +16,15 @@ pub mod film;
 pub mod gof;
 pub mod histogram;
 pub mod image_chain;
+pub mod material;
 pub mod motion_scene;
 pub mod one_dim;
 pub mod output;
 pub mod plot;
+pub mod ray;
 pub mod recording;
 pub mod rng;
+pub mod scene;
 pub mod sum;
+pub mod triangle;
 pub mod two_state;

@@ -1,0 +1,407 @@
+//! Materials, and how they are read from Wavefront MTL files.
+//!
+//! Chapter 5's renderer knows four kinds of surface, the fewest that show where Metropolis
+//! light transport wins: a *Lambertian* (ideal diffuse) reflector, a *perfect mirror*, a
+//! *smooth dielectric* (glass: reflects and refracts by Fresnel's law) and a one-sided
+//! *area emitter*. Emission is added on top of a surface kind, so a light is also a
+//! (usually diffuse) reflector. It emits only to its front side, the side the triangle's
+//! winding normal points to.
+//!
+//! # The MTL mapping
+//!
+//! Read fields (all others that the MTL format defines are accepted and ignored, anything
+//! else is a warning naming the file and line):
+//!
+//! | field | meaning here |
+//! | --- | --- |
+//! | `newmtl name` | starts a material |
+//! | `Kd r g b` | diffuse reflectance (default 0.8 grey) |
+//! | `Ks r g b` | mirror reflectance (default 1) |
+//! | `Ke r g b` | emitted radiance; any component > 0 makes the material an emitter |
+//! | `Ni eta` | index of refraction of a dielectric (default 1.5) |
+//! | `d a` / `Tr 1-a` / `Tf r g b` | transparency; only used to recognise glass |
+//! | `illum n` | the surface kind, below |
+//!
+//! `illum` 0, 1, 2 give a Lambertian surface (illum 2's highlight is ignored) unless the
+//! material is transparent (`d < 1`, `Tr > 0` or `Tf` not zero) with `Ni > 1`: then a
+//! dielectric. 3, 5 and 8 give a mirror; 4, 6, 7 and 9 a dielectric. Other values are
+//! warned about and read as Lambertian. Ignored without a warning: `Ka`, `Ns`, `sharpness`
+//! and the other colour/illumination fields of the format. Texture maps (`map_Kd`, `bump`,
+//! ...) are not used: an existing texture file gives a warning, a missing one an error.
+//! Numbers that do not parse, are not finite or are negative are errors.
+
+use std::fmt;
+
+/// A linear RGB triple (reflectance or radiance).
+pub type Rgb = [f64; 3];
+
+/// How a surface scatters light.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Surface {
+    /// Ideal diffuse reflection with reflectance (albedo) per channel.
+    Lambertian {
+        /// Fraction of light reflected per channel, in [0, 1].
+        reflectance: Rgb,
+    },
+    /// Perfect specular reflection.
+    Mirror {
+        /// Fraction of light reflected per channel.
+        reflectance: Rgb,
+    },
+    /// A smooth boundary between air (outside, the front side) and a medium of index `eta`.
+    Dielectric {
+        /// Index of refraction (> 0; 1.5 is glass).
+        eta: f64,
+    },
+}
+
+/// A material: a surface kind plus (for a light) its emitted radiance.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// The name given by `newmtl`.
+    pub name: String,
+    /// How it scatters.
+    pub surface: Surface,
+    /// Radiance emitted from the front side (zero for non-emitters).
+    pub emission: Rgb,
+}
+
+impl Material {
+    /// True if it emits light.
+    pub fn is_emitter(&self) -> bool {
+        self.emission.iter().any(|&e| e > 0.0)
+    }
+
+    /// The material used for faces with no (or an unknown) material: grey Lambertian.
+    pub fn fallback() -> Material {
+        Material {
+            name: "(default)".into(),
+            surface: Surface::Lambertian {
+                reflectance: [0.8; 3],
+            },
+            emission: [0.0; 3],
+        }
+    }
+}
+
+/// A problem in a scene file that does not stop loading.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    /// The file it is in.
+    pub file: String,
+    /// The line (1-based), if it is about one line.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "warning: {}:{}: {}", self.file, l, self.message),
+            None => write!(f, "warning: {}: {}", self.file, self.message),
+        }
+    }
+}
+
+/// Fields of the MTL format that we accept and ignore.
+const IGNORED: &[&str] = &[
+    "Ka",
+    "Ns",
+    "sharpness",
+    "Km",
+    "Pr",
+    "Pm",
+    "Ps",
+    "Pc",
+    "Pcr",
+    "aniso",
+    "anisor",
+];
+/// Texture statements: the file named last on the line must exist.
+const TEXTURES: &[&str] = &[
+    "map_Ka", "map_Kd", "map_Ks", "map_Ke", "map_Ns", "map_d", "map_Bump", "map_bump", "bump",
+    "disp", "decal", "refl", "norm", "map_Pr", "map_Pm",
+];
+
+/// Fields of one material as read, before deciding its kind.
+#[derive(Default)]
+struct Raw {
+    name: String,
+    line: usize,
+    kd: Option<Rgb>,
+    ks: Option<Rgb>,
+    ke: Option<Rgb>,
+    ni: Option<f64>,
+    transparent: bool,
+    illum: Option<(i64, usize)>,
+}
+
+// ANCHOR: mtl_mapping
+impl Raw {
+    /// The material these fields describe (see the module documentation).
+    fn finish(self, file: &str, warnings: &mut Vec<Warning>) -> Material {
+        let lambertian = Surface::Lambertian {
+            reflectance: self.kd.unwrap_or([0.8; 3]),
+        };
+        let eta = self.ni.unwrap_or(1.5);
+        let dielectric = Surface::Dielectric { eta };
+        let glassy = self.transparent && eta > 1.0;
+        let surface = match self.illum {
+            None | Some((0..=2, _)) if glassy => dielectric,
+            None | Some((0..=2, _)) => lambertian,
+            Some((3 | 5 | 8, _)) => Surface::Mirror {
+                reflectance: self.ks.unwrap_or([1.0; 3]),
+            },
+            Some((4 | 6 | 7 | 9, _)) => dielectric,
+            Some((n, line)) => {
+                warnings.push(Warning {
+                    file: file.into(),
+                    line: Some(line),
+                    message: format!(
+                        "material '{}': illum {n} is not supported; read as Lambertian",
+                        self.name
+                    ),
+                });
+                lambertian
+            }
+        };
+        if let Surface::Dielectric { eta } = surface
+            && eta <= 0.0
+        {
+            warnings.push(Warning {
+                file: file.into(),
+                line: Some(self.line),
+                message: format!(
+                    "material '{}': index of refraction {eta} is not positive; 1.5 used",
+                    self.name
+                ),
+            });
+            return Material {
+                name: self.name,
+                surface: Surface::Dielectric { eta: 1.5 },
+                emission: self.ke.unwrap_or([0.0; 3]),
+            };
+        }
+        Material {
+            name: self.name,
+            surface,
+            emission: self.ke.unwrap_or([0.0; 3]),
+        }
+    }
+}
+// ANCHOR_END: mtl_mapping
+
+/// Parses `count` non-negative finite numbers after the keyword.
+fn numbers<const N: usize>(
+    rest: &[&str],
+    what: &str,
+    file: &str,
+    line: usize,
+) -> Result<[f64; N], String> {
+    let bad = || {
+        format!(
+            "{file}:{line}: '{what}' needs {N} non-negative numbers, found '{}'",
+            rest.join(" ")
+        )
+    };
+    // `Kd`/`Ks`/`Ke` may also be written `spectral ...` or `xyz ...`: not supported.
+    if rest.len() < N
+        || (N == 3 && rest.len() != 3 && rest.len() != 1)
+        || (N == 1 && rest.len() != 1)
+    {
+        // "Kd 0.5" means grey 0.5 in the MTL format.
+        return Err(bad());
+    }
+    let mut out = [0.0; N];
+    for (k, o) in out.iter_mut().enumerate() {
+        let s = rest[k.min(rest.len() - 1)];
+        let x: f64 = s.parse().map_err(|_| bad())?;
+        if !(x.is_finite() && x >= 0.0) {
+            return Err(bad());
+        }
+        *o = x;
+    }
+    Ok(out)
+}
+
+// ANCHOR: parse_mtl
+/// Parses the MTL text `text` of file `file`. `texture_exists` says whether a texture file
+/// named in it exists. Problems that do not stop loading are pushed to `warnings`;
+/// malformed lines and missing textures are errors naming the file and line.
+pub fn parse_mtl(
+    text: &str,
+    file: &str,
+    texture_exists: &dyn Fn(&str) -> bool,
+    warnings: &mut Vec<Warning>,
+) -> Result<Vec<Material>, String> {
+    let mut done: Vec<Material> = Vec::new();
+    let mut current: Option<Raw> = None;
+    for (k, raw_line) in text.lines().enumerate() {
+        let line = k + 1;
+        let content = raw_line.split('#').next().unwrap_or("");
+        let words: Vec<&str> = content.split_whitespace().collect();
+        let Some((&key, rest)) = words.split_first() else {
+            continue;
+        };
+        let warn = |warnings: &mut Vec<Warning>, message: String| {
+            warnings.push(Warning {
+                file: file.into(),
+                line: Some(line),
+                message,
+            });
+        };
+        if key == "newmtl" {
+            if let Some(m) = current.take() {
+                done.push(m.finish(file, warnings));
+            }
+            let name = content.trim_start()[6..].trim().to_string();
+            if name.is_empty() {
+                return Err(format!("{file}:{line}: 'newmtl' without a name"));
+            }
+            if done.iter().any(|m| m.name == name) {
+                warn(
+                    warnings,
+                    format!("material '{name}' is defined again; the later one is used"),
+                );
+            }
+            current = Some(Raw {
+                name,
+                line,
+                ..Raw::default()
+            });
+            continue;
+        }
+        let Some(m) = current.as_mut() else {
+            return Err(format!("{file}:{line}: '{key}' before any 'newmtl'"));
+        };
+        match key {
+            "Kd" => m.kd = Some(numbers::<3>(rest, key, file, line)?),
+            "Ks" => m.ks = Some(numbers::<3>(rest, key, file, line)?),
+            "Ke" => m.ke = Some(numbers::<3>(rest, key, file, line)?),
+            "Tf" => {
+                m.transparent |= numbers::<3>(rest, key, file, line)?
+                    .iter()
+                    .any(|&t| t > 0.0)
+            }
+            "Ni" => m.ni = Some(numbers::<1>(rest, key, file, line)?[0]),
+            "d" => m.transparent |= numbers::<1>(rest, key, file, line)?[0] < 1.0,
+            "Tr" => m.transparent |= numbers::<1>(rest, key, file, line)?[0] > 0.0,
+            "illum" => {
+                let n = rest
+                    .first()
+                    .and_then(|s| s.parse::<i64>().ok())
+                    .filter(|_| rest.len() == 1);
+                let n = n.ok_or_else(|| {
+                    format!(
+                        "{file}:{line}: 'illum' needs one integer, found '{}'",
+                        rest.join(" ")
+                    )
+                })?;
+                m.illum = Some((n, line));
+            }
+            _ if IGNORED.contains(&key) => {}
+            _ if TEXTURES.contains(&key) => {
+                let Some(name) = rest.last() else {
+                    return Err(format!("{file}:{line}: '{key}' without a file name"));
+                };
+                if !texture_exists(name) {
+                    return Err(format!("{file}:{line}: texture '{name}' not found"));
+                }
+                warn(
+                    warnings,
+                    format!("texture '{name}' ({key}) is ignored: textures are not supported"),
+                );
+            }
+            _ => warn(warnings, format!("unknown MTL field '{key}' ignored")),
+        }
+    }
+    if let Some(m) = current.take() {
+        done.push(m.finish(file, warnings));
+    }
+    Ok(done)
+}
+// ANCHOR_END: parse_mtl
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> (Result<Vec<Material>, String>, Vec<Warning>) {
+        let mut w = Vec::new();
+        let r = parse_mtl(text, "t.mtl", &|name| name == "here.png", &mut w);
+        (r, w)
+    }
+
+    #[test]
+    fn the_four_kinds_are_read() {
+        let text = "# comment\nnewmtl white\nKd 0.5 0.6 0.7\nKa 1 1 1\nNs 10\nillum 2\n\
+                    newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\n\
+                    newmtl glass\nNi 1.45\nillum 7\n\
+                    newmtl glass2\nNi 1.33\nd 0.2\n\
+                    newmtl light\nKd 0.1 0.1 0.1\nKe 10 5 0\n";
+        let (r, w) = parse(text);
+        let m = r.unwrap();
+        assert!(w.is_empty(), "{w:?}");
+        assert_eq!(m.len(), 5);
+        assert_eq!(
+            m[0].surface,
+            Surface::Lambertian {
+                reflectance: [0.5, 0.6, 0.7]
+            }
+        );
+        assert!(!m[0].is_emitter());
+        assert_eq!(
+            m[1].surface,
+            Surface::Mirror {
+                reflectance: [0.9; 3]
+            }
+        );
+        assert_eq!(m[2].surface, Surface::Dielectric { eta: 1.45 });
+        assert_eq!(m[3].surface, Surface::Dielectric { eta: 1.33 });
+        assert_eq!(
+            m[4].surface,
+            Surface::Lambertian {
+                reflectance: [0.1; 3]
+            }
+        );
+        assert_eq!(m[4].emission, [10.0, 5.0, 0.0]);
+        assert!(m[4].is_emitter());
+    }
+
+    #[test]
+    fn unknown_fields_and_illum_values_warn_with_file_and_line() {
+        let (r, w) = parse("newmtl a\nKd 1 1 1\nfrobnicate 3\nillum 11\nmap_Kd here.png\n");
+        assert_eq!(
+            r.unwrap()[0].surface,
+            Surface::Lambertian {
+                reflectance: [1.0; 3]
+            }
+        );
+        let lines: Vec<Option<usize>> = w.iter().map(|w| w.line).collect();
+        assert_eq!(lines, vec![Some(3), Some(5), Some(4)]);
+        assert!(w.iter().all(|w| w.file == "t.mtl"));
+        assert!(w[0].message.contains("frobnicate"));
+        assert!(w[0].to_string().starts_with("warning: t.mtl:3:"));
+    }
+
+    #[test]
+    fn malformed_lines_and_missing_textures_are_errors_with_file_and_line() {
+        for (text, line) in [
+            ("newmtl a\nKd 1 x 1\n", 2),
+            ("newmtl a\nKd 1 1\n", 2),
+            ("newmtl a\n\nKe 1 NaN 1\n", 3),
+            ("newmtl a\nKd -1 0 0\n", 2),
+            ("Kd 1 1 1\n", 1),
+            ("newmtl a\nillum two\n", 2),
+            ("newmtl a\nmap_Kd gone.png\n", 2),
+            ("newmtl\n", 1),
+        ] {
+            let err = parse(text).0.unwrap_err();
+            assert!(
+                err.starts_with(&format!("t.mtl:{line}:")),
+                "{text:?}: {err}"
+            );
+        }
+    }
+}
