@@ -57,6 +57,7 @@ fn check_range(what: &str, unit: &str, lo: f64, hi: f64) -> Result<(), String> {
     Ok(())
 }
 
+// ANCHOR: log_uniform
 /// Log-uniform size on [lo, hi]: hi · exp(−ln(hi / lo) ξ) for ξ in [0, 1).
 #[inline]
 fn log_uniform(lo: f64, hi: f64, xi: f64) -> f64 {
@@ -75,6 +76,7 @@ fn log_uniform_pdf(lo: f64, hi: f64, s: f64) -> f64 {
         1.0 / (s * (hi / lo).ln())
     }
 }
+// ANCHOR_END: log_uniform
 
 /// P(size ≤ s) of a log-uniform size on [lo, hi]: ln(s / lo) / ln(hi / lo), a unit step at
 /// lo when lo = hi.

@@ -511,6 +511,7 @@ impl TracedChain<'_> {
         while done < cfg.mutations {
             let n = chunk.min(cfg.mutations - done);
             for _ in 0..n {
+                // ANCHOR: diagnostics
                 let s = c.step(rec);
                 if Some(s.mutation) == self.perturb_index {
                     diag.add(last.get(), s.accepted);
@@ -521,6 +522,7 @@ impl TracedChain<'_> {
                     let inside = (u0..u1).contains(&x.u) && (v0..v1).contains(&x.v);
                     diag.trace.push(inside as u8 as f64);
                 }
+                // ANCHOR_END: diagnostics
             }
             progress(n);
             done += n;

@@ -134,6 +134,7 @@ fn diagnostics(cfg: &Config) -> DiagnosticsConfig {
     }
 }
 
+// ANCHOR: ess
 /// The first chain's ESS of the region indicator, if the trace is long enough to tell and
 /// not constant.
 fn ess(d: Option<&ChainDiagnostics>) -> Option<f64> {
@@ -142,6 +143,7 @@ fn ess(d: Option<&ChainDiagnostics>) -> Option<f64> {
         .ok()
         .map(|iat| iat.ess())
 }
+// ANCHOR_END: ess
 
 /// The perturbation's acceptance rate (the mutation that is not the new sample).
 fn acceptance(m: &Measured) -> Option<f64> {
