@@ -5,6 +5,7 @@
 //! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
 //! plots of the book, and one module per chapter's problem.
 pub mod autocorr;
+pub mod bsdf;
 pub mod bvh;
 pub mod camera;
 pub mod chain;
@@ -16,10 +17,13 @@ pub mod film;
 pub mod gof;
 pub mod histogram;
 pub mod image_chain;
+pub mod light;
 pub mod material;
 pub mod motion_scene;
 pub mod one_dim;
 pub mod output;
+pub mod path;
+pub mod path_tracer;
 pub mod plot;
 pub mod ray;
 pub mod recording;

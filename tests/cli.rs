@@ -436,3 +436,90 @@ fn ch04_runs_its_study_and_writes_its_summary() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
+    let out = out_dir("ch05");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args([
+            "--width", "16", "--height", "16", "--spp", "4", "--quiet", "--seed", "3", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read_summary(&out);
+    assert_eq!(s["chapter"], "ch05_mlt");
+    assert_eq!(s["integrator"], "path");
+    assert_eq!(s["spp"], 4);
+    assert_eq!(s["seed"], 3);
+    assert_eq!(
+        (s["width"].as_u64(), s["height"].as_u64()),
+        (Some(16), Some(16))
+    );
+    assert_eq!(s["samples"], 16 * 16 * 4);
+    assert_eq!(s["interrupted"], false);
+    assert!(s["scene"].as_str().unwrap().contains("cornell"));
+    assert!(s["seconds"].as_f64().unwrap() > 0.0);
+    assert!(s["rays_per_second"].as_f64().unwrap() > 0.0);
+    assert!(s["rays"].as_u64().unwrap() >= 16 * 16 * 4);
+    for f in ["image.png", "image.exr"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let bdpt = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args([
+            "--integrator",
+            "bdpt",
+            "--width",
+            "4",
+            "--height",
+            "4",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!bdpt.status.success());
+    assert!(String::from_utf8_lossy(&bdpt.stderr).contains("not implemented yet"));
+    let missing = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args(["--scene", "/no/such/scene.json", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/no/such/scene.json"));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn ch05_ctrl_c_stops_the_render_and_still_writes_the_image() {
+    let out = out_dir("ch05-ctrl-c");
+    // A render far too long to finish; SIGINT (what Ctrl-C sends) after a second.
+    let child = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args([
+            "--width", "16", "--height", "16", "--spp", "1000000", "--quiet", "--out",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1000));
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{:?}", o.status);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("interrupted"));
+    let s = read_summary(&out);
+    assert_eq!(s["interrupted"], true);
+    let samples = s["samples"].as_u64().unwrap();
+    assert!(samples > 0 && samples < 16 * 16 * 1_000_000, "{samples}");
+    for f in ["image.png", "image.exr"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

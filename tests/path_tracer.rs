@@ -1,0 +1,306 @@
+//! The path tracer against closed forms: a furnace (a closed, uniformly emitting and
+//! reflecting box) whose radiance is `Le / (1 - rho)` everywhere, directly visible light
+//! only at depth 0, thread-count independence, and extreme cameras.
+
+use std::sync::atomic::AtomicBool;
+
+use glam::DVec3;
+use metropolis::experiments::ch05;
+use metropolis::path_tracer::{PathTracer, render_path, render_path_with};
+use metropolis::scene::{Scene, SceneDescription};
+
+const LE: [f64; 3] = [1.0, 2.0, 0.5];
+const RHO: [f64; 3] = [0.5, 0.3, 0.8];
+
+/// The OBJ of the inside of the cube [-1, 1]^3: six quads wound so that their front
+/// (winding) normals point inwards.
+fn inward_cube_obj() -> String {
+    let mut obj = String::from("mtllib furnace.mtl\nusemtl wall\n");
+    let mut count = 0;
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut quad = Vec::new();
+            for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                let mut p = [0.0; 3];
+                p[axis] = sign;
+                p[a] = s;
+                p[b] = t;
+                quad.push(DVec3::from(p));
+            }
+            // The winding normal is along +axis for this order; inwards is -sign.
+            if sign > 0.0 {
+                quad.reverse();
+            }
+            for p in &quad {
+                obj.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+            }
+            obj.push_str(&format!(
+                "f {} {} {} {}\n",
+                count + 1,
+                count + 2,
+                count + 3,
+                count + 4
+            ));
+            count += 4;
+        }
+    }
+    obj
+}
+
+fn furnace(size: u32) -> Scene {
+    let mut d = Scene::cornell_box_description();
+    d.obj = "furnace.obj".into();
+    d.resolution = [size, size];
+    d.camera.origin = [0.1, -0.2, 0.3];
+    d.camera.look_at = [0.5, 0.3, -1.0];
+    d.camera.fov_degrees = 100.0;
+    let mtl = format!(
+        "newmtl wall\nKd {} {} {}\nKe {} {} {}\n",
+        RHO[0], RHO[1], RHO[2], LE[0], LE[1], LE[2]
+    );
+    let obj = inward_cube_obj();
+    Scene::from_memory(
+        &d,
+        "furnace",
+        &[("furnace.obj", &obj), ("furnace.mtl", &mtl)],
+    )
+    .unwrap()
+}
+
+#[test]
+fn the_furnace_box_gives_le_over_one_minus_rho_at_every_pixel() {
+    let scene = furnace(6);
+    // Every wall faces the inside of the box.
+    for t in scene.bvh.triangles() {
+        assert!(t.normal().dot(-t.centroid()) > 0.0);
+    }
+    assert_eq!(scene.emitters.len(), 12);
+    let tracer = PathTracer::new(&scene, None, 77);
+    let exact: Vec<f64> = (0..3).map(|c| LE[c] / (1.0 - RHO[c])).collect();
+    let n = 400;
+    let mut rays = 0;
+    let (mut pooled_sum, mut pooled_var) = (DVec3::ZERO, DVec3::ZERO);
+    let pixels = 36.0;
+    for py in 0..6 {
+        for px in 0..6 {
+            let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
+            for s in 0..n {
+                let l = tracer.pixel_sample(px, py, s, &mut rays);
+                sum += l;
+                sum2 += l * l;
+            }
+            let mean = sum / n as f64;
+            let var = (sum2 / n as f64 - mean * mean) * (n as f64 / (n as f64 - 1.0));
+            pooled_sum += mean;
+            pooled_var += var / n as f64;
+            for c in 0..3 {
+                // 108 checks at 5 standard errors: false alarm about 6e-5 (normal
+                // approximation to the mean of 400 samples).
+                let se = (var[c] / n as f64).sqrt();
+                assert!(se > 0.0);
+                assert!(
+                    (mean[c] - exact[c]).abs() < 5.0 * se,
+                    "pixel ({px}, {py}) channel {c}: {} vs {} (se {se})",
+                    mean[c],
+                    exact[c]
+                );
+            }
+        }
+    }
+    // All pixels together: a tighter check of the same mean (false alarm 6e-7 per channel).
+    let mean = pooled_sum / pixels;
+    let se = (pooled_var / (pixels * pixels)).powf(0.5);
+    for c in 0..3 {
+        assert!(
+            (mean[c] - exact[c]).abs() < 5.0 * se[c],
+            "channel {c}: {} vs {} (se {})",
+            mean[c],
+            exact[c],
+            se[c]
+        );
+    }
+    assert!(rays > 36 * n as u64);
+}
+
+#[test]
+fn at_depth_zero_only_the_directly_seen_light_appears() {
+    let scene = Scene::cornell_box([24, 24]).unwrap();
+    let film = render_path(&scene, 4, Some(0), 1, &|_| {});
+    let le = [18.387, 13.9873, 6.75357];
+    let mut lit = 0;
+    for p in film.pixels() {
+        // A pixel's mean is (seen light samples / 4) · Le.
+        let k = p[0] / le[0] * 4.0;
+        assert!(
+            (k - k.round()).abs() < 1e-9 && (0.0..=4.0 + 1e-9).contains(&k),
+            "{p:?}"
+        );
+        for c in 0..3 {
+            assert!((p[c] - k / 4.0 * le[c]).abs() < 1e-9);
+        }
+        if k > 0.5 {
+            lit += 1;
+        }
+    }
+    // The light is seen from below; it is a few pixels, not none and not the whole image.
+    assert!(lit > 0 && lit < 24 * 24 / 4, "{lit}");
+}
+
+#[test]
+fn the_image_does_not_depend_on_the_number_of_threads() {
+    let scene = Scene::cornell_box([16, 12]).unwrap();
+    let render = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_path(&scene, 3, None, 9, &|_| {}))
+    };
+    let one = render(1);
+    let three = render(3);
+    assert_eq!(one.pixels(), three.pixels());
+    assert!(one.mean().iter().all(|&m| m > 0.0));
+    // A different seed gives a different image (the seed is used).
+    let other = render_path(&scene, 3, None, 10, &|_| {});
+    assert_ne!(one.pixels(), other.pixels());
+}
+
+#[test]
+fn a_camera_inside_a_closed_box_sees_a_finite_black_image() {
+    // Inside the Cornell box's large box: closed, no light inside.
+    let mut d: SceneDescription = Scene::cornell_box_description();
+    d.resolution = [8, 8];
+    d.camera.origin = [-0.33, -0.4, -0.28];
+    d.camera.look_at = [0.0, -0.4, 0.5];
+    d.camera.fov_degrees = 120.0;
+    let scene = Scene::from_memory(
+        &d,
+        "inside",
+        &[
+            ("cornell-box.obj", metropolis::scene::CORNELL_BOX_OBJ),
+            ("cornell-box.mtl", metropolis::scene::CORNELL_BOX_MTL),
+        ],
+    )
+    .unwrap();
+    let film = render_path(&scene, 8, None, 3, &|_| {});
+    film.check_finite().unwrap();
+    assert!(film.pixels().iter().all(|p| *p == [0.0; 3]));
+}
+
+#[test]
+fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
+    let out = std::env::temp_dir().join(format!("metropolis-ch05-cancel-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::create_dir_all(&out).unwrap();
+    let cfg = ch05::Config {
+        width: Some(8),
+        height: Some(6),
+        spp: 4,
+        ..ch05::Config::new(1)
+    };
+    let scene = ch05::load_scene(&cfg).unwrap();
+    let cancel = AtomicBool::new(true);
+    let outcome = ch05::run(&cfg, &scene, &out, &|_| {}, &cancel).unwrap();
+    assert!(!outcome.render.complete);
+    assert_eq!(outcome.render.samples, 0);
+    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
+    assert_eq!(outcome.summary["interrupted"], true);
+    assert!(out.join("image.png").is_file() && out.join("image.exr").is_file());
+    // Not cancelled: complete, every sample taken.
+    let done = render_path_with(&scene, 2, None, 1, &|_| {}, &AtomicBool::new(false));
+    assert!(done.complete);
+    assert_eq!(done.samples, 8 * 6 * 2);
+    // The unimplemented integrators are a clear error.
+    let bdpt = ch05::Config {
+        integrator: ch05::Integrator::Bdpt,
+        ..cfg.clone()
+    };
+    let e = ch05::run(&bdpt, &scene, &out, &|_| {}, &AtomicBool::new(false))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("not implemented yet"), "{e}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// The Cornell box with a mirror small box and a glass large box.
+fn specular_cornell(size: u32) -> Scene {
+    let mut d = Scene::cornell_box_description();
+    d.resolution = [size, size];
+    let mut obj = String::new();
+    let mut object = "";
+    for line in metropolis::scene::CORNELL_BOX_OBJ.lines() {
+        if let Some(name) = line.strip_prefix("o ") {
+            object = name.trim();
+        }
+        let line = match (object, line.starts_with("usemtl")) {
+            ("small-box", true) => "usemtl mirror",
+            ("large-box", true) => "usemtl glass",
+            _ => line,
+        };
+        obj.push_str(line);
+        obj.push('\n');
+    }
+    let mtl = format!(
+        "{}newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\nnewmtl glass\nNi 1.5\nillum 7\n",
+        metropolis::scene::CORNELL_BOX_MTL
+    );
+    let scene = Scene::from_memory(
+        &d,
+        "specular",
+        &[("cornell-box.obj", &obj), ("cornell-box.mtl", &mtl)],
+    )
+    .unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    scene
+}
+
+/// The image mean and its standard error per channel, from `spp` samples per pixel.
+fn image_mean(tracer: &PathTracer, size: usize, spp: usize) -> (DVec3, DVec3) {
+    let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
+    let mut rays = 0;
+    for py in 0..size {
+        for px in 0..size {
+            for s in 0..spp {
+                let l = tracer.pixel_sample(px, py, s, &mut rays);
+                sum += l;
+                sum2 += l * l;
+            }
+        }
+    }
+    // Every sample is an independent estimate of the image mean.
+    let n = (size * size * spp) as f64;
+    let mean = sum / n;
+    let var = (sum2 / n - mean * mean) * (n / (n - 1.0));
+    (mean, (var / n).powf(0.5))
+}
+
+#[test]
+fn next_event_estimation_with_mis_agrees_with_bsdf_sampling_alone() {
+    // Diffuse, mirror and glass surfaces; the two estimators share no sampling decision
+    // about the lights. 3 channels at 5 standard errors: false alarm about 2e-6.
+    let scene = specular_cornell(8);
+    let with = PathTracer::new(&scene, None, 21);
+    let without = PathTracer {
+        nee: false,
+        seed: 22,
+        ..with.clone()
+    };
+    let (a, sa) = image_mean(&with, 8, 1024);
+    let (b, sb) = image_mean(&without, 8, 4096);
+    for c in 0..3 {
+        let se = (sa[c] * sa[c] + sb[c] * sb[c]).sqrt();
+        assert!(se > 0.0 && se < 0.05 * a[c], "se {se} of {}", a[c]);
+        assert!(
+            (a[c] - b[c]).abs() < 5.0 * se,
+            "channel {c}: NEE+MIS {} vs BSDF only {} (se {se})",
+            a[c],
+            b[c]
+        );
+    }
+    // Light sampling is the point of NEE: its per-sample standard deviation (se · √n, with
+    // four times fewer samples) must be smaller than that of BSDF sampling alone.
+    let (sd_a, sd_b) = (sa * 1.0, sb * 2.0);
+    assert!(sd_a.x < sd_b.x, "{sd_a} vs {sd_b}");
+}
