@@ -23,7 +23,7 @@ enum IntegratorArg {
 
 /// Chapter 5: render an OBJ scene with a path-space integrator.
 #[derive(Parser)]
-#[command(version, about, long_about = None)]
+#[command(version, long_about = None)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

@@ -13,7 +13,7 @@ use metropolis::exercises::{self, Exercise};
 
 /// Check your answers to the book's exercises.
 #[derive(Parser)]
-#[command(version, about)]
+#[command(version)]
 struct Args {
     /// Chapters to check (ch01, ch02, ch03, ch04); all if none given.
     #[arg(value_parser = ["ch01", "ch02", "ch03", "ch04"])]
