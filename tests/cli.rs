@@ -523,3 +523,24 @@ fn ch05_ctrl_c_stops_the_render_and_still_writes_the_image() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn every_binary_has_help_naming_its_chapter() {
+    for (bin, first) in [
+        (env!("CARGO_BIN_EXE_ch01_two_state"), "Chapter 1"),
+        (env!("CARGO_BIN_EXE_ch02_one_dimension"), "Chapter 2"),
+        (env!("CARGO_BIN_EXE_ch03_motion_blur"), "Chapter 3"),
+        (env!("CARGO_BIN_EXE_ch04_exponential"), "Chapter 4"),
+        (env!("CARGO_BIN_EXE_ch05_mlt"), "Chapter 5"),
+        (env!("CARGO_BIN_EXE_exercises"), "Check your answers"),
+    ] {
+        let o = Command::new(bin).arg("--help").output().unwrap();
+        assert!(o.status.success(), "{bin} --help failed");
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(text.starts_with(first), "{bin}: {text}");
+        assert!(
+            text.contains("--seed") || first.starts_with("Check"),
+            "{bin}: {text}"
+        );
+    }
+}
