@@ -5,6 +5,7 @@
 //! [`recording`] modes, the statistics that measure a sampler against an exact answer, the
 //! plots of the book, and one module per chapter's problem.
 pub mod autocorr;
+pub mod bdpt;
 pub mod bsdf;
 pub mod bvh;
 pub mod camera;
