@@ -38,6 +38,7 @@
 //! one over the strategies keep the estimator unbiased.
 
 use std::f64::consts::PI;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -48,7 +49,7 @@ use crate::film::Film;
 use crate::light::{LightSampler, emitted};
 use crate::material::Material;
 use crate::path::{Vertex, VertexKind, geometry_term};
-use crate::path_tracer::ROULETTE_START;
+use crate::path_tracer::{ROULETTE_START, Render};
 use crate::ray::{Ray, offset_origin};
 use crate::rng::{self, Rng, uniform};
 use crate::scene::Scene;
@@ -504,14 +505,7 @@ const BANDS: usize = 16;
 
 // ANCHOR: render_bdpt
 /// Renders `scene` by bidirectional path tracing with `spp` samples per pixel and paths of
-/// at most `max_depth` bounces (`None`: unbounded), in parallel over bands of rows.
-/// `progress` is called with the number of samples done after each row. Each band splats
-/// its light-tracing contributions into its own film; they are merged in band order, and
-/// every pixel is divided by `spp` (a splat, like a camera sample, is one of `spp` estimates
-/// per pixel, since each sample draws one light subpath).
-///
-/// # Panics
-/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a side.
+/// at most `max_depth` bounces (`None`: unbounded); see [`render_bdpt_with`].
 pub fn render_bdpt(
     scene: &Scene,
     spp: usize,
@@ -519,20 +513,55 @@ pub fn render_bdpt(
     seed: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Film {
+    render_bdpt_with(
+        scene,
+        spp,
+        max_depth,
+        seed,
+        progress,
+        &AtomicBool::new(false),
+    )
+    .film
+}
+
+/// Renders in parallel over bands of rows. `progress` is called with the number of samples
+/// done after each row. Each band splats its light-tracing contributions into its own film;
+/// they are merged in band order. A pixel's own strategies are divided by `spp`, the splats
+/// by the samples taken per pixel of the image (each sample draws one light subpath), so an
+/// image stopped early by `cancel` (checked before each row) is still the right brightness
+/// where it was rendered.
+///
+/// # Panics
+/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a side.
+pub fn render_bdpt_with(
+    scene: &Scene,
+    spp: usize,
+    max_depth: Option<u32>,
+    seed: u64,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Render {
     let bdpt = Bdpt::new(scene, max_depth, seed);
     let (w, h) = (
         scene.camera.width() as usize,
         scene.camera.height() as usize,
     );
     let band_rows = h.div_ceil(BANDS);
-    let bands: Vec<(Vec<DVec3>, Film)> = (0..h.div_ceil(band_rows))
+    // Per band: own estimates, splats, rows done, rays traced
+    type Band = (Vec<DVec3>, Film, usize, u64);
+    let bands: Vec<Band> = (0..h.div_ceil(band_rows))
         .into_par_iter()
         .map(|band| {
+            let rays0 = crate::scene::rays_on_this_thread();
             let rows = band * band_rows..((band + 1) * band_rows).min(h);
             let mut own = vec![DVec3::ZERO; rows.len() * w];
             let mut splats = Film::new(w, h).expect("the camera's size is a valid film size");
             let mut paths = Subpaths::default();
+            let mut done = 0;
             for (k, py) in rows.enumerate() {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
                 for px in 0..w {
                     for sample in 0..spp {
                         own[k * w + px] +=
@@ -541,22 +570,42 @@ pub fn render_bdpt(
                             });
                     }
                 }
+                done += 1;
                 progress((w * spp) as u64);
             }
-            (own, splats)
+            (
+                own,
+                splats,
+                done,
+                crate::scene::rays_on_this_thread() - rays0,
+            )
         })
         .collect();
+    let rows_done: usize = bands.iter().map(|b| b.2).sum();
+    let samples = (rows_done * w * spp) as u64;
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
-    for (band, (own, splats)) in bands.iter().enumerate() {
+    for (_, splats, _, _) in &bands {
         film.merge(splats).expect("same size");
-        for (i, l) in own.iter().enumerate() {
+    }
+    // Splats: one light subpath per sample taken, spread over all pixels
+    film.scale(if samples > 0 {
+        (w * h) as f64 / samples as f64
+    } else {
+        0.0
+    });
+    for (band, (own, _, done, _)) in bands.iter().enumerate() {
+        for (i, l) in own.iter().take(done * w).enumerate() {
             let (px, py) = (i % w, band * band_rows + i / w);
-            film.add(px, py, l.to_array(), 1.0)
+            film.add(px, py, l.to_array(), 1.0 / spp.max(1) as f64)
                 .expect("inside the image");
         }
     }
-    film.scale(1.0 / spp.max(1) as f64);
-    film
+    Render {
+        film,
+        rays: bands.iter().map(|b| b.3).sum(),
+        samples,
+        complete: rows_done == h,
+    }
 }
 // ANCHOR_END: render_bdpt
 

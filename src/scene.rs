@@ -148,6 +148,17 @@ struct Source<'a> {
     label: &'a dyn Fn(&str) -> String,
 }
 
+thread_local! {
+    /// Rays traced on this thread through [`Scene::intersect`] and [`Scene::occluded`].
+    static RAYS: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// The rays this thread has traced so far, through any scene (take differences to count a
+/// piece of work done on one thread).
+pub fn rays_on_this_thread() -> u64 {
+    RAYS.with(|c| c.get())
+}
+
 impl Scene {
     /// Loads the scene described by the JSON file `path`, or by `path/scene.json` if `path`
     /// is a directory.
@@ -352,11 +363,13 @@ impl Scene {
 
     /// The closest hit with `0 < t < t_max`.
     pub fn intersect(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
+        RAYS.with(|c| c.set(c.get() + 1));
         self.bvh.intersect(ray, t_max)
     }
 
     /// True if anything is hit with `0 < t < t_max`.
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        RAYS.with(|c| c.set(c.get() + 1));
         self.bvh.occluded(ray, t_max)
     }
 

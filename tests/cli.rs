@@ -480,8 +480,22 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(!bdpt.status.success());
-    assert!(String::from_utf8_lossy(&bdpt.stderr).contains("not implemented yet"));
+    assert!(
+        bdpt.status.success(),
+        "{}",
+        String::from_utf8_lossy(&bdpt.stderr)
+    );
+    let s = read_summary(&out);
+    assert_eq!(s["integrator"], "bdpt");
+    assert!(s["rays_per_second"].as_f64().unwrap() > 0.0);
+    assert!(s["rays"].as_u64().unwrap() >= 4 * 4 * 64);
+    let mlt = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args(["--integrator", "mlt", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!mlt.status.success());
+    assert!(String::from_utf8_lossy(&mlt.stderr).contains("not implemented yet"));
     let missing = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args(["--scene", "/no/such/scene.json", "--quiet", "--out"])
         .arg(&out)

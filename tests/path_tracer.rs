@@ -211,12 +211,21 @@ fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
     let done = render_path_with(&scene, 2, None, 1, &|_| {}, &AtomicBool::new(false));
     assert!(done.complete);
     assert_eq!(done.samples, 8 * 6 * 2);
-    // The unimplemented integrators are a clear error.
+    // BDPT stopped before it starts writes an empty image too
     let bdpt = ch05::Config {
         integrator: ch05::Integrator::Bdpt,
         ..cfg.clone()
     };
-    let e = ch05::run(&bdpt, &scene, &out, &|_| {}, &AtomicBool::new(false))
+    let outcome = ch05::run(&bdpt, &scene, &out, &|_| {}, &AtomicBool::new(true)).unwrap();
+    assert!(!outcome.render.complete);
+    assert_eq!(outcome.render.samples, 0);
+    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
+    // The unimplemented integrator is a clear error.
+    let mlt = ch05::Config {
+        integrator: ch05::Integrator::Mlt,
+        ..cfg.clone()
+    };
+    let e = ch05::run(&mlt, &scene, &out, &|_| {}, &AtomicBool::new(false))
         .err()
         .unwrap()
         .to_string();

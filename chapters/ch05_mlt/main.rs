@@ -15,7 +15,7 @@ use metropolis::experiments::ch05::{self, Integrator};
 enum IntegratorArg {
     /// Unidirectional path tracing with next-event estimation and MIS.
     Path,
-    /// Bidirectional path tracing (not implemented yet).
+    /// Bidirectional path tracing with MIS over all strategies.
     Bdpt,
     /// Metropolis light transport (not implemented yet).
     Mlt,

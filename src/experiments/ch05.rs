@@ -10,6 +10,7 @@ use std::time::Instant;
 use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
+use crate::bdpt::render_bdpt_with;
 use crate::output::{self, number};
 use crate::path_tracer::{Render, render_path_with};
 use crate::scene::{Scene, SceneDescription};
@@ -19,7 +20,7 @@ use crate::scene::{Scene, SceneDescription};
 pub enum Integrator {
     /// Unidirectional path tracing with next-event estimation and MIS.
     Path,
-    /// Bidirectional path tracing (not implemented yet).
+    /// Bidirectional path tracing with MIS over all strategies.
     Bdpt,
     /// Metropolis light transport (not implemented yet).
     Mlt,
@@ -141,15 +142,20 @@ pub fn run(
     progress: Progress,
     cancel: &AtomicBool,
 ) -> Result<Outcome, Error> {
-    if cfg.integrator != Integrator::Path {
-        return Err(format!(
-            "integrator '{}' is not implemented yet (only 'path' is)",
-            cfg.integrator.name()
-        )
-        .into());
-    }
     let start = Instant::now();
-    let render = render_path_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel);
+    let render = match cfg.integrator {
+        Integrator::Path => {
+            render_path_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+        }
+        Integrator::Bdpt => {
+            render_bdpt_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+        }
+        Integrator::Mlt => {
+            return Err(
+                "integrator 'mlt' is not implemented yet (only 'path' and 'bdpt' are)".into(),
+            );
+        }
+    };
     let seconds = start.elapsed().as_secs_f64();
     render.film.check_finite()?;
     render.film.write_png(&out.join("image.png"), 1.0)?;
