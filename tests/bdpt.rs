@@ -369,3 +369,30 @@ fn the_image_does_not_depend_on_the_number_of_threads() {
     });
     assert_eq!(done.into_inner(), 16 * 12 * 2);
 }
+
+/// A shipped scene at a small resolution (the image mean does not depend on it).
+fn shipped(name: &str, size: u32) -> Scene {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
+    let mut d = metropolis::scene::SceneDescription::from_file(&dir.join("scene.json")).unwrap();
+    d.resolution = [size, size];
+    Scene::from_description(&d, &dir, name).unwrap()
+}
+
+#[test]
+fn bdpt_and_the_path_tracer_agree_on_the_glass_sphere_and_door_ajar_scenes() {
+    // False alarm about 2e-6 per scene, as above (the power check inside assert_agree
+    // requires a standard error under 5% of the mean, so neither can pass by being noisy).
+    let glass = shipped("cornell-glass", 12);
+    let bdpt = bdpt_image_mean(&Bdpt::new(&glass, None, 51), 512);
+    let path = path_image_mean(
+        &PathTracer::new(&shipped("cornell-glass", 8), None, 52),
+        8192,
+    );
+    assert_agree("glass sphere", bdpt, path);
+    let door = shipped("door-ajar", 12);
+    let bdpt = bdpt_image_mean(&Bdpt::new(&door, None, 53), 512);
+    let path = path_image_mean(&PathTracer::new(&shipped("door-ajar", 8), None, 54), 8192);
+    assert_agree("door ajar", bdpt, path);
+}
