@@ -15,8 +15,8 @@ use metropolis::rng::{self, uniform};
 use metropolis::scene::Scene;
 use rayon::prelude::*;
 
-const LE: [f64; 3] = [1.0, 2.0, 0.5];
-const RHO: [f64; 3] = [0.5, 0.3, 0.8];
+mod furnace;
+use furnace::{LE, RHO, furnace};
 
 /// The image mean and its standard error per channel from `spp` BDPT samples per pixel.
 /// A sample's total (its pixel's estimate plus all its splats) is an independent estimate
@@ -222,63 +222,6 @@ fn each_strategy_alone_agrees_with_the_mis_combination() {
             }
         }
     }
-}
-
-/// The OBJ of the inside of the cube [-1, 1]^3: six quads wound so that their front
-/// (winding) normals point inwards.
-fn inward_cube_obj() -> String {
-    let mut obj = String::from("mtllib furnace.mtl\nusemtl wall\n");
-    let mut count = 0;
-    for axis in 0..3 {
-        for sign in [-1.0, 1.0] {
-            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
-            let mut quad = Vec::new();
-            for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                let mut p = [0.0; 3];
-                p[axis] = sign;
-                p[a] = s;
-                p[b] = t;
-                quad.push(DVec3::from(p));
-            }
-            if sign > 0.0 {
-                quad.reverse();
-            }
-            for p in &quad {
-                obj.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
-            }
-            obj.push_str(&format!(
-                "f {} {} {} {}\n",
-                count + 1,
-                count + 2,
-                count + 3,
-                count + 4
-            ));
-            count += 4;
-        }
-    }
-    obj
-}
-
-/// A closed box whose walls all emit `LE` and reflect `RHO` diffusely: the radiance is
-/// `LE / (1 - RHO)` everywhere.
-fn furnace(size: u32) -> Scene {
-    let mut d = Scene::cornell_box_description();
-    d.obj = "furnace.obj".into();
-    d.resolution = [size, size];
-    d.camera.origin = [0.1, -0.2, 0.3];
-    d.camera.look_at = [0.5, 0.3, -1.0];
-    d.camera.fov_degrees = 100.0;
-    let mtl = format!(
-        "newmtl wall\nKd {} {} {}\nKe {} {} {}\n",
-        RHO[0], RHO[1], RHO[2], LE[0], LE[1], LE[2]
-    );
-    let obj = inward_cube_obj();
-    Scene::from_memory(
-        &d,
-        "furnace",
-        &[("furnace.obj", &obj), ("furnace.mtl", &mtl)],
-    )
-    .unwrap()
 }
 
 /// The pixel a splat at image point `(u, v)` lands in (the film's box filter).

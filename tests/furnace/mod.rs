@@ -1,0 +1,65 @@
+//! The furnace the integrator tests share: the inside of a closed box whose walls all emit
+//! `LE` and reflect `RHO` diffusely, so that the radiance is `LE / (1 - RHO)` everywhere.
+
+use glam::DVec3;
+use metropolis::scene::Scene;
+
+pub const LE: [f64; 3] = [1.0, 2.0, 0.5];
+pub const RHO: [f64; 3] = [0.5, 0.3, 0.8];
+
+/// The OBJ of the inside of the cube [-1, 1]^3: six quads wound so that their front
+/// (winding) normals point inwards.
+pub fn inward_cube_obj() -> String {
+    let mut obj = String::from("mtllib furnace.mtl\nusemtl wall\n");
+    let mut count = 0;
+    for axis in 0..3 {
+        for sign in [-1.0, 1.0] {
+            let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut quad = Vec::new();
+            for (s, t) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+                let mut p = [0.0; 3];
+                p[axis] = sign;
+                p[a] = s;
+                p[b] = t;
+                quad.push(DVec3::from(p));
+            }
+            // The winding normal is along +axis for this order; inwards is -sign.
+            if sign > 0.0 {
+                quad.reverse();
+            }
+            for p in &quad {
+                obj.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+            }
+            obj.push_str(&format!(
+                "f {} {} {} {}\n",
+                count + 1,
+                count + 2,
+                count + 3,
+                count + 4
+            ));
+            count += 4;
+        }
+    }
+    obj
+}
+
+/// The furnace box at `size` × `size` pixels, the camera inside it.
+pub fn furnace(size: u32) -> Scene {
+    let mut d = Scene::cornell_box_description();
+    d.obj = "furnace.obj".into();
+    d.resolution = [size, size];
+    d.camera.origin = [0.1, -0.2, 0.3];
+    d.camera.look_at = [0.5, 0.3, -1.0];
+    d.camera.fov_degrees = 100.0;
+    let mtl = format!(
+        "newmtl wall\nKd {} {} {}\nKe {} {} {}\n",
+        RHO[0], RHO[1], RHO[2], LE[0], LE[1], LE[2]
+    );
+    let obj = inward_cube_obj();
+    Scene::from_memory(
+        &d,
+        "furnace",
+        &[("furnace.obj", &obj), ("furnace.mtl", &mtl)],
+    )
+    .unwrap()
+}
