@@ -15,8 +15,8 @@ use metropolis::rng::{self, uniform};
 use metropolis::scene::Scene;
 use rayon::prelude::*;
 
-mod furnace;
-use furnace::{LE, RHO, furnace};
+mod scenes_for_tests;
+use scenes_for_tests::{LE, RHO, furnace, specular_cornell};
 
 /// The image mean and its standard error per channel from `spp` BDPT samples per pixel.
 /// A sample's total (its pixel's estimate plus all its splats) is an independent estimate
@@ -115,36 +115,6 @@ fn bdpt_and_the_path_tracer_agree_on_the_cornell_box() {
         direct.0.x < bdpt.0.x - 10.0 * bdpt.1.x,
         "{direct:?} {bdpt:?}"
     );
-}
-
-/// The Cornell box with a mirror small box and a glass large box (delta vertices).
-fn specular_cornell(size: u32) -> Scene {
-    let mut d = Scene::cornell_box_description();
-    d.resolution = [size, size];
-    let mut obj = String::new();
-    let mut object = "";
-    for line in metropolis::scene::CORNELL_BOX_OBJ.lines() {
-        if let Some(name) = line.strip_prefix("o ") {
-            object = name.trim();
-        }
-        let line = match (object, line.starts_with("usemtl")) {
-            ("small-box", true) => "usemtl mirror",
-            ("large-box", true) => "usemtl glass",
-            _ => line,
-        };
-        obj.push_str(line);
-        obj.push('\n');
-    }
-    let mtl = format!(
-        "{}newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\nnewmtl glass\nNi 1.5\nillum 7\n",
-        metropolis::scene::CORNELL_BOX_MTL
-    );
-    Scene::from_memory(
-        &d,
-        "specular",
-        &[("cornell-box.obj", &obj), ("cornell-box.mtl", &mtl)],
-    )
-    .unwrap()
 }
 
 #[test]

@@ -9,8 +9,8 @@ use metropolis::experiments::ch05;
 use metropolis::path_tracer::{PathTracer, render_path, render_path_with};
 use metropolis::scene::{Scene, SceneDescription};
 
-mod furnace;
-use furnace::{LE, RHO, furnace};
+mod scenes_for_tests;
+use scenes_for_tests::{LE, RHO, furnace, specular_cornell};
 
 #[test]
 fn the_furnace_box_gives_le_over_one_minus_rho_at_every_pixel() {
@@ -175,38 +175,6 @@ fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
         .to_string();
     assert!(e.contains("not implemented yet"), "{e}");
     std::fs::remove_dir_all(&out).unwrap();
-}
-
-/// The Cornell box with a mirror small box and a glass large box.
-fn specular_cornell(size: u32) -> Scene {
-    let mut d = Scene::cornell_box_description();
-    d.resolution = [size, size];
-    let mut obj = String::new();
-    let mut object = "";
-    for line in metropolis::scene::CORNELL_BOX_OBJ.lines() {
-        if let Some(name) = line.strip_prefix("o ") {
-            object = name.trim();
-        }
-        let line = match (object, line.starts_with("usemtl")) {
-            ("small-box", true) => "usemtl mirror",
-            ("large-box", true) => "usemtl glass",
-            _ => line,
-        };
-        obj.push_str(line);
-        obj.push('\n');
-    }
-    let mtl = format!(
-        "{}newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\nnewmtl glass\nNi 1.5\nillum 7\n",
-        metropolis::scene::CORNELL_BOX_MTL
-    );
-    let scene = Scene::from_memory(
-        &d,
-        "specular",
-        &[("cornell-box.obj", &obj), ("cornell-box.mtl", &mtl)],
-    )
-    .unwrap();
-    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
-    scene
 }
 
 /// The image mean and its standard error per channel, from `spp` samples per pixel.

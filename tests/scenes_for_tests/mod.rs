@@ -1,5 +1,6 @@
-//! The furnace the integrator tests share: the inside of a closed box whose walls all emit
-//! `LE` and reflect `RHO` diffusely, so that the radiance is `LE / (1 - RHO)` everywhere.
+//! The scenes the integrator tests share: the furnace (the inside of a closed box whose walls
+//! all emit `LE` and reflect `RHO` diffusely, so that the radiance is `LE / (1 - RHO)`
+//! everywhere) and the Cornell box with a mirror and a glass box (delta vertices).
 
 use glam::DVec3;
 use metropolis::scene::Scene;
@@ -62,4 +63,36 @@ pub fn furnace(size: u32) -> Scene {
         &[("furnace.obj", &obj), ("furnace.mtl", &mtl)],
     )
     .unwrap()
+}
+
+/// The Cornell box with a mirror small box and a glass large box (delta vertices).
+pub fn specular_cornell(size: u32) -> Scene {
+    let mut d = Scene::cornell_box_description();
+    d.resolution = [size, size];
+    let mut obj = String::new();
+    let mut object = "";
+    for line in metropolis::scene::CORNELL_BOX_OBJ.lines() {
+        if let Some(name) = line.strip_prefix("o ") {
+            object = name.trim();
+        }
+        let line = match (object, line.starts_with("usemtl")) {
+            ("small-box", true) => "usemtl mirror",
+            ("large-box", true) => "usemtl glass",
+            _ => line,
+        };
+        obj.push_str(line);
+        obj.push('\n');
+    }
+    let mtl = format!(
+        "{}newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\nnewmtl glass\nNi 1.5\nillum 7\n",
+        metropolis::scene::CORNELL_BOX_MTL
+    );
+    let scene = Scene::from_memory(
+        &d,
+        "specular",
+        &[("cornell-box.obj", &obj), ("cornell-box.mtl", &mtl)],
+    )
+    .unwrap();
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    scene
 }
