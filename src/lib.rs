@@ -6,6 +6,7 @@
 //! plots of the book, and one module per chapter's problem.
 pub mod autocorr;
 pub mod bdpt;
+pub mod bidirectional;
 pub mod bsdf;
 pub mod bvh;
 pub mod camera;
@@ -20,10 +21,12 @@ pub mod histogram;
 pub mod image_chain;
 pub mod light;
 pub mod material;
+pub mod mlt;
 pub mod motion_scene;
 pub mod one_dim;
 pub mod output;
 pub mod path;
+pub mod path_space;
 pub mod path_tracer;
 pub mod plot;
 pub mod ray;

@@ -1,0 +1,443 @@
+//! Metropolis light transport (Veach and Guibas 1997): many Markov chains over whole light
+//! paths, each step a mutation of the current path, every visited path splatted onto the
+//! image at the point it lands on.
+//!
+//! **The estimate.** The chains sample paths in proportion to `lum(f(x))`. With
+//! `b = ∫ lum(f) dμ` (the image's mean luminance) and `N` recorded mutations in all, pixel
+//! `j` is `(b · P / N) Σ_i h_j(x_i) f(x_i) / lum(f(x_i))`, `P` the number of pixels and `h_j`
+//! the box filter of pixel `j`. Recording is by expected values: a step splats the current
+//! path with weight `1 - a` and the proposal with weight `a`.
+//!
+//! **Start-up without bias.** [`Bootstrap`] draws `n` paths by bidirectional path tracing
+//! (each sample gives one candidate path per strategy, weighted by its MIS-weighted
+//! contribution); `b` is their mean total weight, reported with its standard error, and
+//! each chain starts from a candidate drawn in proportion to its weight.
+//!
+//! **Parallel and reproducible.** Chain `i` has its own random stream; chains are dealt
+//! to a fixed number of groups, each group runs its chains in turn into its own film, and
+//! the films are merged in group order, so the image for a seed does not depend on the
+//! number of threads.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
+use crate::bidirectional::Bidirectional;
+use crate::chain::{Chain, Mutation, MutationStats, Target, Transition};
+use crate::film::{Film, luminance};
+use crate::path::Vertex;
+use crate::path_space::{LightPath, PathSpace};
+use crate::recording::{Recorder, Recording};
+use crate::rng::{self, Rng, uniform};
+use crate::scene::Scene;
+use crate::sum::Sum;
+
+/// The mutations of path space, for static dispatch in a chain.
+#[derive(Clone, Copy, Debug)]
+pub enum PathMutation<'a> {
+    /// Delete a subpath and regenerate it from both ends.
+    Bidirectional(Bidirectional<'a>),
+}
+
+impl Mutation<LightPath> for PathMutation<'_> {
+    fn name(&self) -> &str {
+        match self {
+            PathMutation::Bidirectional(_) => "bidirectional",
+        }
+    }
+
+    fn propose(&self, x: &LightPath, y: &mut LightPath, rng: &mut Rng) -> Transition {
+        match self {
+            PathMutation::Bidirectional(m) => m.propose(x, y, rng),
+        }
+    }
+}
+
+/// The chain's target: `lum(f(x))` (cached in the path by the mutation that made it), zero
+/// for paths with fewer than `min_edges` edges.
+#[derive(Clone, Copy, Debug)]
+pub struct PathTarget {
+    /// Paths with fewer edges are left to another estimator (direct lighting).
+    pub min_edges: usize,
+}
+
+impl Target<LightPath> for PathTarget {
+    fn f(&self, x: &LightPath) -> f64 {
+        if x.edges() < self.min_edges {
+            0.0
+        } else {
+            x.lum
+        }
+    }
+}
+
+/// Splats each recorded path's colour `f / lum(f)` at its image point.
+pub struct FilmRecorder<'f> {
+    /// The film splatted into.
+    pub film: &'f mut Film,
+}
+
+impl Recorder<LightPath> for FilmRecorder<'_> {
+    #[inline]
+    fn record(&mut self, x: &LightPath, w: f64) {
+        if w > 0.0 && x.lum > 0.0 {
+            let c = x.f / x.lum;
+            self.film.splat(x.image.0, x.image.1, c.to_array(), w);
+        }
+    }
+}
+
+/// An error that stops an MLT render before it starts.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MltError(pub String);
+
+impl std::fmt::Display for MltError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for MltError {}
+
+/// The bootstrap: BDPT samples that estimate `b` and from which the chains start.
+#[derive(Clone, Debug)]
+pub struct Bootstrap {
+    /// The number of BDPT samples.
+    pub samples: usize,
+    /// The estimate of `b = ∫ lum(f) dμ`, the image's mean luminance.
+    pub b: f64,
+    /// Its standard error.
+    pub b_std_error: f64,
+    /// Running sums of the samples' total weights (for drawing a sample ∝ its weight).
+    cdf: Vec<f64>,
+    seed: u64,
+    min_edges: usize,
+}
+
+/// A salt that keeps the bootstrap's streams apart from the chains'.
+const BOOTSTRAP_STREAMS: u64 = 1 << 40;
+
+/// Receives a candidate path (its camera part, its light part) and its weight.
+type Visit<'v> = dyn FnMut(&[Vertex], &[Vertex], f64) + 'v;
+
+// ANCHOR: bootstrap_sample
+/// Draws BDPT sample `i` (its own stream: a uniform image point, a camera and a light
+/// subpath) and hands each strategy's full path (camera part, light part) and its weight
+/// `lum(w_{s,t} C_{s,t})` to `visit`. Paths with fewer than `min_edges` edges or more than
+/// the path space's vertices are left out.
+fn bootstrap_sample(
+    space: &PathSpace,
+    seed: u64,
+    i: usize,
+    min_edges: usize,
+    paths: &mut (Vec<Vertex>, Vec<Vertex>),
+    visit: &mut Visit,
+) {
+    let scene = space.scene;
+    let cam = &scene.camera;
+    let mut rng = rng::stream(seed, BOOTSTRAP_STREAMS + i as u64);
+    let uv = (
+        uniform(&mut rng) * cam.width() as f64,
+        uniform(&mut rng) * cam.height() as f64,
+    );
+    let max_depth = Some((space.max_vertices - 2) as u32);
+    let nc = generate_camera_subpath(scene, cam, uv, max_depth, &mut rng, &mut paths.0);
+    let nl = generate_light_subpath(scene, &space.lights, max_depth, &mut rng, &mut paths.1);
+    for t in 1..=nc {
+        for s in 0..=nl {
+            if s + t < 2 || s + t > space.max_vertices || s + t - 1 < min_edges {
+                continue;
+            }
+            let (zs, ys) = (&paths.0[..t], &paths.1[..s]);
+            let Some(c) = connect(scene, cam, zs, ys) else {
+                continue;
+            };
+            let w = mis_weight(scene, &space.lights, cam, zs, ys);
+            let weight = luminance((c.l * w).to_array());
+            if weight > 0.0 && weight.is_finite() {
+                visit(zs, ys, weight);
+            }
+        }
+    }
+}
+// ANCHOR_END: bootstrap_sample
+
+impl Bootstrap {
+    /// Runs `n` BDPT samples (in parallel; the result does not depend on the threads).
+    /// Paths of fewer than `min_edges` edges are not counted in `b`.
+    pub fn run(space: &PathSpace, n: usize, seed: u64, min_edges: usize) -> Bootstrap {
+        let totals: Vec<f64> = (0..n)
+            .into_par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |paths, i| {
+                    let mut total = 0.0;
+                    bootstrap_sample(space, seed, i, min_edges, paths, &mut |_, _, w| total += w);
+                    total
+                },
+            )
+            .collect();
+        let (mut sum, mut sum2) = (Sum::ZERO, Sum::ZERO);
+        let mut cdf = Vec::with_capacity(n);
+        for &w in &totals {
+            sum.add(w);
+            sum2.add(w * w);
+            cdf.push(sum.value());
+        }
+        let nf = n.max(1) as f64;
+        let b = sum.value() / nf;
+        let var = (sum2.value() / nf - b * b).max(0.0) * nf / (nf - 1.0).max(1.0);
+        Bootstrap {
+            samples: n,
+            b,
+            b_std_error: (var / nf).sqrt(),
+            cdf,
+            seed,
+            min_edges,
+        }
+    }
+
+    /// A path drawn in proportion to its weight among all the bootstrap's candidates, from
+    /// two uniform numbers. `None` if `b = 0`.
+    pub fn draw(&self, space: &PathSpace, u: [f64; 2]) -> Option<LightPath> {
+        let total = *self.cdf.last()?;
+        if total.is_nan() || total <= 0.0 {
+            return None;
+        }
+        // 1. The sample, in proportion to its total weight.
+        let target = u[0] * total;
+        let i = self
+            .cdf
+            .partition_point(|&c| c <= target)
+            .min(self.cdf.len() - 1);
+        let w_i = self.cdf[i] - if i > 0 { self.cdf[i - 1] } else { 0.0 };
+        // 2. Its strategy, in proportion to its weight.
+        let mut paths = (Vec::new(), Vec::new());
+        let mut left = u[1] * w_i;
+        let mut chosen: Option<LightPath> = None;
+        let mut last: Option<LightPath> = None;
+        bootstrap_sample(
+            space,
+            self.seed,
+            i,
+            self.min_edges,
+            &mut paths,
+            &mut |zs, ys, w| {
+                if chosen.is_some() {
+                    return;
+                }
+                let mut path = LightPath::default();
+                path.vertices.extend_from_slice(zs);
+                path.vertices.extend(ys.iter().rev());
+                left -= w;
+                if left < 0.0 {
+                    chosen = Some(path);
+                } else {
+                    last = Some(path);
+                }
+            },
+        );
+        let mut path = chosen.or(last)?;
+        if !space.end_on_light(&mut path.vertices) {
+            return None;
+        }
+        space.evaluate(&mut path);
+        (path.lum > 0.0).then_some(path)
+    }
+}
+
+/// The selection probabilities of the mutations (normalised by the chain).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MutationMix {
+    /// The bidirectional mutation.
+    pub bidirectional: f64,
+}
+
+impl Default for MutationMix {
+    fn default() -> Self {
+        MutationMix { bidirectional: 1.0 }
+    }
+}
+
+/// What an MLT render does.
+#[derive(Clone, Debug)]
+pub struct MltConfig {
+    /// Mutations in all chains together.
+    pub mutations: u64,
+    /// The number of chains.
+    pub chains: usize,
+    /// BDPT samples of the bootstrap.
+    pub bootstrap: usize,
+    /// The largest number of bounces (`None`: [`crate::path_space::MAX_VERTICES`] vertices).
+    pub max_depth: Option<u32>,
+    /// The mutations and their probabilities.
+    pub mix: MutationMix,
+    /// Expected values (default) or plain recording.
+    pub recording: Recording,
+    /// Paths with fewer edges are not sampled by the chains (2 leaves the direct lighting,
+    /// paths of one or two edges, to another estimator; 0 samples everything).
+    pub min_edges: usize,
+    /// The seed of all streams.
+    pub seed: u64,
+}
+
+impl MltConfig {
+    /// The defaults: `mutations` in 256 chains, 100,000 bootstrap samples, all mutations.
+    pub fn new(mutations: u64, seed: u64) -> MltConfig {
+        MltConfig {
+            mutations,
+            chains: 256,
+            bootstrap: 100_000,
+            max_depth: None,
+            mix: MutationMix::default(),
+            recording: Recording::ExpectedValues,
+            min_edges: 0,
+            seed,
+        }
+    }
+}
+
+/// An MLT render and what it measured.
+#[derive(Clone, Debug)]
+pub struct MltRender {
+    /// The image (linear RGB).
+    pub film: Film,
+    /// The bootstrap's `b` and its standard error.
+    pub b: f64,
+    /// The standard error of `b`.
+    pub b_std_error: f64,
+    /// The mutations made.
+    pub mutations: u64,
+    /// Per mutation: its name and counts, summed over the chains.
+    pub stats: Vec<(String, MutationStats)>,
+    /// Chains whose proposals were all rejected.
+    pub stuck_chains: usize,
+    /// False if cancelled before the end.
+    pub complete: bool,
+}
+
+/// The chains are dealt to this many groups, each with its own film.
+const GROUPS: usize = 16;
+
+// ANCHOR: render_mlt
+/// Renders `scene` by MLT. `progress` is called with the number of mutations done after
+/// each batch; `cancel` stops all chains (the image of the mutations made so far is
+/// returned). Errors if no light reaches the camera (`b = 0`) or the settings are empty.
+pub fn render_mlt(
+    scene: &Scene,
+    cfg: &MltConfig,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<MltRender, MltError> {
+    if cfg.chains == 0 || cfg.bootstrap == 0 {
+        return Err(MltError(
+            "MLT needs at least one chain and one bootstrap sample".into(),
+        ));
+    }
+    let space = PathSpace::new(scene, cfg.max_depth);
+    // 1. The bootstrap: b and the chains' starting paths.
+    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, cfg.min_edges);
+    if boot.b.is_nan() || boot.b <= 0.0 {
+        return Err(MltError(format!(
+            "no light reaches the camera in {} bootstrap paths of {}: b = 0, nothing to render",
+            cfg.bootstrap, scene.name
+        )));
+    }
+    let mutations = vec![(
+        cfg.mix.bidirectional,
+        PathMutation::Bidirectional(Bidirectional::new(&space)),
+    )];
+    let mutations: Vec<_> = mutations.into_iter().filter(|(p, _)| *p > 0.0).collect();
+    if mutations.is_empty() {
+        return Err(MltError("all mutation probabilities are zero".into()));
+    }
+    let (w, h) = (
+        scene.camera.width() as usize,
+        scene.camera.height() as usize,
+    );
+    let per_chain = cfg.mutations / cfg.chains as u64;
+    let extra = cfg.mutations % cfg.chains as u64;
+    // 2. Run the chains, group by group.
+    type Group = (Film, Vec<MutationStats>, u64, usize);
+    let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
+        .into_par_iter()
+        .map(|g| {
+            let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
+            let mut stats = vec![MutationStats::default(); mutations.len()];
+            let (mut done, mut stuck) = (0u64, 0usize);
+            for chain in (g..cfg.chains).step_by(GROUPS) {
+                let mut rng = rng::stream(cfg.seed, chain as u64);
+                let u = [uniform(&mut rng), uniform(&mut rng)];
+                let Some(x0) = boot.draw(&space, u) else {
+                    continue;
+                };
+                let target = PathTarget {
+                    min_edges: cfg.min_edges,
+                };
+                let Ok(mut ch) = Chain::new(target, mutations.clone(), x0, rng) else {
+                    continue;
+                };
+                ch.set_recording(cfg.recording);
+                let n = per_chain + u64::from((chain as u64) < extra);
+                let mut rec = FilmRecorder { film: &mut film };
+                let mut left = n;
+                while left > 0 && !cancel.load(Ordering::Relaxed) {
+                    let batch = left.min(4096);
+                    ch.run(batch, &mut rec);
+                    left -= batch;
+                    progress(batch);
+                }
+                done += n - left;
+                if ch.stats().iter().all(|s| s.accepted == 0) && ch.steps() > 0 {
+                    stuck += 1;
+                }
+                for (s, c) in stats.iter_mut().zip(ch.stats()) {
+                    s.merge(c);
+                }
+            }
+            (film, stats, done, stuck)
+        })
+        .collect();
+    // 3. Merge in group order and scale by b P / N.
+    let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
+    let mut stats = vec![MutationStats::default(); mutations.len()];
+    let (mut done, mut stuck_chains) = (0u64, 0usize);
+    for (f, s, d, st) in &groups {
+        film.merge(f).expect("same size");
+        for (a, b) in stats.iter_mut().zip(s) {
+            a.merge(b);
+        }
+        done += d;
+        stuck_chains += st;
+    }
+    film.scale(if done > 0 {
+        boot.b * (w * h) as f64 / done as f64
+    } else {
+        0.0
+    });
+    Ok(MltRender {
+        film,
+        b: boot.b,
+        b_std_error: boot.b_std_error,
+        mutations: done,
+        stats: mutations
+            .iter()
+            .zip(stats)
+            .map(|((_, m), s)| (m.name().to_string(), s))
+            .collect(),
+        stuck_chains,
+        complete: done == cfg.mutations,
+    })
+}
+// ANCHOR_END: render_mlt
+
+/// The colour a path adds to the image per unit weight.
+pub fn splat_colour(x: &LightPath) -> DVec3 {
+    if x.lum > 0.0 {
+        x.f / x.lum
+    } else {
+        DVec3::ZERO
+    }
+}
