@@ -235,16 +235,35 @@ impl<'a> Bidirectional<'a> {
             return failed(y);
         }
         // 6. The transition densities, each summed over all splits.
-        let k_y = y.edges();
-        let m_y = l + ka;
+        self.densities(x, y, l, kd, ka)
+    }
+
+    // ANCHOR: densities
+    /// The transition densities between `x` and `y` for the deletion of `kd` edges after
+    /// `x_l` and the addition of `ka` in their place: `T(x → y)` and `T(y → x)`, each
+    /// summed over its splits (camera convention; `y` already evaluated).
+    pub fn densities(
+        &self,
+        x: &LightPath,
+        y: &LightPath,
+        l: usize,
+        kd: usize,
+        ka: usize,
+    ) -> Transition {
+        let (k, k_y) = (x.edges(), y.edges());
+        let m = l + kd;
+        let light_deleted = m == k + 1;
+        let kept = (l + 1) + (k + 1 - m);
+        let max = self.space.max_vertices;
         let forward = deletion_probability(k, kd)
             * addition_probability(kd, ka, light_deleted, kept, max)
-            * self.split_sum(&y.vertices, l, m_y)
+            * self.split_sum(&y.vertices, l, l + ka)
             * y.lum;
         let reverse = deletion_probability(k_y, ka)
             * addition_probability(ka, kd, light_deleted, kept, max)
-            * self.split_sum(xv, l, m)
+            * self.split_sum(&x.vertices, l, m)
             * x.lum;
         Transition::Densities { forward, reverse }
     }
+    // ANCHOR_END: densities
 }
