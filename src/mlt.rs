@@ -20,7 +20,6 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
@@ -276,9 +275,10 @@ pub struct MltConfig {
     pub mix: MutationMix,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
-    /// Paths with fewer edges are not sampled by the chains (2 leaves the direct lighting,
-    /// paths of one or two edges, to another estimator; 0 samples everything).
-    pub min_edges: usize,
+    /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
+    /// many samples per pixel, and leave only the longer paths to the chains (Veach's
+    /// choice); `None`: the chains sample everything.
+    pub direct_spp: Option<usize>,
     /// The seed of all streams.
     pub seed: u64,
 }
@@ -293,7 +293,7 @@ impl MltConfig {
             max_depth: None,
             mix: MutationMix::default(),
             recording: Recording::ExpectedValues,
-            min_edges: 0,
+            direct_spp: None,
             seed,
         }
     }
@@ -314,6 +314,8 @@ pub struct MltRender {
     pub stats: Vec<(String, MutationStats)>,
     /// Chains whose proposals were all rejected.
     pub stuck_chains: usize,
+    /// Rays traced (bootstrap, chains and direct lighting).
+    pub rays: u64,
     /// False if cancelled before the end.
     pub complete: bool,
 }
@@ -337,8 +339,10 @@ pub fn render_mlt(
         ));
     }
     let space = PathSpace::new(scene, cfg.max_depth);
+    let min_edges = if cfg.direct_spp.is_some() { 3 } else { 0 };
+    let rays_at_start = crate::scene::rays_on_this_thread();
     // 1. The bootstrap: b and the chains' starting paths.
-    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, cfg.min_edges);
+    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, min_edges);
     if boot.b.is_nan() || boot.b <= 0.0 {
         return Err(MltError(format!(
             "no light reaches the camera in {} bootstrap paths of {}: b = 0, nothing to render",
@@ -360,10 +364,11 @@ pub fn render_mlt(
     let per_chain = cfg.mutations / cfg.chains as u64;
     let extra = cfg.mutations % cfg.chains as u64;
     // 2. Run the chains, group by group.
-    type Group = (Film, Vec<MutationStats>, u64, usize);
+    type Group = (Film, Vec<MutationStats>, u64, usize, u64);
     let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
         .into_par_iter()
         .map(|g| {
+            let rays0 = crate::scene::rays_on_this_thread();
             let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
             let mut stats = vec![MutationStats::default(); mutations.len()];
             let (mut done, mut stuck) = (0u64, 0usize);
@@ -373,9 +378,7 @@ pub fn render_mlt(
                 let Some(x0) = boot.draw(&space, u) else {
                     continue;
                 };
-                let target = PathTarget {
-                    min_edges: cfg.min_edges,
-                };
+                let target = PathTarget { min_edges };
                 let Ok(mut ch) = Chain::new(target, mutations.clone(), x0, rng) else {
                     continue;
                 };
@@ -397,14 +400,17 @@ pub fn render_mlt(
                     s.merge(c);
                 }
             }
-            (film, stats, done, stuck)
+            let rays = crate::scene::rays_on_this_thread() - rays0;
+            (film, stats, done, stuck, rays)
         })
         .collect();
     // 3. Merge in group order and scale by b P / N.
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
     let mut stats = vec![MutationStats::default(); mutations.len()];
     let (mut done, mut stuck_chains) = (0u64, 0usize);
-    for (f, s, d, st) in &groups {
+    let mut rays = crate::scene::rays_on_this_thread() - rays_at_start;
+    for (f, s, d, st, r) in &groups {
+        rays += r;
         film.merge(f).expect("same size");
         for (a, b) in stats.iter_mut().zip(s) {
             a.merge(b);
@@ -428,16 +434,8 @@ pub fn render_mlt(
             .map(|((_, m), s)| (m.name().to_string(), s))
             .collect(),
         stuck_chains,
-        complete: done == cfg.mutations,
+        rays,
+        complete: done == cfg.mutations && !cancel.load(Ordering::Relaxed),
     })
 }
 // ANCHOR_END: render_mlt
-
-/// The colour a path adds to the image per unit weight.
-pub fn splat_colour(x: &LightPath) -> DVec3 {
-    if x.lum > 0.0 {
-        x.f / x.lum
-    } else {
-        DVec3::ZERO
-    }
-}

@@ -442,7 +442,18 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     let out = out_dir("ch05");
     let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args([
-            "--width", "16", "--height", "16", "--spp", "4", "--quiet", "--seed", "3", "--out",
+            "--integrator",
+            "path",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "4",
+            "--quiet",
+            "--seed",
+            "3",
+            "--out",
         ])
         .arg(&out)
         .output()
@@ -489,13 +500,76 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     assert_eq!(s["integrator"], "bdpt");
     assert!(s["rays_per_second"].as_f64().unwrap() > 0.0);
     assert!(s["rays"].as_u64().unwrap() >= 4 * 4 * 64);
+    // MLT is the default.
     let mlt = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args(["--integrator", "mlt", "--quiet", "--out"])
+        .args([
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--mutations-per-pixel",
+            "32",
+            "--chains",
+            "8",
+            "--bootstrap",
+            "2000",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
-    assert!(!mlt.status.success());
-    assert!(String::from_utf8_lossy(&mlt.stderr).contains("not implemented yet"));
+    assert!(
+        mlt.status.success(),
+        "{}",
+        String::from_utf8_lossy(&mlt.stderr)
+    );
+    let s = read_summary(&out);
+    assert_eq!(s["integrator"], "mlt");
+    assert_eq!(s["mutations"], 16 * 16 * 32);
+    assert_eq!(s["bootstrap"], 2000);
+    assert_eq!(s["chains"], 8);
+    let b = s["b"].as_f64().unwrap();
+    let se = s["b_std_error"].as_f64().unwrap();
+    assert!(b > 0.0 && se > 0.0 && se < b, "b = {b} ± {se}");
+    let rate = s["acceptance_rate"]["bidirectional"].as_f64().unwrap();
+    assert!(rate > 0.0 && rate < 1.0, "{rate}");
+    assert!(s["mutations_per_second"].as_f64().unwrap() > 0.0);
+    for bad in [
+        ["--chains", "0"],
+        ["--mutations-per-pixel=-1", ""],
+        ["--bidirectional", "nan"],
+        ["--bootstrap", "0"],
+    ] {
+        let bad: Vec<&str> = bad.iter().copied().filter(|a| !a.is_empty()).collect();
+        let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+            .args(&bad)
+            .args(["--quiet", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{bad:?} accepted");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(bad[0].split('=').next().unwrap()),
+            "{bad:?}"
+        );
+    }
+    let none = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args([
+            "--bidirectional",
+            "0",
+            "--width",
+            "4",
+            "--height",
+            "4",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!none.status.success());
+    assert!(String::from_utf8_lossy(&none.stderr).contains("all mutation probabilities are zero"));
     let missing = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args(["--scene", "/no/such/scene.json", "--quiet", "--out"])
         .arg(&out)
@@ -513,7 +587,16 @@ fn ch05_ctrl_c_stops_the_render_and_still_writes_the_image() {
     // A render far too long to finish; SIGINT (what Ctrl-C sends) after a second.
     let child = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args([
-            "--width", "16", "--height", "16", "--spp", "1000000", "--quiet", "--out",
+            "--integrator",
+            "path",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--spp",
+            "1000000",
+            "--quiet",
+            "--out",
         ])
         .arg(&out)
         .stdout(std::process::Stdio::piped())

@@ -141,6 +141,7 @@ fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
         width: Some(8),
         height: Some(6),
         spp: 4,
+        integrator: ch05::Integrator::Path,
         ..ch05::Config::new(1)
     };
     let scene = ch05::load_scene(&cfg).unwrap();
@@ -164,16 +165,18 @@ fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
     assert!(!outcome.render.complete);
     assert_eq!(outcome.render.samples, 0);
     assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
-    // The unimplemented integrator is a clear error.
+    // MLT stopped before its chains start: the bootstrap runs, no mutation is made.
     let mlt = ch05::Config {
         integrator: ch05::Integrator::Mlt,
+        bootstrap: 500,
+        chains: 4,
         ..cfg.clone()
     };
-    let e = ch05::run(&mlt, &scene, &out, &|_| {}, &AtomicBool::new(false))
-        .err()
-        .unwrap()
-        .to_string();
-    assert!(e.contains("not implemented yet"), "{e}");
+    let outcome = ch05::run(&mlt, &scene, &out, &|_| {}, &AtomicBool::new(true)).unwrap();
+    assert!(!outcome.render.complete);
+    assert_eq!(outcome.render.samples, 0);
+    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
+    assert_eq!(outcome.summary["interrupted"], true);
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -1,5 +1,6 @@
-//! Chapter 5: a path-space renderer for OBJ scenes. Renders the embedded Cornell box (or
-//! `--scene`) with path tracing and writes `image.png`, `image.exr` and `summary.json`.
+//! Chapter 5: Metropolis light transport on path space. Renders the embedded Cornell box (or
+//! `--scene`) with MLT (or the path tracing and BDPT references) and writes `image.png`,
+//! `image.exr` and `summary.json`.
 //! Ctrl-C stops the render and still writes the image of the samples taken.
 //!
 //!     cargo run --release --bin ch05_mlt -- --help
@@ -7,8 +8,25 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, ValueEnum};
-use metropolis::cli::{CommonArgs, parse_size, parse_spp};
+use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_size, parse_spp};
 use metropolis::experiments::ch05::{self, Integrator};
+use metropolis::mlt::MutationMix;
+
+/// A number of chains: 1 to 1,000,000.
+fn parse_chains(s: &str) -> Result<usize, String> {
+    match parse_count(s)? {
+        n if n <= 1_000_000 => Ok(n as usize),
+        n => Err(format!("{n} chains is more than 1000000")),
+    }
+}
+
+/// A mutation's selection weight: finite and at least zero.
+fn parse_weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(w) if w.is_finite() && w >= 0.0 => Ok(w),
+        _ => Err(format!("'{s}' is not a weight (a finite number >= 0)")),
+    }
+}
 
 /// The light transport algorithm.
 #[derive(Clone, Copy, ValueEnum)]
@@ -17,11 +35,11 @@ enum IntegratorArg {
     Path,
     /// Bidirectional path tracing with MIS over all strategies.
     Bdpt,
-    /// Metropolis light transport (not implemented yet).
+    /// Metropolis light transport (Veach and Guibas), the default.
     Mlt,
 }
 
-/// Chapter 5: render an OBJ scene with a path-space integrator.
+/// Chapter 5: render an OBJ scene by Metropolis light transport, or by path tracing or BDPT.
 #[derive(Parser)]
 #[command(version, long_about = None)]
 struct Args {
@@ -29,7 +47,7 @@ struct Args {
     common: CommonArgs,
 
     /// The integrator.
-    #[arg(long, value_enum, default_value = "path")]
+    #[arg(long, value_enum, default_value = "mlt")]
     integrator: IntegratorArg,
 
     /// A scene description (scene.json) or a folder holding one [default: the embedded
@@ -37,9 +55,38 @@ struct Args {
     #[arg(long, value_name = "PATH")]
     scene: Option<std::path::PathBuf>,
 
-    /// Samples per pixel.
+    /// Samples per pixel (path and bdpt).
     #[arg(long, default_value = "64", value_parser = parse_spp)]
     spp: usize,
+
+    /// MLT: mutations per pixel, over all chains.
+    #[arg(long, default_value = "256", value_parser = parse_positive)]
+    mutations_per_pixel: f64,
+
+    /// MLT: the number of Markov chains.
+    #[arg(long, default_value = "256", value_parser = parse_chains)]
+    chains: usize,
+
+    /// MLT: BDPT samples that estimate b and seed the chains.
+    #[arg(long, default_value = "100000", value_parser = parse_count)]
+    bootstrap: u64,
+
+    /// MLT: render direct lighting (paths of one or two edges) separately by BDPT with
+    /// `--direct-spp` samples per pixel, and the rest by MLT (as Veach does).
+    #[arg(long)]
+    separate_direct: bool,
+
+    /// MLT: samples per pixel of the separate direct lighting.
+    #[arg(long, default_value = "16", value_parser = parse_spp)]
+    direct_spp: usize,
+
+    /// MLT: selection weight of the bidirectional mutation.
+    #[arg(long, default_value = "1", value_parser = parse_weight)]
+    bidirectional: f64,
+
+    /// MLT: plain recording (the current path only) instead of expected values.
+    #[arg(long)]
+    plain_recording: bool,
 
     /// Largest number of bounces [default: unbounded, ended by Russian roulette].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100_000))]
@@ -70,6 +117,14 @@ fn main() {
             IntegratorArg::Bdpt => Integrator::Bdpt,
             IntegratorArg::Mlt => Integrator::Mlt,
         },
+        mutations_per_pixel: args.mutations_per_pixel,
+        chains: args.chains,
+        bootstrap: args.bootstrap as usize,
+        direct_spp: args.separate_direct.then_some(args.direct_spp),
+        mix: MutationMix {
+            bidirectional: args.bidirectional,
+        },
+        expected_values: !args.plain_recording,
         ..ch05::Config::new(args.common.seed)
     };
     let scene = match ch05::load_scene(&cfg) {

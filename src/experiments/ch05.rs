@@ -1,7 +1,9 @@
 //! Chapter 5's experiment: render an OBJ scene (by default the embedded Cornell box) with a
 //! path-space integrator and write the image (PNG for viewing, EXR with linear radiance for
-//! comparisons) and `summary.json`. For now the integrator is unidirectional path tracing
-//! with next-event estimation ([`crate::path_tracer`]); BDPT and MLT will join it.
+//! comparisons) and `summary.json`. The integrators: Metropolis light transport
+//! ([`crate::mlt`], the default), and the two references it is measured against,
+//! unidirectional path tracing with next-event estimation ([`crate::path_tracer`]) and
+//! bidirectional path tracing ([`crate::bdpt`]).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -11,8 +13,10 @@ use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
 use crate::bdpt::render_bdpt_with;
+use crate::mlt::{MltConfig, MutationMix, render_mlt};
 use crate::output::{self, number};
 use crate::path_tracer::{Render, render_path_with};
+use crate::recording::Recording;
 use crate::scene::{Scene, SceneDescription};
 
 /// The integrators of chapter 5.
@@ -22,7 +26,7 @@ pub enum Integrator {
     Path,
     /// Bidirectional path tracing with MIS over all strategies.
     Bdpt,
-    /// Metropolis light transport (not implemented yet).
+    /// Metropolis light transport.
     Mlt,
 }
 
@@ -55,11 +59,24 @@ pub struct Config {
     pub max_depth: Option<u32>,
     /// The integrator.
     pub integrator: Integrator,
+    /// MLT: mutations per pixel (all chains together make this times the pixel count).
+    pub mutations_per_pixel: f64,
+    /// MLT: the number of chains.
+    pub chains: usize,
+    /// MLT: BDPT samples of the bootstrap.
+    pub bootstrap: usize,
+    /// MLT: render direct lighting separately with this many BDPT samples per pixel.
+    pub direct_spp: Option<usize>,
+    /// MLT: the mutations' selection probabilities.
+    pub mix: MutationMix,
+    /// MLT: expected-values recording (true) or plain recording.
+    pub expected_values: bool,
 }
 
 impl Config {
-    /// The defaults: the embedded Cornell box at its own resolution, 64 spp, unbounded
-    /// paths, path tracing.
+    /// The defaults: the embedded Cornell box at its own resolution, unbounded paths, MLT
+    /// with 256 mutations per pixel in 256 chains from 100,000 bootstrap samples (64 spp for
+    /// the other integrators).
     pub fn new(seed: u64) -> Config {
         Config {
             seed,
@@ -68,8 +85,20 @@ impl Config {
             height: None,
             spp: 64,
             max_depth: None,
-            integrator: Integrator::Path,
+            integrator: Integrator::Mlt,
+            mutations_per_pixel: 256.0,
+            chains: 256,
+            bootstrap: 100_000,
+            direct_spp: None,
+            mix: MutationMix::default(),
+            expected_values: true,
         }
+    }
+
+    /// The total number of MLT mutations for `scene`.
+    pub fn mutations(&self, scene: &Scene) -> u64 {
+        let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
+        (self.mutations_per_pixel * pixels).round() as u64
     }
 }
 
@@ -126,9 +155,12 @@ pub fn load_scene(cfg: &Config) -> Result<Scene, Error> {
     Ok(scene)
 }
 
-/// Units of progress `run` reports for `scene` (samples).
+/// Units of progress `run` reports for `scene` (samples, or mutations for MLT).
 pub fn work(scene: &Scene, cfg: &Config) -> u64 {
-    scene.camera.width() as u64 * scene.camera.height() as u64 * cfg.spp as u64
+    match cfg.integrator {
+        Integrator::Mlt => cfg.mutations(scene),
+        _ => scene.camera.width() as u64 * scene.camera.height() as u64 * cfg.spp as u64,
+    }
 }
 
 // ANCHOR: run
@@ -143,6 +175,7 @@ pub fn run(
     cancel: &AtomicBool,
 ) -> Result<Outcome, Error> {
     let start = Instant::now();
+    let mut mlt_summary = None;
     let render = match cfg.integrator {
         Integrator::Path => {
             render_path_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
@@ -151,9 +184,60 @@ pub fn run(
             render_bdpt_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
         }
         Integrator::Mlt => {
-            return Err(
-                "integrator 'mlt' is not implemented yet (only 'path' and 'bdpt' are)".into(),
-            );
+            let mlt = MltConfig {
+                chains: cfg.chains,
+                bootstrap: cfg.bootstrap,
+                max_depth: cfg.max_depth,
+                mix: cfg.mix,
+                recording: if cfg.expected_values {
+                    Recording::ExpectedValues
+                } else {
+                    Recording::Plain
+                },
+                direct_spp: cfg.direct_spp,
+                ..MltConfig::new(cfg.mutations(scene), cfg.seed)
+            };
+            let r = render_mlt(scene, &mlt, progress, cancel).map_err(|e| e.to_string())?;
+            let acceptance: serde_json::Map<String, Value> = r
+                .stats
+                .iter()
+                .map(|(name, s)| (name.clone(), number(s.acceptance_rate())))
+                .collect();
+            let per_mutation: Vec<Value> = r
+                .stats
+                .iter()
+                .map(|(name, s)| {
+                    json!({
+                        "name": name,
+                        "proposals": s.proposals,
+                        "accepted": s.accepted,
+                        "not_applicable": s.impossible,
+                        "acceptance_rate": number(s.acceptance_rate()),
+                    })
+                })
+                .collect();
+            mlt_summary = Some((
+                r.mutations,
+                json!({
+                    "mutations": r.mutations,
+                    "mutations_per_pixel": cfg.mutations_per_pixel,
+                    "chains": cfg.chains,
+                    "bootstrap": cfg.bootstrap,
+                    "b": number(r.b),
+                    "b_std_error": number(r.b_std_error),
+                    "acceptance_rate": acceptance,
+                    "per_mutation": per_mutation,
+                    "stuck_chains": r.stuck_chains,
+                    "separate_direct": cfg.direct_spp,
+                    "expected_values": cfg.expected_values,
+                }),
+            ));
+            Render {
+                film: r.film,
+                rays: r.rays,
+                samples: r.mutations,
+                complete: r.complete,
+            }
         }
     };
     let seconds = start.elapsed().as_secs_f64();
@@ -162,7 +246,7 @@ pub fn run(
     render.film.write_exr(&out.join("image.exr"))?;
     let rays_per_second = render.rays as f64 / seconds.max(1e-9);
     let mean = render.film.mean();
-    let summary = json!({
+    let mut summary = json!({
         "chapter": "ch05_mlt",
         "scene": scene.name,
         "integrator": cfg.integrator.name(),
@@ -179,14 +263,34 @@ pub fn run(
         "mean_radiance": mean.iter().map(|&m| number(m)).collect::<Vec<_>>(),
         "warnings": scene.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
     });
-    output::write_json(&out.join("summary.json"), &summary)?;
     let mut report = String::new();
+    let effort = match &mlt_summary {
+        Some((n, extra)) => {
+            if let (Value::Object(m), Value::Object(e)) = (&mut summary, extra) {
+                m.remove("spp");
+                m.remove("samples");
+                m.extend(e.clone());
+                m.insert(
+                    "mutations_per_second".into(),
+                    number(*n as f64 / seconds.max(1e-9)),
+                );
+            }
+            format!(
+                "{} mutations, b = {:.5} ± {:.5}",
+                n,
+                extra["b"].as_f64().unwrap_or(0.0),
+                extra["b_std_error"].as_f64().unwrap_or(0.0)
+            )
+        }
+        None => format!("{} spp", cfg.spp),
+    };
+    output::write_json(&out.join("summary.json"), &summary)?;
     report.push_str(&format!(
-        "{}: {} x {} at {} spp ({}), {:.2} s, {:.3} Mrays/s, mean radiance [{:.4}, {:.4}, {:.4}]\n",
+        "{}: {} x {} at {} ({}), {:.2} s, {:.3} Mrays/s, mean radiance [{:.4}, {:.4}, {:.4}]\n",
         scene.name,
         scene.camera.width(),
         scene.camera.height(),
-        cfg.spp,
+        effort,
         cfg.integrator.name(),
         seconds,
         rays_per_second * 1e-6,
@@ -194,6 +298,17 @@ pub fn run(
         mean[1],
         mean[2],
     ));
+    if let Some((_, extra)) = &mlt_summary {
+        for m in extra["per_mutation"].as_array().into_iter().flatten() {
+            report.push_str(&format!(
+                "  {}: {} proposals, acceptance rate {:.3}, {} not applicable\n",
+                m["name"].as_str().unwrap_or("?"),
+                m["proposals"],
+                m["acceptance_rate"].as_f64().unwrap_or(0.0),
+                m["not_applicable"],
+            ));
+        }
+    }
     if !render.complete {
         report.push_str(&format!(
             "interrupted: wrote the image of the {} samples taken\n",
