@@ -76,8 +76,11 @@ impl CommonArgs {
             let bar = self.progress(work, binary);
             let report = job(&out, &|n| bar.inc(n))?;
             bar.finish_and_clear();
-            print!("{report}");
-            println!("wrote {}", out.join("summary.json").display());
+            // A closed stdout (`| head`) is not an error of the chapter: its outputs are written.
+            use std::io::Write;
+            let mut stdout = std::io::stdout().lock();
+            let _ = write!(stdout, "{report}");
+            let _ = writeln!(stdout, "wrote {}", out.join("summary.json").display());
             Ok(())
         })();
         if let Err(e) = result {

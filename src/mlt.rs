@@ -423,6 +423,12 @@ pub fn render_mlt(
     } else {
         0.0
     });
+    // 4. The direct lighting, if it is left out of the chains.
+    if let Some(spp) = cfg.direct_spp {
+        let direct = crate::bdpt::render_bdpt_with(scene, spp, Some(1), cfg.seed, &|_| {}, cancel);
+        film.merge(&direct.film).expect("same size");
+        rays += direct.rays;
+    }
     Ok(MltRender {
         film,
         b: boot.b,

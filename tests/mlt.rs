@@ -122,26 +122,95 @@ fn ratio_equals_bdpt_contribution_for_every_strategy() {
     }
 }
 
-#[test]
-fn mlt_quick_look() {
-    let scene = scene("cornell-box", 32);
-    let cfg = MltConfig {
-        bootstrap: 20_000,
-        ..MltConfig::new(2_000_000, 1)
-    };
-    let r = render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
-    let bd = render_bdpt(&scene, 256, None, 2, &|_| {});
-    println!("b = {} ± {}", r.b, r.b_std_error);
-    println!("mlt mean {:?} bdpt mean {:?}", r.film.mean(), bd.mean());
+/// Per region of a `g × g` grid: the mean luminance over `runs` independent renders and its
+/// standard error (from the spread between runs).
+fn region_means(films: &[metropolis::film::Film], g: usize) -> Vec<(f64, f64)> {
+    let (w, h) = (films[0].width(), films[0].height());
+    let per_run: Vec<Vec<f64>> = films
+        .iter()
+        .map(|f| {
+            let mut sums = vec![0.0; g * g];
+            for py in 0..h {
+                for px in 0..w {
+                    let r = (py * g / h) * g + px * g / w;
+                    sums[r] += luminance(f.get(px, py).unwrap());
+                }
+            }
+            sums.iter()
+                .map(|s| s * (g * g) as f64 / (w * h) as f64)
+                .collect()
+        })
+        .collect();
+    let n = films.len() as f64;
+    (0..g * g)
+        .map(|r| {
+            let mean = per_run.iter().map(|v| v[r]).sum::<f64>() / n;
+            let var = per_run.iter().map(|v| (v[r] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            (mean, (var / n).sqrt())
+        })
+        .collect()
+}
+
+/// MLT against BDPT on `scene`: the whole image (b against the BDPT mean) and each region
+/// of a 3 × 3 grid, with standard errors from 12 independent runs of each. The bound is
+/// Student's t with 11 degrees of freedom at a two-sided 1e-3 false-alarm rate per
+/// comparison, Bonferroni over the 10 comparisons.
+fn mlt_agrees_with_bdpt(name: &str) {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let scene = scene(name, 24);
+    let runs = 12;
+    let mlt: Vec<_> = (0..runs)
+        .map(|i| {
+            let cfg = MltConfig {
+                bootstrap: 20_000,
+                chains: 64,
+                ..MltConfig::new(24 * 24 * 200, 100 + i)
+            };
+            render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap()
+        })
+        .collect();
+    let bdpt: Vec<_> = (0..runs)
+        .map(|i| render_bdpt(&scene, 24, None, 500 + i, &|_| {}))
+        .collect();
+    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
+    let bound = t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0);
+    let films: Vec<_> = mlt.iter().map(|r| r.film.clone()).collect();
+    let (m, b) = (region_means(&films, 1), region_means(&bdpt, 1));
+    let z = (m[0].0 - b[0].0) / (m[0].1.powi(2) + b[0].1.powi(2)).sqrt();
     println!(
-        "lum mlt {} bdpt {}",
-        luminance(r.film.mean()),
-        luminance(bd.mean())
+        "{name}: image mean MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}, z = {z:.2}",
+        m[0].0, m[0].1, b[0].0, b[0].1
     );
-    for (n, s) in &r.stats {
+    assert!(
+        z.abs() < bound,
+        "{name}: the MLT image mean is off by {z:.2} standard errors"
+    );
+    let (m, b) = (region_means(&films, 3), region_means(&bdpt, 3));
+    for (r, (m, b)) in m.iter().zip(&b).enumerate() {
+        let z = (m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt();
         println!(
-            "{n}: {} proposals, {} accepted, {} invalid {} impossible",
-            s.proposals, s.accepted, s.invalid, s.impossible
+            "  region {r}: MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}, z = {z:.2}",
+            m.0, m.1, b.0, b.1
         );
+        assert!(
+            z.abs() < bound,
+            "{name}: region {r} is off by {z:.2} standard errors (bound {bound:.2})"
+        );
+        // The comparison has power: the errors are a few percent of the region's mean.
+        assert!(m.1 < 0.05 * m.0, "{name}: region {r} too noisy to test");
     }
+    for r in &mlt {
+        assert_eq!(r.stuck_chains, 0);
+        assert!(r.stats.iter().all(|(_, s)| s.accepted > 0));
+    }
+}
+
+#[test]
+fn mlt_agrees_with_bdpt_on_the_cornell_box() {
+    mlt_agrees_with_bdpt("cornell-box");
+}
+
+#[test]
+fn mlt_agrees_with_bdpt_on_the_glass_sphere() {
+    mlt_agrees_with_bdpt("cornell-glass");
 }

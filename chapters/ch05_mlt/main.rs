@@ -10,6 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, ValueEnum};
 use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_size, parse_spp};
 use metropolis::experiments::ch05::{self, Integrator};
+use metropolis::experiments::ch05_compare::{self, CompareConfig};
 use metropolis::mlt::MutationMix;
 
 /// A number of chains: 1 to 1,000,000.
@@ -88,6 +89,23 @@ struct Args {
     #[arg(long)]
     plain_recording: bool,
 
+    /// Compare path tracing, BDPT and MLT instead of one render: each at doubling budgets,
+    /// RMSE against a cached BDPT reference, the error-versus-time plot and equal-time images.
+    #[arg(long)]
+    compare: bool,
+
+    /// --compare: samples per pixel of the BDPT reference (cached in the output folder).
+    #[arg(long, default_value = "1024", value_parser = parse_spp)]
+    reference_spp: usize,
+
+    /// --compare: stop a method's series after a run longer than half of this (seconds).
+    #[arg(long, default_value = "16", value_parser = parse_positive)]
+    max_seconds: f64,
+
+    /// --compare: the budget of the equal-time images (seconds).
+    #[arg(long, default_value = "4", value_parser = parse_positive)]
+    equal_time: f64,
+
     /// Largest number of bounces [default: unbounded, ended by Russian roulette].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100_000))]
     max_depth: Option<u32>,
@@ -139,6 +157,21 @@ fn main() {
     }
     if let Err(e) = ctrlc::set_handler(|| CANCEL.store(true, Ordering::Relaxed)) {
         eprintln!("warning: cannot catch Ctrl-C ({e}); it will stop without writing");
+    }
+    if args.compare {
+        let compare = CompareConfig {
+            seed: args.common.seed,
+            reference_spp: args.reference_spp,
+            max_seconds: args.max_seconds,
+            equal_time: args.equal_time,
+            mix: cfg.mix,
+            chains: cfg.chains,
+            bootstrap: cfg.bootstrap,
+        };
+        args.common.run_chapter("ch05_mlt", 0, |out, _| {
+            Ok(ch05_compare::compare(&scene, &compare, out, &CANCEL)?.1)
+        });
+        return;
     }
     args.common
         .run_chapter("ch05_mlt", ch05::work(&scene, &cfg), |out, progress| {

@@ -9,6 +9,7 @@ pub mod ch02;
 pub mod ch03;
 pub mod ch04;
 pub mod ch05;
+pub mod ch05_compare;
 
 /// An error of an experiment, with a message saying what and where.
 pub use crate::cli::Error;
