@@ -260,6 +260,23 @@ impl Default for MutationMix {
     }
 }
 
+// ANCHOR: mutations
+/// The mutations of chain number `chain` with their selection weights (those with weight
+/// zero left out).
+pub fn mutations<'a>(
+    space: &'a PathSpace<'a>,
+    mix: &MutationMix,
+    chain: usize,
+) -> Vec<(f64, PathMutation<'a>)> {
+    let _ = chain;
+    let all = [(
+        mix.bidirectional,
+        PathMutation::Bidirectional(Bidirectional::new(space)),
+    )];
+    all.into_iter().filter(|(p, _)| *p > 0.0).collect()
+}
+// ANCHOR_END: mutations
+
 /// What an MLT render does.
 #[derive(Clone, Debug)]
 pub struct MltConfig {
@@ -349,12 +366,11 @@ pub fn render_mlt(
             cfg.bootstrap, scene.name
         )));
     }
-    let mutations = vec![(
-        cfg.mix.bidirectional,
-        PathMutation::Bidirectional(Bidirectional::new(&space)),
-    )];
-    let mutations: Vec<_> = mutations.into_iter().filter(|(p, _)| *p > 0.0).collect();
-    if mutations.is_empty() {
+    let names: Vec<String> = mutations(&space, &cfg.mix, 0)
+        .iter()
+        .map(|(_, m)| m.name().to_string())
+        .collect();
+    if names.is_empty() {
         return Err(MltError("all mutation probabilities are zero".into()));
     }
     let (w, h) = (
@@ -370,16 +386,19 @@ pub fn render_mlt(
         .map(|g| {
             let rays0 = crate::scene::rays_on_this_thread();
             let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
-            let mut stats = vec![MutationStats::default(); mutations.len()];
+            let mut stats = vec![MutationStats::default(); names.len()];
             let (mut done, mut stuck) = (0u64, 0usize);
             for chain in (g..cfg.chains).step_by(GROUPS) {
                 let mut rng = rng::stream(cfg.seed, chain as u64);
                 let u = [uniform(&mut rng), uniform(&mut rng)];
-                let Some(x0) = boot.draw(&space, u) else {
+                let Some(mut x0) = boot.draw(&space, u) else {
                     continue;
                 };
+                // Room for the longest path, in the state and (by cloning) the proposal.
+                x0.vertices.reserve(space.max_vertices);
                 let target = PathTarget { min_edges };
-                let Ok(mut ch) = Chain::new(target, mutations.clone(), x0, rng) else {
+                let Ok(mut ch) = Chain::new(target, mutations(&space, &cfg.mix, chain), x0, rng)
+                else {
                     continue;
                 };
                 ch.set_recording(cfg.recording);
@@ -406,7 +425,7 @@ pub fn render_mlt(
         .collect();
     // 3. Merge in group order and scale by b P / N.
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
-    let mut stats = vec![MutationStats::default(); mutations.len()];
+    let mut stats = vec![MutationStats::default(); names.len()];
     let (mut done, mut stuck_chains) = (0u64, 0usize);
     let mut rays = crate::scene::rays_on_this_thread() - rays_at_start;
     for (f, s, d, st, r) in &groups {
@@ -434,11 +453,7 @@ pub fn render_mlt(
         b: boot.b,
         b_std_error: boot.b_std_error,
         mutations: done,
-        stats: mutations
-            .iter()
-            .zip(stats)
-            .map(|((_, m), s)| (m.name().to_string(), s))
-            .collect(),
+        stats: names.into_iter().zip(stats).collect(),
         stuck_chains,
         rays,
         complete: done == cfg.mutations && !cancel.load(Ordering::Relaxed),

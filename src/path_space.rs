@@ -49,8 +49,10 @@ use crate::scene::Scene;
 /// bounces. Paths longer than this carry less than 1e-9 of the Cornell box's light.
 pub const MAX_VERTICES: usize = 64;
 
-/// A full light path, the state of an MLT chain.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// A full light path, the state of an MLT chain. Cloning keeps the vertex buffer's capacity,
+/// so a chain's proposal buffer (a clone of its start) never grows once the start reserved
+/// room for the longest path.
+#[derive(Debug, Default, PartialEq)]
 pub struct LightPath {
     /// The vertices `x0` (the pinhole) to `xk` (on a light).
     pub vertices: Vec<Vertex>,
@@ -61,6 +63,19 @@ pub struct LightPath {
     pub f: DVec3,
     /// `lum(f)`, the chain's target.
     pub lum: f64,
+}
+
+impl Clone for LightPath {
+    fn clone(&self) -> Self {
+        let mut vertices = Vec::with_capacity(self.vertices.capacity());
+        vertices.extend_from_slice(&self.vertices);
+        LightPath {
+            vertices,
+            image: self.image,
+            f: self.f,
+            lum: self.lum,
+        }
+    }
 }
 
 impl LightPath {

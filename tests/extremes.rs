@@ -134,3 +134,24 @@ fn the_one_dimensional_target_is_zero_outside_and_finite_on_the_boundary() {
     assert_eq!(h.outside_count(), 0);
     assert_eq!(h.count(), 1000);
 }
+
+#[test]
+fn an_mlt_step_allocates_nothing() {
+    use metropolis::mlt::{Bootstrap, PathMutation, PathTarget, mutations};
+    use metropolis::path_space::PathSpace;
+    let scene = metropolis::scene::Scene::cornell_box([16, 16]).unwrap();
+    let space = PathSpace::new(&scene, None);
+    let boot = Bootstrap::run(&space, 2000, 1, 0);
+    let mut x0 = boot.draw(&space, [0.3, 0.6]).unwrap();
+    x0.vertices.reserve(space.max_vertices);
+    let mix: Vec<(f64, PathMutation)> = mutations(&space, &Default::default(), 0);
+    let mut chain = Chain::new(PathTarget { min_edges: 0 }, mix, x0, rng::stream(2, 0)).unwrap();
+    chain.set_recording(Recording::ExpectedValues);
+    let mut film = metropolis::film::Film::new(16, 16).unwrap();
+    let mut rec = metropolis::mlt::FilmRecorder { film: &mut film };
+    chain.run(1000, &mut rec);
+    let before = allocations();
+    chain.run(100_000, &mut rec);
+    assert_eq!(allocations() - before, 0, "allocations in 1e5 MLT steps");
+    assert!(chain.stats().iter().all(|s| s.accepted > 0));
+}
