@@ -22,6 +22,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use rayon::prelude::*;
 
+use crate::autocorr::{Iat, integrated_autocorrelation_time};
 use crate::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
 use crate::bidirectional::Bidirectional;
 use crate::chain::{Chain, Mutation, MutationStats, Target, Transition};
@@ -333,9 +334,17 @@ pub struct MltRender {
     pub stuck_chains: usize,
     /// Rays traced (bootstrap, chains and direct lighting).
     pub rays: u64,
+    /// For the first [`DIAGNOSED_CHAINS`] chains: the integrated autocorrelation time of
+    /// the statistic "the path lands in the image's top half" (whose mean over the chains,
+    /// times `b`, is the top half's share of the image), `None` if it could not be
+    /// estimated (a chain that never moved between halves).
+    pub diagnostics: Vec<Option<Iat>>,
     /// False if cancelled before the end.
     pub complete: bool,
 }
+
+/// How many chains record the series of a statistic for [`MltRender::diagnostics`].
+pub const DIAGNOSED_CHAINS: usize = 4;
 
 /// The chains are dealt to this many groups, each with its own film.
 const GROUPS: usize = 16;
@@ -380,7 +389,14 @@ pub fn render_mlt(
     let per_chain = cfg.mutations / cfg.chains as u64;
     let extra = cfg.mutations % cfg.chains as u64;
     // 2. Run the chains, group by group.
-    type Group = (Film, Vec<MutationStats>, u64, usize, u64);
+    type Group = (
+        Film,
+        Vec<MutationStats>,
+        u64,
+        usize,
+        u64,
+        Vec<(usize, Option<Iat>)>,
+    );
     let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
         .into_par_iter()
         .map(|g| {
@@ -388,6 +404,7 @@ pub fn render_mlt(
             let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
             let mut stats = vec![MutationStats::default(); names.len()];
             let (mut done, mut stuck) = (0u64, 0usize);
+            let mut tau = Vec::new();
             for chain in (g..cfg.chains).step_by(GROUPS) {
                 let mut rng = rng::stream(cfg.seed, chain as u64);
                 let u = [uniform(&mut rng), uniform(&mut rng)];
@@ -405,11 +422,24 @@ pub fn render_mlt(
                 let n = per_chain + u64::from((chain as u64) < extra);
                 let mut rec = FilmRecorder { film: &mut film };
                 let mut left = n;
+                // The first chains also keep the series of a statistic for their diagnostics.
+                let mut series = Vec::new();
+                let top = h as f64 / 2.0;
                 while left > 0 && !cancel.load(Ordering::Relaxed) {
                     let batch = left.min(4096);
-                    ch.run(batch, &mut rec);
+                    if chain < DIAGNOSED_CHAINS {
+                        for _ in 0..batch {
+                            ch.step(&mut rec);
+                            series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                        }
+                    } else {
+                        ch.run(batch, &mut rec);
+                    }
                     left -= batch;
                     progress(batch);
+                }
+                if chain < DIAGNOSED_CHAINS {
+                    tau.push((chain, integrated_autocorrelation_time(&series).ok()));
                 }
                 done += n - left;
                 if ch.stats().iter().all(|s| s.accepted == 0) && ch.steps() > 0 {
@@ -420,7 +450,7 @@ pub fn render_mlt(
                 }
             }
             let rays = crate::scene::rays_on_this_thread() - rays0;
-            (film, stats, done, stuck, rays)
+            (film, stats, done, stuck, rays, tau)
         })
         .collect();
     // 3. Merge in group order and scale by b P / N.
@@ -428,8 +458,10 @@ pub fn render_mlt(
     let mut stats = vec![MutationStats::default(); names.len()];
     let (mut done, mut stuck_chains) = (0u64, 0usize);
     let mut rays = crate::scene::rays_on_this_thread() - rays_at_start;
-    for (f, s, d, st, r) in &groups {
+    let mut diagnostics = Vec::new();
+    for (f, s, d, st, r, t) in &groups {
         rays += r;
+        diagnostics.extend(t.iter().copied());
         film.merge(f).expect("same size");
         for (a, b) in stats.iter_mut().zip(s) {
             a.merge(b);
@@ -456,6 +488,10 @@ pub fn render_mlt(
         stats: names.into_iter().zip(stats).collect(),
         stuck_chains,
         rays,
+        diagnostics: {
+            diagnostics.sort_by_key(|d| d.0);
+            diagnostics.into_iter().map(|d| d.1).collect()
+        },
         complete: done == cfg.mutations && !cancel.load(Ordering::Relaxed),
     })
 }

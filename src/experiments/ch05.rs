@@ -228,6 +228,16 @@ pub fn run(
                     "acceptance_rate": acceptance,
                     "per_mutation": per_mutation,
                     "stuck_chains": r.stuck_chains,
+                    "diagnostics": r.diagnostics.iter().map(|d| match d {
+                        Some(iat) => json!({
+                            "statistic": "lands in the top half",
+                            "tau": number(iat.tau),
+                            "ess": number(iat.ess()),
+                            "steps": iat.n,
+                            "reliable": iat.reliable(),
+                        }),
+                        None => Value::Null,
+                    }).collect::<Vec<_>>(),
                     "separate_direct": cfg.direct_spp,
                     "expected_values": cfg.expected_values,
                 }),
@@ -299,6 +309,19 @@ pub fn run(
         mean[2],
     ));
     if let Some((_, extra)) = &mlt_summary {
+        let taus: Vec<String> = extra["diagnostics"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|d| match d["tau"].as_f64() {
+                Some(t) => format!("{t:.1}"),
+                None => "-".into(),
+            })
+            .collect();
+        report.push_str(&format!(
+            "  integrated autocorrelation time of \"lands in the top half\" in the first chains: {} steps\n",
+            taus.join(", ")
+        ));
         for m in extra["per_mutation"].as_array().into_iter().flatten() {
             report.push_str(&format!(
                 "  {}: {} proposals, acceptance rate {:.3}, {} not applicable\n",
