@@ -25,8 +25,11 @@ use rayon::prelude::*;
 use crate::autocorr::{Iat, integrated_autocorrelation_time};
 use crate::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
 use crate::bidirectional::Bidirectional;
+use crate::caustic_perturbation::CausticPerturbation;
 use crate::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::film::{Film, luminance};
+use crate::lens_perturbation::LensPerturbation;
+use crate::lens_subpath::LensSubpath;
 use crate::path::Vertex;
 use crate::path_space::{LightPath, PathSpace};
 use crate::recording::{Recorder, Recording};
@@ -35,22 +38,34 @@ use crate::scene::Scene;
 use crate::sum::Sum;
 
 /// The mutations of path space, for static dispatch in a chain.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub enum PathMutation<'a> {
     /// Delete a subpath and regenerate it from both ends.
     Bidirectional(Bidirectional<'a>),
+    /// Move the image point a little and follow the path through its specular vertices.
+    Lens(LensPerturbation<'a>),
+    /// Turn the direction leaving the light-side diffuse vertex of a caustic a little.
+    Caustic(CausticPerturbation<'a>),
+    /// Replace the camera's part of the path up to its first diffuse vertex.
+    LensSubpath(LensSubpath<'a>),
 }
 
 impl Mutation<LightPath> for PathMutation<'_> {
     fn name(&self) -> &str {
         match self {
             PathMutation::Bidirectional(_) => "bidirectional",
+            PathMutation::Lens(_) => "lens perturbation",
+            PathMutation::Caustic(_) => "caustic perturbation",
+            PathMutation::LensSubpath(_) => "lens subpath",
         }
     }
 
     fn propose(&self, x: &LightPath, y: &mut LightPath, rng: &mut Rng) -> Transition {
         match self {
             PathMutation::Bidirectional(m) => m.propose(x, y, rng),
+            PathMutation::Lens(m) => m.propose(x, y, rng),
+            PathMutation::Caustic(m) => m.propose(x, y, rng),
+            PathMutation::LensSubpath(m) => m.propose(x, y, rng),
         }
     }
 }
@@ -248,16 +263,52 @@ impl Bootstrap {
     }
 }
 
-/// The selection probabilities of the mutations (normalised by the chain).
+// ANCHOR: mix
+/// The selection weights of the mutations (normalised by the chain), chosen independently
+/// of the current path. A mutation that does not apply to the current path (a lens
+/// perturbation of a path whose second vertex is specular, a caustic perturbation of a
+/// path that is not a caustic) proposes nothing: the step keeps the path and the mutation
+/// counts it as "not applicable".
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MutationMix {
     /// The bidirectional mutation.
     pub bidirectional: f64,
+    /// The lens perturbation.
+    pub lens: f64,
+    /// The caustic perturbation.
+    pub caustic: f64,
+    /// The lens subpath mutation.
+    pub lens_subpath: f64,
+    /// Stratify the lens subpath mutation's image points over the pixels (Veach's
+    /// heuristic). **Off by default: it biases the image** (the proposals then depend on
+    /// the chain's history; `stratified_lens_subpaths_bias_the_image` in `tests/mlt.rs`
+    /// measures it).
+    pub stratified: bool,
 }
 
 impl Default for MutationMix {
     fn default() -> Self {
-        MutationMix { bidirectional: 1.0 }
+        MutationMix {
+            bidirectional: 0.4,
+            lens: 0.3,
+            caustic: 0.1,
+            lens_subpath: 0.2,
+            stratified: false,
+        }
+    }
+}
+// ANCHOR_END: mix
+
+impl MutationMix {
+    /// Only the bidirectional mutation.
+    pub fn bidirectional_only() -> MutationMix {
+        MutationMix {
+            bidirectional: 1.0,
+            lens: 0.0,
+            caustic: 0.0,
+            lens_subpath: 0.0,
+            stratified: false,
+        }
     }
 }
 
@@ -269,11 +320,25 @@ pub fn mutations<'a>(
     mix: &MutationMix,
     chain: usize,
 ) -> Vec<(f64, PathMutation<'a>)> {
-    let _ = chain;
-    let all = [(
-        mix.bidirectional,
-        PathMutation::Bidirectional(Bidirectional::new(space)),
-    )];
+    let lens_subpath = if mix.stratified {
+        // Each chain starts its tour of the pixels somewhere else.
+        let offset = (uniform(&mut rng::stream(chain as u64, 0x1E45)) * 2f64.powi(53)) as u64;
+        LensSubpath::stratified(space, offset)
+    } else {
+        LensSubpath::new(space)
+    };
+    let all = [
+        (
+            mix.bidirectional,
+            PathMutation::Bidirectional(Bidirectional::new(space)),
+        ),
+        (mix.lens, PathMutation::Lens(LensPerturbation::new(space))),
+        (
+            mix.caustic,
+            PathMutation::Caustic(CausticPerturbation::new(space)),
+        ),
+        (mix.lens_subpath, PathMutation::LensSubpath(lens_subpath)),
+    ];
     all.into_iter().filter(|(p, _)| *p > 0.0).collect()
 }
 // ANCHOR_END: mutations

@@ -195,7 +195,7 @@ fn the_exercise_runner_reports_unfinished_stubs() {
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("FAIL  1.1"), "{out}");
     assert!(out.contains("not done yet"), "{out}");
-    assert!(out.contains("0 of 17 exercises pass"), "{out}");
+    assert!(out.contains("0 of 22 exercises pass"), "{out}");
 }
 
 fn run_ch03(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
@@ -557,6 +557,12 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     let none = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args([
             "--bidirectional",
+            "0",
+            "--lens",
+            "0",
+            "--caustic",
+            "0",
+            "--lens-subpath",
             "0",
             "--width",
             "4",

@@ -139,15 +139,19 @@ fn the_one_dimensional_target_is_zero_outside_and_finite_on_the_boundary() {
 fn an_mlt_step_allocates_nothing() {
     use metropolis::mlt::{Bootstrap, PathMutation, PathTarget, mutations};
     use metropolis::path_space::PathSpace;
-    let scene = metropolis::scene::Scene::cornell_box([16, 16]).unwrap();
+    // The glass scene, so that every mutation applies to some paths.
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-glass/scene.json");
+    let scene = metropolis::scene::Scene::load(&path).unwrap();
     let space = PathSpace::new(&scene, None);
     let boot = Bootstrap::run(&space, 2000, 1, 0);
     let mut x0 = boot.draw(&space, [0.3, 0.6]).unwrap();
     x0.vertices.reserve(space.max_vertices);
     let mix: Vec<(f64, PathMutation)> = mutations(&space, &Default::default(), 0);
+    assert_eq!(mix.len(), 4);
     let mut chain = Chain::new(PathTarget { min_edges: 0 }, mix, x0, rng::stream(2, 0)).unwrap();
     chain.set_recording(Recording::ExpectedValues);
-    let mut film = metropolis::film::Film::new(16, 16).unwrap();
+    let mut film = metropolis::film::Film::new(128, 128).unwrap();
     let mut rec = metropolis::mlt::FilmRecorder { film: &mut film };
     chain.run(1000, &mut rec);
     let before = allocations();

@@ -201,7 +201,12 @@ fn mlt_agrees_with_bdpt(name: &str) {
     }
     for r in &mlt {
         assert_eq!(r.stuck_chains, 0);
-        assert!(r.stats.iter().all(|(_, s)| s.accepted > 0));
+        // Every mutation that applied to some path moved some (the caustic perturbation
+        // applies to no path of the plain Cornell box).
+        for (name, s) in &r.stats {
+            assert!(s.proposals > 0, "{name} never chosen");
+            assert!(s.accepted > 0 || s.impossible == s.proposals, "{name} never accepted");
+        }
     }
 }
 
@@ -213,4 +218,50 @@ fn mlt_agrees_with_bdpt_on_the_cornell_box() {
 #[test]
 fn mlt_agrees_with_bdpt_on_the_glass_sphere() {
     mlt_agrees_with_bdpt("cornell-glass");
+}
+
+/// Veach's stratified lens subpath mutation (each chain tours the pixels in a fixed order)
+/// makes the proposal depend on the chain's history, and the image shows it: with the
+/// stratified mutation the bottom-right ninth of the Cornell box comes out several standard
+/// errors too dark, with the uniform one it agrees (the book quotes this measurement).
+#[test]
+fn stratified_lens_subpaths_bias_the_image() {
+    use metropolis::mlt::MutationMix;
+    let scene = scene("cornell-box", 24);
+    let runs = 8;
+    let bdpt: Vec<_> = (0..runs)
+        .map(|i| render_bdpt(&scene, 16, None, 700 + i, &|_| {}))
+        .collect();
+    let b = region_means(&bdpt, 3);
+    let z_of = |stratified: bool| {
+        let films: Vec<_> = (0..runs)
+            .map(|i| {
+                let cfg = MltConfig {
+                    bootstrap: 10_000,
+                    chains: 64,
+                    mix: MutationMix {
+                        lens_subpath: 0.5,
+                        stratified,
+                        ..MutationMix::bidirectional_only()
+                    },
+                    ..MltConfig::new(24 * 24 * 400, 300 + i)
+                };
+                render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false))
+                    .unwrap()
+                    .film
+            })
+            .collect();
+        let m = region_means(&films, 3);
+        (m[8].0 - b[8].0) / (m[8].1.powi(2) + b[8].1.powi(2)).sqrt()
+    };
+    let (uniform_z, stratified_z) = (z_of(false), z_of(true));
+    println!("bottom-right region: uniform z = {uniform_z:.2}, stratified z = {stratified_z:.2}");
+    assert!(
+        uniform_z.abs() < 4.0,
+        "uniform lens subpaths off by {uniform_z:.2} SE"
+    );
+    assert!(
+        stratified_z < -6.0,
+        "stratified lens subpaths no longer biased: z = {stratified_z:.2}"
+    );
 }

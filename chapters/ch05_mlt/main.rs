@@ -82,8 +82,26 @@ struct Args {
     direct_spp: usize,
 
     /// MLT: selection weight of the bidirectional mutation.
-    #[arg(long, default_value = "1", value_parser = parse_weight)]
+    #[arg(long, default_value = "0.4", value_parser = parse_weight)]
     bidirectional: f64,
+
+    /// MLT: selection weight of the lens perturbation.
+    #[arg(long, default_value = "0.3", value_parser = parse_weight)]
+    lens: f64,
+
+    /// MLT: selection weight of the caustic perturbation.
+    #[arg(long, default_value = "0.1", value_parser = parse_weight)]
+    caustic: f64,
+
+    /// MLT: selection weight of the lens subpath mutation.
+    #[arg(long, default_value = "0.2", value_parser = parse_weight)]
+    lens_subpath: f64,
+
+    /// MLT: tour the pixels with the lens subpath mutation's image points (Veach's
+    /// stratification) instead of drawing them uniformly. It makes the proposals depend on
+    /// the chain's history and measurably biases the image: for demonstration only.
+    #[arg(long)]
+    stratified: bool,
 
     /// MLT: plain recording (the current path only) instead of expected values.
     #[arg(long)]
@@ -141,6 +159,10 @@ fn main() {
         direct_spp: args.separate_direct.then_some(args.direct_spp),
         mix: MutationMix {
             bidirectional: args.bidirectional,
+            lens: args.lens,
+            caustic: args.caustic,
+            lens_subpath: args.lens_subpath,
+            stratified: args.stratified,
         },
         expected_values: !args.plain_recording,
         ..ch05::Config::new(args.common.seed)

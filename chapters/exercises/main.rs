@@ -7,6 +7,7 @@ mod ch01;
 mod ch02;
 mod ch03;
 mod ch04;
+mod ch05;
 
 use clap::Parser;
 use metropolis::exercises::{self, Exercise};
@@ -15,8 +16,8 @@ use metropolis::exercises::{self, Exercise};
 #[derive(Parser)]
 #[command(version)]
 struct Args {
-    /// Chapters to check (ch01, ch02, ch03, ch04); all if none given.
-    #[arg(value_parser = ["ch01", "ch02", "ch03", "ch04"])]
+    /// Chapters to check (ch01, ch02, ch03, ch04, ch05); all if none given.
+    #[arg(value_parser = ["ch01", "ch02", "ch03", "ch04", "ch05"])]
     chapters: Vec<String>,
 }
 
@@ -47,6 +48,13 @@ fn chapter(name: &str) -> Vec<Exercise> {
             ch04::offset_density,
             ch04::disc_acceptance,
         ),
+        "ch05" => exercises::ch05::exercises(
+            ch05::geometry_term,
+            ch05::splat,
+            ch05::split_density,
+            ch05::lens_offset,
+            ch05::lens_offset_density,
+        ),
         _ => unreachable!("clap restricts the chapter names"),
     }
 }
@@ -54,7 +62,13 @@ fn chapter(name: &str) -> Vec<Exercise> {
 fn main() {
     let args = Args::parse();
     let names: Vec<String> = if args.chapters.is_empty() {
-        vec!["ch01".into(), "ch02".into(), "ch03".into(), "ch04".into()]
+        vec![
+            "ch01".into(),
+            "ch02".into(),
+            "ch03".into(),
+            "ch04".into(),
+            "ch05".into(),
+        ]
     } else {
         args.chapters
     };

@@ -12,6 +12,7 @@ pub mod ch01;
 pub mod ch02;
 pub mod ch03;
 pub mod ch04;
+pub mod ch05;
 
 /// The outcome of checking one exercise: `Err` explains what is wrong.
 pub type Verdict = Result<(), String>;

@@ -1,0 +1,1254 @@
+//! Checkers for chapter 5's exercises (Metropolis light transport over whole paths).
+//!
+//! The learner's stubs are in `chapters/exercises/ch05.rs`; [`solution`] holds the
+//! reference answers the tests check the checkers against. The five exercises are the
+//! pieces of an MLT renderer one can get subtly wrong: the geometry term of an edge, the
+//! colour one recorded sample adds to its pixel, the bidirectional mutation's transition
+//! density summed over its splits, and the lens perturbation's offset with its density.
+//! Each is checked against the library's own computation ([`crate::path::geometry_term`],
+//! [`crate::mlt::FilmRecorder`] with the film's `b P / N` scale,
+//! [`Bidirectional::densities`], [`ExponentialPerturbation`]) or a closed form, and a wrong
+//! answer is told which ingredient it most likely lacks.
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+use super::Verdict;
+use crate::bdpt::{camera_pdf_dir, light_pdf_dir};
+use crate::bidirectional::{Bidirectional, addition_probability, deletion_probability};
+use crate::chain::Transition;
+use crate::exponential::ExponentialPerturbation;
+use crate::film::{Film, luminance};
+use crate::gof;
+use crate::mlt::FilmRecorder;
+use crate::path::{Vertex, VertexKind, geometry_term};
+use crate::path_space::{LightPath, PathSpace};
+use crate::recording::Recorder;
+use crate::rng::{self, Rng, uniform};
+use crate::scene::Scene;
+use crate::sum::Sum;
+
+/// A linear RGB colour.
+pub type Rgb = [f64; 3];
+
+/// True if `got` is within `tol` of `want` relative to |want| (a `want` of 0 needs 0).
+fn near(got: f64, want: f64, tol: f64) -> bool {
+    !got.is_nan() && (got - want).abs() <= tol * want.abs()
+}
+
+// ---------------------------------------------------------------------------------------
+// Exercise 5.1: the geometry term
+// ---------------------------------------------------------------------------------------
+
+/// How close the geometry term must be in 5.1: relative `G_TOL` plus an absolute
+/// `G_TOL_ABS / |a - b|²` (the size of G without its cosines), which covers the rounding of
+/// a cosine near grazing, where n · (b - a) loses digits to cancellation.
+const G_TOL: f64 = 1e-9;
+const G_TOL_ABS: f64 = 1e-12;
+
+/// A vertex of `kind` at `p` with unit normal `n` (the camera gets no normal).
+fn vertex(kind: VertexKind, p: DVec3, n: DVec3) -> Vertex {
+    match kind {
+        VertexKind::Camera => Vertex::camera(p),
+        _ => Vertex {
+            kind,
+            n_geo: n,
+            n_shading: n,
+            triangle: Some(0),
+            material: Some(0),
+            ..Vertex::camera(p)
+        },
+    }
+}
+
+/// A unit vector uniform on the sphere.
+fn unit(r: &mut Rng) -> DVec3 {
+    let z = 2.0 * uniform(r) - 1.0;
+    let phi = 2.0 * PI * uniform(r);
+    let s = (1.0 - z * z).max(0.0).sqrt();
+    DVec3::new(s * phi.cos(), s * phi.sin(), z)
+}
+
+/// How a vertex reads in a verdict.
+fn describe(v: &Vertex) -> String {
+    match v.kind {
+        VertexKind::Camera => format!("the pinhole at {}", v.p),
+        VertexKind::Light => format!("a light point at {} with normal {}", v.p, v.n_geo),
+        VertexKind::Surface => format!("a surface point at {} with normal {}", v.p, v.n_geo),
+    }
+}
+
+/// The configurations of 5.1: hand-picked ones (two different cosines, normals facing away,
+/// a pinhole end, exactly and nearly grazing edges, a light end), then
+/// 600 random ones (fixed seed) with ends at distances from 10⁻³ to 10³, random normals and
+/// random kinds, at most one end the pinhole.
+pub fn geometry_cases() -> Vec<(Vertex, Vertex)> {
+    use VertexKind::{Camera, Light, Surface};
+    let v = |k, p: [f64; 3], n: [f64; 3]| vertex(k, DVec3::from(p), DVec3::from(n).normalize());
+    let mut cases = vec![
+        (
+            v(Surface, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+            v(Surface, [0.0, 2.0, 3.0], [0.0, 0.0, -1.0]),
+        ),
+        (
+            v(Surface, [0.0, 0.0, 0.0], [0.0, -1.0, 0.0]),
+            v(Surface, [0.0, 2.0, 2.0], [0.0, 0.0, 1.0]),
+        ),
+        (
+            v(Camera, [0.0, 1.0, 3.0], [0.0, 0.0, 0.0]),
+            v(Surface, [0.5, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ),
+        (
+            v(Surface, [0.5, 0.0, 0.0], [0.3, 1.0, 0.2]),
+            v(Camera, [0.0, 1.0, 3.0], [0.0, 0.0, 0.0]),
+        ),
+        (
+            v(Surface, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+            v(Surface, [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ),
+        (
+            v(Surface, [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+            v(Surface, [1.0, 1e-7, 0.0], [-1.0, 0.0, 0.0]),
+        ),
+        (
+            v(Surface, [0.2, 0.0, 0.1], [0.0, 1.0, 0.0]),
+            v(Light, [0.0, 1.9, 0.0], [0.0, -1.0, 0.0]),
+        ),
+    ];
+    let mut r = rng::stream(5, 1);
+    for i in 0..600 {
+        let scale = [1e-3, 1.0, 1e3][i % 3];
+        let pa = DVec3::new(uniform(&mut r), uniform(&mut r), uniform(&mut r)) * 4.0 - 2.0;
+        let pb = pa + unit(&mut r) * scale * (0.1 + uniform(&mut r));
+        let kinds = [Surface, Surface, Light, Camera];
+        let ka = kinds[(uniform(&mut r) * 4.0) as usize % 4];
+        let kb = if ka == Camera {
+            kinds[(uniform(&mut r) * 3.0) as usize % 3]
+        } else {
+            kinds[(uniform(&mut r) * 4.0) as usize % 4]
+        };
+        let (na, nb) = (unit(&mut r), unit(&mut r));
+        cases.push((vertex(ka, pa, na), vertex(kb, pb, nb)));
+    }
+    cases
+}
+
+/// A likely reason why `got` differs from G(a, b), or the formula.
+fn geometry_hint(a: &Vertex, b: &Vertex, got: f64, want: f64) -> String {
+    let d = b.p - a.p;
+    let dist2 = d.length_squared();
+    let w = d / dist2.sqrt();
+    let cos = |v: &Vertex| {
+        if v.is_on_surface() {
+            v.n_geo.dot(w)
+        } else {
+            1.0
+        }
+    };
+    let (ca, cb) = (cos(a), cos(b));
+    // A candidate mistake matches if `got` is near it and it is not near the right answer
+    let tol = |x: f64| (got - x).abs() <= 1e-6 * x.abs().max(1e-300) && !near(x, want, 1e-6);
+    if got < 0.0 {
+        return "G is never negative: the cosines enter with their absolute values, whichever \
+                side of the surface the edge leaves from"
+            .into();
+    }
+    if got == 0.0 && want > 0.0 && (!a.is_on_surface() || !b.is_on_surface()) {
+        return "a pinhole has no surface, so it has no cosine (its n_geo is zero: test \
+                Vertex::is_on_surface before taking a cosine)"
+            .into();
+    }
+    if a.is_on_surface() && tol((cb / dist2).abs()) {
+        return "you left out the cosine at a".into();
+    }
+    if b.is_on_surface() && tol((ca / dist2).abs()) {
+        return "you left out the cosine at b".into();
+    }
+    if tol(1.0 / dist2) {
+        return "you left out both cosines".into();
+    }
+    if tol((ca * cb).abs() / dist2.sqrt()) {
+        return "you divided by the distance |a - b|, not by its square".into();
+    }
+    if tol((ca * cb).abs()) {
+        return "you left out the 1 / |a - b|²".into();
+    }
+    "G(a, b) = |cos θ_a| |cos θ_b| / |a - b|², with cos θ_a = n_a · (b - a) / |b - a| (no \
+     cosine at the pinhole)"
+        .into()
+}
+
+/// Exercise 5.1: the geometry term G(a, b) = |cos θ_a| |cos θ_b| / |a - b|² between two
+/// vertices, with a cosine only at vertices on a surface (not at the pinhole).
+///
+/// Checks every configuration of [`geometry_cases`] against
+/// [`crate::path::geometry_term`], to a relative [`G_TOL`] plus [`G_TOL_ABS`] / |a - b|².
+/// (The library's rule that vertices closer than 10⁻⁹ give G = 0 is not tested: no case
+/// comes that close.)
+pub fn check_geometry_term(answer: fn(&Vertex, &Vertex) -> f64) -> Verdict {
+    for (a, b) in geometry_cases() {
+        let (got, want) = (answer(&a, &b), geometry_term(&a, &b));
+        let slack = G_TOL * want + G_TOL_ABS / (b.p - a.p).length_squared();
+        if got.is_nan() || (got - want).abs() > slack {
+            return Err(format!(
+                "geometry_term(a, b) with a = {}, b = {}: you returned {got}, expected \
+                 {want}; {}",
+                describe(&a),
+                describe(&b),
+                geometry_hint(&a, &b, got, want)
+            ));
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Exercise 5.2: the splat of one recorded sample
+// ---------------------------------------------------------------------------------------
+
+/// The cases (b, film width, film height, N) of 5.2: the image has P = width · height pixels.
+const SPLAT_FILMS: [(f64, usize, usize, u64); 4] = [
+    (0.37, 1, 1, 1000),
+    (12.5, 3, 2, 64),
+    (0.052, 64, 48, 10_000_000),
+    (2.0, 256, 256, 1 << 40),
+];
+
+/// The path colours f of 5.2: grey, saturated red, a faint blue, a mixed colour and black.
+const SPLAT_COLOURS: [Rgb; 5] = [
+    [0.5, 0.5, 0.5],
+    [2.0, 0.0, 0.0],
+    [0.0, 0.0, 0.02],
+    [1.2, 0.4, 0.05],
+    [0.0, 0.0, 0.0],
+];
+
+/// The recording weights w of 5.2 (1 - a for the current path, a for the proposal).
+const SPLAT_WEIGHTS: [f64; 3] = [1.0, 0.25, 0.0];
+
+/// How close each channel must be in 5.2, relative to the largest channel expected.
+const SPLAT_TOL: f64 = 1e-12;
+
+/// What the library adds to the pixel for one recorded path of colour `f` with weight `w`:
+/// a [`FilmRecorder`] splats `f / lum(f)` with weight `w` into a `width × height` film, which
+/// is then scaled by `b P / N` as [`crate::mlt::render_mlt`] scales its image.
+pub fn library_splat(b: f64, width: usize, height: usize, n: u64, f: Rgb, w: f64) -> Rgb {
+    let Ok(mut film) = Film::new(width, height) else {
+        return [f64::NAN; 3];
+    };
+    let x = LightPath {
+        vertices: Vec::new(),
+        image: (0.5, 0.5),
+        f: DVec3::from(f),
+        lum: luminance(f),
+    };
+    FilmRecorder { film: &mut film }.record(&x, w);
+    film.scale(b * (width * height) as f64 / n as f64);
+    film.get(0, 0).unwrap_or([f64::NAN; 3])
+}
+
+/// A likely reason why `got` differs from `want` in 5.2.
+fn splat_hint(b: f64, p: usize, n: u64, f: Rgb, w: f64, got: Rgb, want: Rgb) -> String {
+    let y = luminance(f);
+    let scale = w * b * p as f64 / n as f64;
+    let matches = |c: [f64; 3]| {
+        let m = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let differs = (0..3).any(|i| (want[i] - c[i]).abs() > 1e-6 * m);
+        m > 0.0 && differs && (0..3).all(|i| (got[i] - c[i]).abs() <= 1e-9 * m)
+    };
+    let times = |s: f64| f.map(|c| c * s);
+    if y == 0.0 {
+        return "a path with lum(f) = 0 carries no light and adds nothing (return zero rather \
+                than dividing by zero)"
+            .into();
+    }
+    if w == 0.0 {
+        return "a sample recorded with weight w = 0 adds nothing".into();
+    }
+    let hints: [(Rgb, &str); 8] = [
+        (times(scale), "you left out the division by lum(f)"),
+        (
+            times(scale * y * y),
+            "multiply f by 1 / lum(f), not by lum(f)",
+        ),
+        (
+            times(scale / (y * p as f64)),
+            "you left out the number of pixels P",
+        ),
+        (times(scale / (y * b)), "you left out b"),
+        (times(scale * n as f64 / y), "you left out the 1 / N"),
+        (times(scale / (y * w)), "you left out the weight w"),
+        (
+            times(scale * 3.0 / (f[0] + f[1] + f[2])),
+            "lum(f) is the luminance 0.2126 R + 0.7152 G + 0.0722 B, not the mean of the channels",
+        ),
+        (
+            times(scale / f.iter().fold(0.0f64, |m, &v| m.max(v))),
+            "lum(f) is the luminance 0.2126 R + 0.7152 G + 0.0722 B, not the largest channel",
+        ),
+    ];
+    for (c, why) in hints {
+        if matches(c) {
+            return why.into();
+        }
+    }
+    "the sample adds w · b · P / N · f / lum(f)".into()
+}
+
+/// Exercise 5.2: the colour splat(b, P, N, f, w) that one recorded sample, a path of colour
+/// `f` recorded with weight `w`, adds to its pixel in the final image:
+/// w · b · P / N · f / lum(f) (zero for a path with lum(f) = 0).
+///
+/// Checks every combination of [`SPLAT_FILMS`], [`SPLAT_COLOURS`] and [`SPLAT_WEIGHTS`]
+/// against [`library_splat`], channel by channel to [`SPLAT_TOL`] relative to the largest
+/// expected channel (exactly zero where zero is expected).
+pub fn check_splat(answer: fn(f64, usize, u64, Rgb, f64) -> Rgb) -> Verdict {
+    for (b, width, height, n) in SPLAT_FILMS {
+        let p = width * height;
+        for f in SPLAT_COLOURS {
+            for w in SPLAT_WEIGHTS {
+                let got = answer(b, p, n, f, w);
+                let want = library_splat(b, width, height, n, f, w);
+                let m = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let ok =
+                    (0..3).all(|i| !got[i].is_nan() && (got[i] - want[i]).abs() <= SPLAT_TOL * m);
+                if !ok {
+                    return Err(format!(
+                        "splat(b = {b}, pixels = {p}, mutations = {n}, f = {f:?}, w = {w}): you \
+                         returned {got:?}, expected {want:?}; {}",
+                        splat_hint(b, p, n, f, w, got, want)
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Exercise 5.3: the bidirectional mutation's split sum
+// ---------------------------------------------------------------------------------------
+
+/// The image size of the Cornell box in 5.3.
+const SPLIT_RESOLUTION: [u32; 2] = [24, 18];
+
+/// The path spaces of 5.3 by their `max_depth`: unlimited, and one bounce (paths of at most
+/// three vertices, which changes the probability of adding two edges).
+const SPLIT_DEPTHS: [Option<u32>; 2] = [None, Some(1)];
+
+/// The number of paths per path space in 5.3.
+const SPLIT_PATHS: usize = 60;
+
+/// How close (relative) T(x → y) must be in 5.3: the library multiplies `1 / lum(f / p)` by
+/// `lum(f)`, which returns p to rounding (about 10⁻¹⁵).
+const SPLIT_TOL: f64 = 1e-9;
+
+/// A 3-vertex path x0 x1 x2 of the Cornell box with `f > 0`: a uniform image point, the
+/// first diffuse surface it sees, and a uniform point on the light visible from it. `None`
+/// after 10,000 failed tries (which the Cornell box never needs).
+pub fn three_vertex_path(space: &PathSpace, r: &mut Rng) -> Option<LightPath> {
+    for _ in 0..10_000 {
+        let mut v = vec![Vertex::camera(space.scene.camera.origin())];
+        if !space.extend_from_camera(&mut v, 1, r) || v[1].delta {
+            continue;
+        }
+        let ls = space
+            .lights
+            .sample(space.scene, [uniform(r), uniform(r), uniform(r)]);
+        let material = space.scene.bvh.triangles()[ls.triangle as usize].material;
+        let light = Vertex {
+            kind: VertexKind::Light,
+            triangle: Some(ls.triangle),
+            material: Some(material),
+            ..vertex(VertexKind::Light, ls.p, ls.n)
+        };
+        if !space.visible(&v[1], &light) {
+            continue;
+        }
+        v.push(light);
+        let mut path = LightPath {
+            vertices: v,
+            ..LightPath::default()
+        };
+        space.evaluate(&mut path);
+        if path.lum > 0.0 {
+            return Some(path);
+        }
+    }
+    None
+}
+
+/// The ingredients of T(x → y) in 5.3: P_d, P_a, and the area densities at y1 of the two
+/// splits (y1 sampled from the camera, y1 sampled from the light).
+struct SplitParts {
+    p_delete: f64,
+    p_add: f64,
+    p_add_unlimited: f64,
+    camera: f64,
+    light: f64,
+    camera_solid_angle: f64,
+    light_solid_angle: f64,
+}
+
+fn split_parts(space: &PathSpace, y: &[Vertex]) -> SplitParts {
+    let w01 = (y[1].p - y[0].p).normalize();
+    let w21 = (y[1].p - y[2].p).normalize();
+    let camera_solid_angle = camera_pdf_dir(&space.scene.camera, w01);
+    let light_solid_angle = light_pdf_dir(y[2].n_geo, w21);
+    SplitParts {
+        p_delete: deletion_probability(2, 2),
+        p_add: addition_probability(2, 2, false, 2, space.max_vertices),
+        p_add_unlimited: addition_probability(2, 2, false, 2, crate::path_space::MAX_VERTICES),
+        camera: y[0].convert_density(camera_solid_angle, &y[1]),
+        light: y[2].convert_density(light_solid_angle, &y[1]),
+        camera_solid_angle,
+        light_solid_angle,
+    }
+}
+
+/// A likely reason why `got` differs from T(x → y) in 5.3.
+fn split_hint(s: &SplitParts, got: f64, want: f64) -> String {
+    let pp = s.p_delete * s.p_add;
+    let half = 0.5 * (s.camera + s.light);
+    let hints = [
+        (
+            pp * (s.camera + s.light),
+            "you left out the 1/2: the new vertex is sampled from the camera side or from \
+             the light side with probability 1/2 each",
+        ),
+        (
+            pp * 0.5 * s.camera,
+            "you left out the split in which y1 is sampled from the light",
+        ),
+        (
+            pp * s.camera,
+            "you left out the split in which y1 is sampled from the light (and the 1/2)",
+        ),
+        (
+            pp * 0.5 * s.light,
+            "you left out the split in which y1 is sampled from the camera",
+        ),
+        (
+            pp * s.light,
+            "you left out the split in which y1 is sampled from the camera (and the 1/2)",
+        ),
+        (
+            half,
+            "you left out the probabilities of choosing this deletion (P_d) and this addition \
+             (P_a)",
+        ),
+        (
+            s.p_add * half,
+            "you left out the probability P_d of deleting these two edges",
+        ),
+        (
+            s.p_delete * half,
+            "you left out the probability P_a of adding two edges",
+        ),
+        (
+            s.p_delete * s.p_add_unlimited * half,
+            "P_a depends on the longest path the space allows: pass space.max_vertices",
+        ),
+        (
+            pp * 0.5 * (s.camera_solid_angle + s.light_solid_angle),
+            "the two densities are per solid angle: convert them to area at y1 (|cos θ1| / \
+             |y1 - y0|², Vertex::convert_density)",
+        ),
+        (
+            pp * 0.5 * (s.camera + s.light_solid_angle),
+            "the light's density is per solid angle: convert it to area at y1",
+        ),
+        (
+            pp * 0.5 * (s.camera_solid_angle + s.light),
+            "the camera's density is per solid angle: convert it to area at y1",
+        ),
+    ];
+    for (h, why) in hints {
+        if near(got, h, 1e-6) && !near(h, want, 1e-6) {
+            return why.into();
+        }
+    }
+    "T(x → y) = P_d · P_a · (p_camera(y1) + p_light(y1)) / 2".into()
+}
+
+/// Exercise 5.3: T(x → y) = split_density(space, y) for the bidirectional mutation of a
+/// 3-vertex path x0 x1 x2 that deletes both edges around x1 (l = 0, m = 2, kd = 2) and adds
+/// two edges through a new vertex y1 (ka = 2):
+/// P_d(kd = 2 | k = 2) · P_a(ka = 2 | kd = 2) · (p_camera(y1) + p_light(y1)) / 2, the two
+/// densities in area measure at y1.
+///
+/// Checks [`SPLIT_PATHS`] paths of the Cornell box from [`three_vertex_path`] (fixed seed)
+/// in each path space of [`SPLIT_DEPTHS`] against the forward density the library's
+/// [`Bidirectional::densities`] hands to the chain (`split_sum · lum(f(y))` times the two
+/// probabilities), to a relative [`SPLIT_TOL`].
+pub fn check_split_density(answer: fn(&PathSpace<'_>, &[Vertex]) -> f64) -> Verdict {
+    let scene = Scene::cornell_box(SPLIT_RESOLUTION).map_err(|e| e.0)?;
+    for (k, depth) in SPLIT_DEPTHS.into_iter().enumerate() {
+        let space = PathSpace::new(&scene, depth);
+        let mutation = Bidirectional::new(&space);
+        let mut r = rng::stream(5, 10 + k as u64);
+        let Some(mut x) = three_vertex_path(&space, &mut r) else {
+            return Err("split_density: no 3-vertex path of the Cornell box found".into());
+        };
+        for i in 0..SPLIT_PATHS {
+            let Some(y) = three_vertex_path(&space, &mut r) else {
+                return Err("split_density: no 3-vertex path of the Cornell box found".into());
+            };
+            let Transition::Densities { forward: want, .. } = mutation.densities(&x, &y, 0, 2, 2)
+            else {
+                return Err("split_density: the library returned no densities".into());
+            };
+            let got = answer(&space, &y.vertices);
+            if !near(got, want, SPLIT_TOL) {
+                let s = split_parts(&space, &y.vertices);
+                let v = &y.vertices;
+                return Err(format!(
+                    "split_density(space with max_vertices = {}, y) for path {i} with y0 = {}, \
+                     y1 = {} (normal {}), y2 = {} (normal {}): you returned {got}, expected \
+                     {want}; {}. Here P_d = {}, P_a = {}, p_camera(y1) = {} and p_light(y1) = {} \
+                     (area measure)",
+                    space.max_vertices,
+                    v[0].p,
+                    v[1].p,
+                    v[1].n_geo,
+                    v[2].p,
+                    v[2].n_geo,
+                    split_hint(&s, got, want),
+                    s.p_delete,
+                    s.p_add,
+                    s.camera,
+                    s.light
+                ));
+            }
+            x = y;
+        }
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// Exercises 5.4 and 5.5: the lens perturbation's offset
+// ---------------------------------------------------------------------------------------
+
+/// The radius ranges (r1, r2) of 5.4 and 5.5, in pixels: Veach's r1 = 0.1 pixel with r2 a
+/// tenth of a 128-pixel image, a wide range and a narrow one.
+pub const LENS_RANGES: [(f64, f64); 3] = [(0.1, 12.8), (0.1, 100.0), (1.0, 1.5)];
+
+/// The uniforms ξ0 at which 5.4 compares |d| with r2 (r1 / r2)^ξ0.
+const LENS_XI: [f64; 7] = [0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0 - f64::EPSILON / 2.0];
+
+/// Offsets per range in 5.4's tests.
+const LENS_N: usize = 20_000;
+
+/// The overall false-alarm rate of 5.4's three statistical tests (the radius and the angle
+/// by Kolmogorov–Smirnov, their independence by chi-square) over the three ranges: each of
+/// the nine tests runs at a ninth of it (Bonferroni), so a correct sampler fails with
+/// probability at most 10⁻³ for a random seed (and never for the fixed one).
+pub const LENS_FALSE_ALARM: f64 = 1e-3;
+
+/// How close (relative) |d| must be to r2 (r1 / r2)^ξ0 in 5.4.
+const LENS_TOL: f64 = 1e-9;
+
+/// Exercise 5.4: the lens perturbation's image-plane offset d = lens_offset(r1, r2, ξ) from
+/// two uniforms: length r = r2 (r1 / r2)^ξ0 (log-uniform on [r1, r2]) and a uniform
+/// direction drawn from ξ1.
+///
+/// Checks, for each of [`LENS_RANGES`], on [`LENS_N`] uniform pairs (fixed seed): every
+/// offset finite with |d| in [r1, r2]; the lengths follow the CDF ln(r / r1) / ln(r2 / r1)
+/// and the angles are uniform (KS tests); the length and the direction are independent
+/// (a chi-square test on 4 × 4 cells of length quartile and quadrant); and |d| equals
+/// r2 (r1 / r2)^ξ0 on a grid of ξ0 to a relative [`LENS_TOL`] (the inversion the mutation
+/// uses, so that nearby ξ give nearby offsets). See [`LENS_FALSE_ALARM`].
+pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict {
+    let alarm = LENS_FALSE_ALARM / (3 * LENS_RANGES.len()) as f64;
+    for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
+        let call = |xi: [f64; 2]| format!("lens_offset(r1 = {r1}, r2 = {r2}, xi = {xi:?})");
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
+        // 1. Finite offsets of length in [r1, r2]
+        let mut r = rng::stream(5, 20 + k as u64);
+        let (mut lengths, mut angles) = (Vec::with_capacity(LENS_N), Vec::with_capacity(LENS_N));
+        let mut cells = [0.0; 16];
+        for _ in 0..LENS_N {
+            let xi = [uniform(&mut r), uniform(&mut r)];
+            let d = answer(r1, r2, xi);
+            let len = d[0].hypot(d[1]);
+            if !(d[0].is_finite() && d[1].is_finite())
+                || len < r1 * (1.0 - 1e-12)
+                || len > r2 * (1.0 + 1e-12)
+            {
+                return Err(format!(
+                    "{} returned {d:?} of length {len}, which is not in [r1, r2] = [{r1}, {r2}]",
+                    call(xi)
+                ));
+            }
+            let angle = (d[1].atan2(d[0]) + PI) / (2.0 * PI);
+            let quartile = ((exact.radius_cdf(len) * 4.0) as usize).min(3);
+            let quadrant = ((angle * 4.0) as usize).min(3);
+            cells[4 * quartile + quadrant] += 1.0;
+            lengths.push(len);
+            angles.push(angle);
+        }
+        // 2. Log-uniform lengths, uniform directions, independent of each other
+        let ks = gof::ks(&lengths, |s| exact.radius_cdf(s))?;
+        if ks.p_value < alarm {
+            return Err(format!(
+                "the lengths |d| of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not log-uniform: \
+                 over {LENS_N} uniform pairs their largest gap from the CDF ln(r / r1) / \
+                 ln(r2 / r1) is {:.4}, p = {:.2e} (a KS test, false alarm {alarm:.1e}); ln |d| \
+                 must be uniform between ln r1 and ln r2",
+                ks.statistic, ks.p_value
+            ));
+        }
+        let ks = gof::ks(&angles, |a| a.clamp(0.0, 1.0))?;
+        if ks.p_value < alarm {
+            return Err(format!(
+                "the directions of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not uniform: over \
+                 {LENS_N} uniform pairs the largest gap of their angle's CDF from θ / 2π is \
+                 {:.4}, p = {:.2e} (a KS test, false alarm {alarm:.1e}); the angle must be \
+                 2π times a uniform number",
+                ks.statistic, ks.p_value
+            ));
+        }
+        let chi = gof::chi_square(&cells, &[1.0 / 16.0; 16], LENS_N as f64)?;
+        if chi.p_value < alarm {
+            return Err(format!(
+                "the length and the direction of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not \
+                 independent: counted in 4 × 4 cells (length quartile × quadrant), \
+                 chi-square = {:.1} with {} degrees of freedom, p = {:.2e} (false alarm \
+                 {alarm:.1e}); draw the length from xi[0] and the angle from xi[1]",
+                chi.statistic, chi.dof, chi.p_value
+            ));
+        }
+        // 3. The length by the inversion r2 (r1 / r2)^ξ0
+        for (i, &xi0) in LENS_XI.iter().enumerate() {
+            let xi = [xi0, (i as f64 + 0.5) / LENS_XI.len() as f64];
+            let d = answer(r1, r2, xi);
+            let (got, want) = (d[0].hypot(d[1]), r2 * (r1 / r2).powf(xi0));
+            if !near(got, want, LENS_TOL) {
+                return Err(format!(
+                    "{} returned {d:?} of length {got}, but r2 (r1 / r2)^xi[0] = {want}: your \
+                     lengths look log-uniform, but the length must be this function of xi[0] \
+                     (the mutation's inversion, long steps at xi[0] = 0)",
+                    call(xi)
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The integral of `answer` over the ring a ≤ |d| ≤ b in polar coordinates with s = ln r
+/// (area r dr dθ = r² ds dθ): `n` midpoint cells in s, 16 directions off the axes. For the
+/// correct density r² T is constant in s, so the rule is exact up to rounding.
+fn ring_integral(
+    answer: fn([f64; 2], f64, f64) -> f64,
+    r1: f64,
+    r2: f64,
+    a: f64,
+    b: f64,
+    n: usize,
+) -> f64 {
+    let (lo, hi) = (a.ln(), b.ln());
+    let ds = (hi - lo) / n as f64;
+    let n_theta = 16;
+    let mut total = Sum::ZERO;
+    for i in 0..n {
+        let r = (lo + ds * (i as f64 + 0.5)).exp();
+        for j in 0..n_theta {
+            let theta = 2.0 * PI * (j as f64 + 0.3) / n_theta as f64;
+            let t = answer([r * theta.cos(), r * theta.sin()], r1, r2);
+            total.add(t * r * r * ds * 2.0 * PI / n_theta as f64);
+        }
+    }
+    total.value()
+}
+
+/// The rings of 5.5: `LENS_RINGS` rings of equal width in r between r1 and r2 (so unequal
+/// probabilities: most offsets are short).
+const LENS_RINGS: usize = 10;
+
+/// Offsets drawn per range for 5.5's ring frequencies.
+const RING_N: usize = 100_000;
+
+/// The false-alarm rate of 5.5's chi-square test of the ring frequencies, per range (a
+/// correct density fails with probability at most 3 · 10⁻⁴ in all for a random seed).
+pub const RING_FALSE_ALARM: f64 = 1e-4;
+
+/// How far ∫ T over the annulus, and each ring's probability, may be from exact in 5.5.
+pub const RING_TOL: f64 = 1e-6;
+
+/// Exercise 5.5: the density lens_offset_density(d, r1, r2) of the lens perturbation's
+/// offset d over area in the image plane: p(|d|) / (2π |d|) on the annulus r1 ≤ |d| ≤ r2,
+/// p(r) = 1 / (r ln(r2 / r1)), and 0 elsewhere.
+///
+/// Checks, for each of [`LENS_RANGES`]: T = 0 at d = 0, just inside r1, just outside r2
+/// and far away; T finite, ≥ 0 and unchanged by rotating d, at 200 random points (fixed
+/// seed); ∫ T over the annulus = 1 ([`RING_TOL`]); the probabilities T gives the
+/// [`LENS_RINGS`] rings match how often [`RING_N`] offsets of the library's perturbation
+/// land in them (chi-square, [`RING_FALSE_ALARM`]) and their exact values
+/// ln(b / a) / ln(r2 / r1) ([`RING_TOL`]); and T equals p(|d|) / (2π |d|) (with the library's
+/// [`ExponentialPerturbation::radius_pdf`]) at 20 points across the annulus, to 10⁻⁹.
+pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdict {
+    for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
+        let call = |d: [f64; 2]| format!("lens_offset_density(d = {d:?}, r1 = {r1}, r2 = {r2})");
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
+        // 1. Zero where no offset is proposed
+        for len in [0.0, r1 * (1.0 - 1e-6), r2 * (1.0 + 1e-6), 10.0 * r2] {
+            let d = [0.8 * len, -0.6 * len];
+            let t = answer(d, r1, r2);
+            if t != 0.0 {
+                return Err(format!(
+                    "{} returned {t}, expected 0: the length |d| = {len} is outside [r1, r2], \
+                     so the perturbation never proposes it",
+                    call(d)
+                ));
+            }
+        }
+        // 2. Finite, non-negative and the same in every direction
+        let mut g = rng::stream(5, 30 + k as u64);
+        let (lo, hi) = ((r1 / 2.0).ln(), (2.0 * r2).ln());
+        for _ in 0..200 {
+            let len = (lo + (hi - lo) * uniform(&mut g)).exp();
+            let (a, b) = (2.0 * PI * uniform(&mut g), 2.0 * PI * uniform(&mut g));
+            let (d, e) = (
+                [len * a.cos(), len * a.sin()],
+                [len * b.cos(), len * b.sin()],
+            );
+            let (t, u) = (answer(d, r1, r2), answer(e, r1, r2));
+            if !(t.is_finite() && t >= 0.0) {
+                return Err(format!(
+                    "{} returned {t}: a density is a finite number ≥ 0",
+                    call(d)
+                ));
+            }
+            if (t - u).abs() > 1e-9 * t.max(u) {
+                return Err(format!(
+                    "{} = {t} but {} = {u}: the direction is uniform, so the density depends \
+                     on |d| alone",
+                    call(d),
+                    call(e)
+                ));
+            }
+        }
+        // 3. One over the annulus
+        let total = ring_integral(answer, r1, r2, r1, r2, 4000);
+        if total.is_nan() || (total - 1.0).abs() > RING_TOL {
+            return Err(format!(
+                "lens_offset_density(d, r1 = {r1}, r2 = {r2}) integrates to {total} over the \
+                 annulus r1 ≤ |d| ≤ r2, not 1: it must be a density over area in the image \
+                 plane, the length's density p(r) = 1 / (r ln(r2 / r1)) spread over the circle \
+                 of circumference 2π r"
+            ));
+        }
+        // 4. The rings: the density's probabilities against the perturbation's frequencies
+        let edges: Vec<f64> = (0..=LENS_RINGS)
+            .map(|i| r1 + (r2 - r1) * i as f64 / LENS_RINGS as f64)
+            .collect();
+        let probs: Vec<f64> = edges
+            .windows(2)
+            .map(|e| ring_integral(answer, r1, r2, e[0], e[1], 400) / total)
+            .collect();
+        let mut counts = vec![0.0; LENS_RINGS];
+        let mut r = rng::stream(5, 40 + k as u64);
+        for _ in 0..RING_N {
+            let (du, dv, _) = exact.sample_offset(&mut r);
+            let len = du.hypot(dv);
+            let ring = edges[1..].partition_point(|&e| e < len).min(LENS_RINGS - 1);
+            counts[ring] += 1.0;
+        }
+        let chi = gof::chi_square(&counts, &probs, RING_N as f64)?;
+        if chi.p_value < RING_FALSE_ALARM {
+            let worst = (0..LENS_RINGS)
+                .max_by(|&a, &b| {
+                    let z = |i: usize| (counts[i] / RING_N as f64 - probs[i]).abs();
+                    z(a).total_cmp(&z(b))
+                })
+                .unwrap_or(0);
+            return Err(format!(
+                "lens_offset_density(d, r1 = {r1}, r2 = {r2}) integrates to one, but not in the \
+                 right places: it gives the ring {:.3} ≤ |d| < {:.3} the probability {:.4}, and \
+                 the perturbation lands there {:.4} of the time ({RING_N} offsets; chi-square \
+                 over {LENS_RINGS} rings p = {:.2e}, false alarm {RING_FALSE_ALARM:.0e}). Short \
+                 offsets are far more likely than long ones",
+                edges[worst],
+                edges[worst + 1],
+                probs[worst],
+                counts[worst] / RING_N as f64,
+                chi.p_value
+            ));
+        }
+        let log_ratio = (r2 / r1).ln();
+        for (i, e) in edges.windows(2).enumerate() {
+            let want = (e[1] / e[0]).ln() / log_ratio;
+            if (probs[i] - want).abs() > RING_TOL {
+                return Err(format!(
+                    "lens_offset_density(d, r1 = {r1}, r2 = {r2}) gives the ring {} ≤ |d| < {} \
+                     the probability {}, expected ln(b / a) / ln(r2 / r1) = {want}",
+                    e[0], e[1], probs[i]
+                ));
+            }
+        }
+        // 5. The closed form, point by point
+        for i in 0..20 {
+            let len = r1 * (r2 / r1).powf((i as f64 + 0.5) / 20.0);
+            let a = 0.7 + i as f64;
+            let d = [len * a.cos(), len * a.sin()];
+            let want = exact.radius_pdf(len) / (2.0 * PI * len);
+            let got = answer(d, r1, r2);
+            if !near(got, want, 1e-9) {
+                return Err(format!(
+                    "{}: you returned {got}, expected p(|d|) / (2π |d|) = {want}",
+                    call(d)
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Reference answers.
+pub mod solution {
+    use std::f64::consts::PI;
+
+    use crate::bdpt::{camera_pdf_dir, light_pdf_dir};
+    use crate::bidirectional::{addition_probability, deletion_probability};
+    use crate::film::luminance;
+    use crate::path::Vertex;
+    use crate::path_space::PathSpace;
+
+    // ANCHOR: solution_geometry_term
+    /// |cos θ_a| |cos θ_b| / |a - b|², a cosine only at an end on a surface.
+    pub fn geometry_term(a: &Vertex, b: &Vertex) -> f64 {
+        let d = b.p - a.p;
+        let dist2 = d.length_squared();
+        let w = d / dist2.sqrt();
+        let cos = |v: &Vertex| {
+            if v.is_on_surface() {
+                v.n_geo.dot(w).abs()
+            } else {
+                1.0
+            }
+        };
+        cos(a) * cos(b) / dist2
+    }
+    // ANCHOR_END: solution_geometry_term
+
+    // ANCHOR: solution_splat
+    /// w · b · P / N · f / lum(f); nothing for a path without light.
+    pub fn splat(b: f64, pixels: usize, mutations: u64, f: [f64; 3], w: f64) -> [f64; 3] {
+        let y = luminance(f);
+        if y <= 0.0 || w <= 0.0 {
+            return [0.0; 3];
+        }
+        let s = w * b * pixels as f64 / mutations as f64 / y;
+        f.map(|c| c * s)
+    }
+    // ANCHOR_END: solution_splat
+
+    // ANCHOR: solution_split_density
+    /// P_d · P_a · (p_camera(y1) + p_light(y1)) / 2, both densities converted to area at y1.
+    pub fn split_density(space: &PathSpace<'_>, y: &[Vertex]) -> f64 {
+        // 1. The deletion of both edges of a 2-edge path, and the addition of two edges
+        let p_delete = deletion_probability(2, 2);
+        let p_add = addition_probability(2, 2, false, 2, space.max_vertices);
+        // 2. y1 from the camera: the pinhole's density of the direction, to area at y1
+        let w01 = (y[1].p - y[0].p).normalize();
+        let camera = y[0].convert_density(camera_pdf_dir(&space.scene.camera, w01), &y[1]);
+        // 3. y1 from the light: cosine-weighted emission at y2, to area at y1
+        let w21 = (y[1].p - y[2].p).normalize();
+        let light = y[2].convert_density(light_pdf_dir(y[2].n_geo, w21), &y[1]);
+        // 4. Either split, with probability 1/2 each
+        p_delete * p_add * 0.5 * (camera + light)
+    }
+    // ANCHOR_END: solution_split_density
+
+    // ANCHOR: solution_lens_offset
+    /// Length r2 (r1 / r2)^ξ0, angle 2π ξ1.
+    pub fn lens_offset(r1: f64, r2: f64, xi: [f64; 2]) -> [f64; 2] {
+        let r = r2 * (r1 / r2).powf(xi[0]);
+        let theta = 2.0 * PI * xi[1];
+        [r * theta.cos(), r * theta.sin()]
+    }
+    // ANCHOR_END: solution_lens_offset
+
+    // ANCHOR: solution_lens_offset_density
+    /// p(r) / (2π r) = 1 / (2π r² ln(r2 / r1)) on the annulus, 0 elsewhere.
+    pub fn lens_offset_density(d: [f64; 2], r1: f64, r2: f64) -> f64 {
+        let r = d[0].hypot(d[1]);
+        if (r1..=r2).contains(&r) {
+            1.0 / (2.0 * PI * r * r * (r2 / r1).ln())
+        } else {
+            0.0
+        }
+    }
+    // ANCHOR_END: solution_lens_offset_density
+}
+
+/// The exercises bound to a learner's answers, in order.
+pub fn exercises(
+    geometry_term: fn(&Vertex, &Vertex) -> f64,
+    splat: fn(f64, usize, u64, Rgb, f64) -> Rgb,
+    split_density: fn(&PathSpace<'_>, &[Vertex]) -> f64,
+    lens_offset: fn(f64, f64, [f64; 2]) -> [f64; 2],
+    lens_offset_density: fn([f64; 2], f64, f64) -> f64,
+) -> Vec<super::Exercise> {
+    vec![
+        super::Exercise {
+            id: "5.1",
+            title: "the geometry term of an edge",
+            check: Box::new(move || check_geometry_term(geometry_term)),
+        },
+        super::Exercise {
+            id: "5.2",
+            title: "the colour one recorded sample adds to its pixel",
+            check: Box::new(move || check_splat(splat)),
+        },
+        super::Exercise {
+            id: "5.3",
+            title: "the bidirectional mutation's density, summed over its splits",
+            check: Box::new(move || check_split_density(split_density)),
+        },
+        super::Exercise {
+            id: "5.4",
+            title: "sample the lens perturbation's offset",
+            check: Box::new(move || check_lens_offset(lens_offset)),
+        },
+        super::Exercise {
+            id: "5.5",
+            title: "the density of the lens perturbation's offset",
+            check: Box::new(move || check_lens_offset_density(lens_offset_density)),
+        },
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checkers_pass_the_reference_solutions() {
+        check_geometry_term(solution::geometry_term).unwrap();
+        check_splat(solution::splat).unwrap();
+        check_split_density(solution::split_density).unwrap();
+        check_lens_offset(solution::lens_offset).unwrap();
+        check_lens_offset_density(solution::lens_offset_density).unwrap();
+    }
+
+    #[test]
+    fn checkers_pass_the_library_itself() {
+        check_geometry_term(geometry_term).unwrap();
+        check_lens_offset_density(|d, r1, r2| {
+            let e = ExponentialPerturbation::new(r1, r2, 1.0, 1.0).unwrap();
+            // The time factor of a fixed step is the probability 1/2 of each sign
+            2.0 * e.offset_density(d[0], d[1], 1.0)
+        })
+        .unwrap();
+    }
+
+    #[test]
+    fn geometry_term_rejects_known_wrong_answers() {
+        // Without the cosine at b
+        let e = check_geometry_term(|a, b| {
+            let d = b.p - a.p;
+            let c = if a.is_on_surface() {
+                a.n_geo.dot(d.normalize()).abs()
+            } else {
+                1.0
+            };
+            c / d.length_squared()
+        })
+        .unwrap_err();
+        assert!(
+            e.starts_with("geometry_term(a, b) with a = a surface point at [0, 0, 0]")
+                && e.contains("you returned 0.0426692")
+                && e.contains("expected 0.035502958")
+                && e.ends_with("you left out the cosine at b"),
+            "{e}"
+        );
+        // A cosine at the pinhole too (its zero normal makes G vanish)
+        let e = check_geometry_term(|a, b| {
+            let d = b.p - a.p;
+            let w = d.normalize();
+            a.n_geo.dot(w).abs() * b.n_geo.dot(w).abs() / d.length_squared()
+        })
+        .unwrap_err();
+        assert!(e.contains("a = the pinhole at [0, 1, 3]"), "{e}");
+        assert!(e.contains("a pinhole has no surface"), "{e}");
+        // Signed cosines
+        let e = check_geometry_term(|a, b| {
+            let w = (b.p - a.p).normalize();
+            -solution::geometry_term(a, b) * a.n_geo.dot(w).signum()
+        })
+        .unwrap_err();
+        assert!(e.contains("G is never negative"), "{e}");
+        // The distance, not its square
+        let e = check_geometry_term(|a, b| solution::geometry_term(a, b) * (b.p - a.p).length())
+            .unwrap_err();
+        assert!(e.ends_with("not by its square"), "{e}");
+        // Near grazing the tolerance still separates a missing cosine
+        let e = check_geometry_term(|a, b| {
+            let d = b.p - a.p;
+            if d.y.abs() < 1e-6 {
+                1.0 / d.length_squared()
+            } else {
+                solution::geometry_term(a, b)
+            }
+        })
+        .unwrap_err();
+        assert!(
+            e.contains("[1, 0, 0] with normal [-1, 0, 0]: you returned 1"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn library_splat_is_the_closed_form() {
+        for (b, w, h, n) in SPLAT_FILMS {
+            for f in SPLAT_COLOURS {
+                for weight in SPLAT_WEIGHTS {
+                    let lib = library_splat(b, w, h, n, f, weight);
+                    let y = luminance(f);
+                    for c in 0..3 {
+                        let want = if y > 0.0 {
+                            weight * b * (w * h) as f64 / n as f64 * f[c] / y
+                        } else {
+                            0.0
+                        };
+                        assert!(
+                            (lib[c] - want).abs() <= 1e-14 * want.abs(),
+                            "{lib:?} {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn splat_rejects_known_wrong_answers() {
+        // Without P
+        let e = check_splat(|b, _, n, f, w| solution::splat(b, 1, n, f, w)).unwrap_err();
+        assert!(
+            e.starts_with(
+                "splat(b = 12.5, pixels = 6, mutations = 64, f = [0.5, 0.5, 0.5], w = 1)"
+            ) && e.ends_with("you left out the number of pixels P"),
+            "{e}"
+        );
+        // Divided by the mean of the channels
+        let e = check_splat(|b, p, n, f, w| {
+            let m = (f[0] + f[1] + f[2]) / 3.0;
+            if m == 0.0 {
+                return [0.0; 3];
+            }
+            f.map(|c| w * b * p as f64 / n as f64 * c / m)
+        })
+        .unwrap_err();
+        assert!(e.contains("f = [2.0, 0.0, 0.0], w = 1)"), "{e}");
+        assert!(e.ends_with("not the mean of the channels"), "{e}");
+        // Without the division by lum(f)
+        let e =
+            check_splat(|b, p, n, f, w| f.map(|c| w * b * p as f64 / n as f64 * c)).unwrap_err();
+        assert!(e.ends_with("you left out the division by lum(f)"), "{e}");
+        // 0 / 0 for a black path
+        let e =
+            check_splat(|b, p, n, f, w| f.map(|c| w * b * p as f64 / n as f64 * c / luminance(f)))
+                .unwrap_err();
+        assert!(
+            e.contains("f = [0.0, 0.0, 0.0], w = 1): you returned [NaN"),
+            "{e}"
+        );
+        assert!(
+            e.contains("return zero rather than dividing by zero"),
+            "{e}"
+        );
+        // Without w
+        let e = check_splat(|b, p, n, f, _| solution::splat(b, p, n, f, 1.0)).unwrap_err();
+        assert!(
+            e.contains("w = 0.25)") && e.ends_with("the weight w"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_cornell_box_gives_diffuse_three_vertex_paths() {
+        let scene = Scene::cornell_box(SPLIT_RESOLUTION).unwrap();
+        let space = PathSpace::new(&scene, None);
+        let mut r = rng::stream(5, 99);
+        let p = three_vertex_path(&space, &mut r).unwrap();
+        assert_eq!(p.vertices.len(), 3);
+        assert!(p.lum > 0.0 && !p.vertices[1].delta);
+        // The two spaces give different P_a (1/2 and 2/3), so max_vertices is tested
+        assert_eq!(
+            addition_probability(2, 2, false, 2, space.max_vertices),
+            0.5
+        );
+        let short = PathSpace::new(&scene, Some(1));
+        let pa = addition_probability(2, 2, false, 2, short.max_vertices);
+        assert!((pa - 2.0 / 3.0).abs() < 1e-15, "{pa}");
+    }
+
+    #[test]
+    fn split_density_rejects_known_wrong_answers() {
+        // The library's own demonstration of a wrong T: the split s = 0 (y1 from the light)
+        // left out of the sum
+        fn leave_out_light(space: &PathSpace<'_>, y: &[Vertex]) -> f64 {
+            let m = Bidirectional {
+                space,
+                leave_out_split: Some(0),
+            };
+            let mut path = LightPath {
+                vertices: y.to_vec(),
+                ..LightPath::default()
+            };
+            space.evaluate(&mut path);
+            match m.densities(&path, &path, 0, 2, 2) {
+                Transition::Densities { forward, .. } => forward,
+                _ => f64::NAN,
+            }
+        }
+        let e = check_split_density(leave_out_light).unwrap_err();
+        assert!(
+            e.starts_with("split_density(space with max_vertices = 64, y) for path 0")
+                && e.contains(
+                    "you left out the split in which y1 is sampled from the light. Here P_d"
+                ),
+            "{e}"
+        );
+        // Without the 1/2
+        let e = check_split_density(|s, y| 2.0 * solution::split_density(s, y)).unwrap_err();
+        assert!(e.contains("you left out the 1/2"), "{e}");
+        // The light's density per solid angle
+        let e = check_split_density(|s, y| {
+            let w21 = (y[1].p - y[2].p).normalize();
+            let light_area = y[2].convert_density(light_pdf_dir(y[2].n_geo, w21), &y[1]);
+            let pp =
+                deletion_probability(2, 2) * addition_probability(2, 2, false, 2, s.max_vertices);
+            solution::split_density(s, y) + pp * 0.5 * (light_pdf_dir(y[2].n_geo, w21) - light_area)
+        })
+        .unwrap_err();
+        assert!(e.contains("the light's density is per solid angle"), "{e}");
+        // P_a for unlimited paths, whatever the space allows
+        let e = check_split_density(|s, y| {
+            let long = PathSpace {
+                max_vertices: 64,
+                ..s.clone()
+            };
+            solution::split_density(&long, y)
+        })
+        .unwrap_err();
+        assert!(
+            e.starts_with("split_density(space with max_vertices = 3, y)")
+                && e.contains("pass space.max_vertices"),
+            "{e}"
+        );
+        // Without P_d and P_a
+        let e = check_split_density(|s, y| {
+            solution::split_density(s, y)
+                / (deletion_probability(2, 2)
+                    * addition_probability(2, 2, false, 2, s.max_vertices))
+        })
+        .unwrap_err();
+        assert!(e.contains("(P_d) and this addition (P_a)"), "{e}");
+    }
+
+    #[test]
+    fn lens_offset_rejects_known_wrong_answers() {
+        // Lengths uniform in [r1, r2]
+        let e = check_lens_offset(|r1, r2, xi| {
+            let r = r1 + (r2 - r1) * xi[0];
+            let t = 2.0 * PI * xi[1];
+            [r * t.cos(), r * t.sin()]
+        })
+        .unwrap_err();
+        assert!(
+            e.starts_with(
+                "the lengths |d| of lens_offset(r1 = 0.1, r2 = 12.8, xi) are not log-uniform"
+            ) && e.contains("false alarm 1.1e-4"),
+            "{e}"
+        );
+        // The angle from the same uniform as the length
+        let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [xi[0], xi[0]]))
+            .unwrap_err();
+        assert!(e.contains("are not independent"), "{e}");
+        // Angles on half the circle only
+        let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [xi[0], xi[1] / 2.0]))
+            .unwrap_err();
+        assert!(
+            e.contains("the directions of lens_offset(r1 = 0.1, r2 = 12.8, xi) are not uniform"),
+            "{e}"
+        );
+        // The other inversion: the right distribution, short steps at ξ0 = 0
+        let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [1.0 - xi[0], xi[1]]))
+            .unwrap_err();
+        assert!(
+            e.starts_with("lens_offset(r1 = 0.1, r2 = 12.8, xi = [0.0, 0.0714")
+                && e.contains("but r2 (r1 / r2)^xi[0] = 12.8"),
+            "{e}"
+        );
+        // Past r2
+        let e =
+            check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2 * 1.01, xi)).unwrap_err();
+        assert!(e.ends_with("which is not in [r1, r2] = [0.1, 12.8]"), "{e}");
+    }
+
+    #[test]
+    fn lens_offset_density_rejects_known_wrong_answers() {
+        // The length's density, without the 1 / (2π r)
+        let e = check_lens_offset_density(|d, r1, r2| {
+            let r = d[0].hypot(d[1]);
+            if (r1..=r2).contains(&r) {
+                1.0 / (r * (r2 / r1).ln())
+            } else {
+                0.0
+            }
+        })
+        .unwrap_err();
+        assert!(
+            e.starts_with("lens_offset_density(d, r1 = 0.1, r2 = 12.8) integrates to 16.44")
+                && e.contains("not 1"),
+            "{e}"
+        );
+        // Without the 2π
+        let e = check_lens_offset_density(|d, r1, r2| {
+            2.0 * PI * solution::lens_offset_density(d, r1, r2)
+        })
+        .unwrap_err();
+        assert!(e.contains("integrates to 6.28318"), "{e}");
+        // Uniform on the annulus: integrates to one, but puts the mass in the wrong rings
+        let e = check_lens_offset_density(|d, r1, r2| {
+            let r = d[0].hypot(d[1]);
+            if (r1..=r2).contains(&r) {
+                1.0 / (PI * (r2 * r2 - r1 * r1))
+            } else {
+                0.0
+            }
+        })
+        .unwrap_err();
+        assert!(
+            e.starts_with(
+                "lens_offset_density(d, r1 = 0.1, r2 = 12.8) integrates to one, but not in \
+                 the right places"
+            ) && e.contains("the ring 0.100 ≤ |d| < 1.370"),
+            "{e}"
+        );
+        // Not zero outside the annulus
+        let e = check_lens_offset_density(|d, r1, r2| {
+            let r = d[0].hypot(d[1]).max(r1);
+            1.0 / (2.0 * PI * r * r * (r2 / r1).ln())
+        })
+        .unwrap_err();
+        assert!(e.contains("outside [r1, r2]"), "{e}");
+    }
+
+    #[test]
+    fn the_ring_integral_is_exact_for_the_density() {
+        for (r1, r2) in LENS_RANGES {
+            let i = ring_integral(solution::lens_offset_density, r1, r2, r1, r2, 4000);
+            assert!((i - 1.0).abs() < 1e-9, "{r1} {r2}: {i}");
+            let mid = (r1 * r2).sqrt();
+            let half = ring_integral(solution::lens_offset_density, r1, r2, r1, mid, 100);
+            assert!((half - 0.5).abs() < 1e-9, "{r1} {r2}: {half}");
+        }
+    }
+}

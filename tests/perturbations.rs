@@ -1,0 +1,709 @@
+//! The lens perturbation, the caustic perturbation and the lens subpath mutation: one-step
+//! stationarity against weighted BDPT candidates, acceptance rates, and edge cases.
+//!
+//! **The stationarity test.** BDPT draws candidate paths `x_i` with weights `w_i` (each
+//! strategy's path, weighted by `lum(w_{s,t} C_{s,t})`), so `Σ w_i h(x_i)` is an unbiased
+//! estimate of `∫ lum(f) h dμ` for any `h`. One Metropolis–Hastings step of a mutation with
+//! the right densities leaves `lum(f)` invariant: with `a_i` the acceptance of the proposal
+//! `y_i`, `h(x) = E[a (g(y) - g(x))]` has `∫ lum(f) h = 0` for any statistic `g`. We take
+//! `g` = the one-hot vector of a region (of the image, or of the floor for caustics), sum
+//! `d = w a (g(y) - g(x))` over each BDPT sample's strategies (the samples are independent,
+//! the strategies of one sample are not), and test `D = Σ d` against zero with the
+//! Hotelling-type statistic `Dᵀ S⁻¹ D`, `S = Σ d dᵀ`, over the regions minus one (the
+//! components of `d` sum to zero), which is chi-square under the hypothesis. False-alarm
+//! rate 1e-3 (fixed seeds: a correct mutation fails for about one seed in a thousand).
+
+use metropolis::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
+use metropolis::caustic_perturbation::CausticPerturbation;
+use metropolis::chain::{Transition, acceptance};
+use metropolis::film::luminance;
+use metropolis::gof::chi_square_p_value;
+use metropolis::lens_perturbation::LensPerturbation;
+use metropolis::lens_subpath::LensSubpath;
+use metropolis::path::Vertex;
+use metropolis::path_space::{LightPath, Lobes, PathSpace};
+use metropolis::rng::{self, Rng, uniform};
+use metropolis::scene::Scene;
+
+const ALPHA: f64 = 1e-3;
+
+fn scene(name: &str, size: u32) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .join("scene.json");
+    let mut s = Scene::load(&path).unwrap();
+    let c = s.camera;
+    s.camera = metropolis::camera::Camera::look_at(
+        c.origin(),
+        c.origin() + c.forward(),
+        glam::DVec3::Y,
+        39.3077,
+        size,
+        size,
+    )
+    .unwrap();
+    s
+}
+
+/// Calls `visit(path, weight)` for every strategy's path of BDPT sample `i`.
+fn bdpt_sample(
+    space: &PathSpace,
+    seed: u64,
+    i: u64,
+    bufs: &mut (Vec<Vertex>, Vec<Vertex>),
+    visit: &mut dyn FnMut(&LightPath, f64),
+) {
+    let scene = space.scene;
+    let cam = &scene.camera;
+    let mut r = rng::stream(seed, i);
+    let uv = (
+        uniform(&mut r) * cam.width() as f64,
+        uniform(&mut r) * cam.height() as f64,
+    );
+    let max_depth = Some((space.max_vertices - 2) as u32);
+    let nc = generate_camera_subpath(scene, cam, uv, max_depth, &mut r, &mut bufs.0);
+    let nl = generate_light_subpath(scene, &space.lights, max_depth, &mut r, &mut bufs.1);
+    let mut path = LightPath::default();
+    for t in 1..=nc {
+        for s in 0..=nl {
+            if s + t < 2 || s + t > space.max_vertices {
+                continue;
+            }
+            let (zs, ys) = (&bufs.0[..t], &bufs.1[..s]);
+            let Some(c) = connect(scene, cam, zs, ys) else {
+                continue;
+            };
+            let w = luminance((c.l * mis_weight(scene, &space.lights, cam, zs, ys)).to_array());
+            if !(w > 0.0 && w.is_finite()) {
+                continue;
+            }
+            path.vertices.clear();
+            path.vertices.extend_from_slice(zs);
+            path.vertices.extend(ys.iter().rev());
+            if !space.end_on_light(&mut path.vertices) {
+                continue;
+            }
+            space.evaluate(&mut path);
+            if path.lum > 0.0 {
+                visit(&path, w);
+            }
+        }
+    }
+}
+
+/// What one stationarity run measured.
+#[derive(Debug)]
+struct Outcome {
+    statistic: f64,
+    dof: usize,
+    p_value: f64,
+    candidates: usize,
+    applicable: usize,
+    accepted: f64,
+}
+
+impl Outcome {
+    fn report(&self, what: &str) {
+        println!(
+            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable ({:.1}%), \
+             mean acceptance of applicable {:.3}",
+            self.statistic,
+            self.dof,
+            self.p_value,
+            self.candidates,
+            self.applicable,
+            100.0 * self.applicable as f64 / self.candidates as f64,
+            self.accepted / self.applicable.max(1) as f64
+        );
+    }
+}
+
+type Propose<'p> = dyn Fn(&LightPath, &mut LightPath, &mut Rng) -> Transition + 'p;
+
+/// One MH step from each of the candidates of `samples` BDPT samples (`repeats`
+/// independent proposals from each, averaged: less noise from the proposals); the Hotelling
+/// statistic of the weighted change of `stat` (a region index below `bins`).
+fn stationarity(
+    space: &PathSpace,
+    samples: u64,
+    seed: u64,
+    bins: usize,
+    stat: &dyn Fn(&LightPath) -> usize,
+    repeats: &dyn Fn(&LightPath) -> usize,
+    propose: &Propose,
+) -> Outcome {
+    let mut total = vec![0.0; bins];
+    let mut s = vec![0.0; bins * bins];
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut y = LightPath::default();
+    let mut d = vec![0.0; bins];
+    let (mut candidates, mut applicable, mut accepted) = (0, 0, 0.0);
+    for i in 0..samples {
+        let mut r = rng::stream(seed ^ 0x5eed, i);
+        d.iter_mut().for_each(|v| *v = 0.0);
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+            candidates += 1;
+            let repeats = repeats(x);
+            for rep in 0..repeats {
+                let t = propose(x, &mut y, &mut r);
+                if let Transition::Densities { forward: 0.0, .. } = t {
+                    return;
+                }
+                if rep == 0 {
+                    applicable += 1;
+                }
+                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
+                assert!((0.0..=1.0).contains(&a), "acceptance {a}");
+                accepted += a / repeats as f64;
+                if a > 0.0 {
+                    let wa = w * a / repeats as f64;
+                    d[stat(&y)] += wa;
+                    d[stat(x)] -= wa;
+                }
+            }
+        });
+        for a in 0..bins {
+            total[a] += d[a];
+            for b in 0..bins {
+                s[a * bins + b] += d[a] * d[b];
+            }
+        }
+    }
+    // The bins that ever changed, less one (the changes sum to zero).
+    let mut active: Vec<usize> = (0..bins).filter(|&a| s[a * bins + a] > 0.0).collect();
+    active.pop();
+    let n = active.len();
+    assert!(n >= 2, "too few regions changed: {n}");
+    let mut m: Vec<f64> = active
+        .iter()
+        .flat_map(|&a| active.iter().map(move |&b| (a, b)))
+        .map(|(a, b)| s[a * bins + b])
+        .collect();
+    let mut v: Vec<f64> = active.iter().map(|&a| total[a]).collect();
+    let statistic = solve_quadratic_form(&mut m, &mut v, n);
+    Outcome {
+        statistic,
+        dof: n,
+        p_value: chi_square_p_value(statistic, n).unwrap(),
+        candidates,
+        applicable,
+        accepted,
+    }
+}
+
+/// `vᵀ M⁻¹ v` for a symmetric positive definite `n × n` matrix `M` (Cholesky).
+fn solve_quadratic_form(m: &mut [f64], v: &mut [f64], n: usize) -> f64 {
+    for j in 0..n {
+        let mut diag = m[j * n + j];
+        for k in 0..j {
+            diag -= m[j * n + k] * m[j * n + k];
+        }
+        assert!(diag > 0.0, "covariance not positive definite");
+        let l = diag.sqrt();
+        m[j * n + j] = l;
+        for i in j + 1..n {
+            let mut x = m[i * n + j];
+            for k in 0..j {
+                x -= m[i * n + k] * m[j * n + k];
+            }
+            m[i * n + j] = x / l;
+        }
+    }
+    // Forward substitution: L z = v, then vᵀ M⁻¹ v = |z|².
+    let mut q = 0.0;
+    for i in 0..n {
+        let mut x = v[i];
+        for k in 0..i {
+            x -= m[i * n + k] * v[k];
+        }
+        v[i] = x / m[i * n + i];
+        q += v[i] * v[i];
+    }
+    q
+}
+
+/// The image point's region in a 4 × 4 grid.
+fn image_region(size: u32) -> impl Fn(&LightPath) -> usize {
+    move |x| {
+        let cell = size as f64 / 4.0;
+        let (i, j) = (
+            ((x.image.0 / cell) as usize).min(3),
+            ((x.image.1 / cell) as usize).min(3),
+        );
+        i + 4 * j
+    }
+}
+
+/// `x1`'s region on the glass scene's floor (y = -1) in a 4 × 4 grid over the sphere's
+/// caustic, and one region for everything else.
+fn floor_region(x: &LightPath) -> usize {
+    let p = x.vertices[1].p;
+    if (p.y + 1.0).abs() > 1e-6 {
+        return 16;
+    }
+    // Half the caustic's weight has x and z in [0.28, 0.44] (measured on BDPT candidates):
+    // a 4 × 4 grid of 0.08 cells over [0.21, 0.53]².
+    let (i, j) = ((p.x - 0.21) / 0.08, (p.z - 0.21) / 0.08);
+    if !(0.0..4.0).contains(&i) || !(0.0..4.0).contains(&j) {
+        return 16;
+    }
+    i as usize + 4 * j as usize
+}
+
+/// One MH step from each candidate (`repeats(x)` proposals, averaged); the drift
+/// `D = Σ w a (g(y) - g(x))` of a scalar statistic, standardised by its sample deviation
+/// (`z`, normal under the hypothesis), and the two-sided p-value.
+fn scalar_drift(
+    space: &PathSpace,
+    samples: u64,
+    seed: u64,
+    g: &dyn Fn(&LightPath) -> f64,
+    repeats: &dyn Fn(&LightPath) -> usize,
+    propose: &Propose,
+) -> (f64, f64) {
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut y = LightPath::default();
+    let (mut total, mut squares) = (0.0, 0.0);
+    for i in 0..samples {
+        let mut r = rng::stream(seed ^ 0x5eed, i);
+        let mut d = 0.0;
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+            let repeats = repeats(x);
+            for _ in 0..repeats {
+                let t = propose(x, &mut y, &mut r);
+                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
+                if a > 0.0 {
+                    d += w * a * (g(&y) - g(x)) / repeats as f64;
+                }
+            }
+        });
+        total += d;
+        squares += d * d;
+    }
+    assert!(squares > 0.0, "the statistic never changed");
+    let z = total / squares.sqrt();
+    (z, chi_square_p_value(z * z, 1).unwrap())
+}
+
+/// The first BDPT candidate (seed `seed`) that `pred` accepts.
+fn find_path(space: &PathSpace, seed: u64, pred: &dyn Fn(&LightPath) -> bool) -> LightPath {
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut found = None;
+    for i in 0..200_000 {
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, _| {
+            if found.is_none() && pred(x) {
+                found = Some(x.clone());
+            }
+        });
+        if let Some(x) = found {
+            return x;
+        }
+    }
+    panic!("no candidate path of the kind asked for");
+}
+
+fn once(_: &LightPath) -> usize {
+    1
+}
+
+const SIZE: u32 = 16;
+const DEPTH: u32 = 4;
+
+#[test]
+fn lens_perturbation_is_stationary_on_the_cornell_box() {
+    let scene = scene("cornell-box", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = LensPerturbation::new(&space);
+    let o = stationarity(
+        &space,
+        100_000,
+        1,
+        16,
+        &image_region(SIZE),
+        &once,
+        &|x, y, r| m.propose(x, y, r),
+    );
+    o.report("lens perturbation, cornell-box");
+    assert!(o.p_value > ALPHA, "{o:?}");
+    // Every Cornell-box path (no specular vertices) is one the lens perturbation handles.
+    assert_eq!(o.applicable, o.candidates);
+}
+
+#[test]
+fn lens_perturbation_is_stationary_on_the_glass_scene() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = LensPerturbation::new(&space);
+    let o = stationarity(
+        &space,
+        100_000,
+        2,
+        16,
+        &image_region(SIZE),
+        &once,
+        &|x, y, r| m.propose(x, y, r),
+    );
+    o.report("lens perturbation, cornell-glass");
+    assert!(o.p_value > ALPHA, "{o:?}");
+    assert!(
+        o.applicable < o.candidates,
+        "some glass paths are not applicable"
+    );
+}
+
+#[test]
+fn lens_perturbation_with_symmetric_densities_fails_the_test() {
+    // Symmetric densities leave out the Jacobian from the image point to y_j: wrong.
+    let scene = scene("cornell-box", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = LensPerturbation::with_radii(&space, 0.1, 8.0).unwrap();
+    let o = stationarity(
+        &space,
+        60_000,
+        1,
+        16,
+        &image_region(SIZE),
+        &once,
+        &|x, y, r| match m.propose(x, y, r) {
+            Transition::Densities { forward, .. } if forward > 0.0 => Transition::Symmetric,
+            t => t,
+        },
+    );
+    o.report("lens perturbation with symmetric densities");
+    assert!(o.p_value < ALPHA, "{o:?}");
+}
+
+/// The product of the probabilities with which `bsdf::sample_f` would pick the lobes of the
+/// specular vertices before `x`'s first non-specular one (1 if there are none).
+fn eye_lobe_probability(space: &PathSpace, x: &LightPath) -> f64 {
+    let xv = &x.vertices;
+    let j = LensPerturbation::junction(xv).unwrap_or(0);
+    let mut p = 1.0;
+    for i in 1..j {
+        let n = xv[i].n_geo;
+        let wo = (xv[i - 1].p - xv[i].p).normalize();
+        let wi = (xv[i + 1].p - xv[i].p).normalize();
+        let m = &space.scene.materials[xv[i].material.unwrap() as usize];
+        if let metropolis::material::Surface::Dielectric { eta } = m.surface {
+            let r = metropolis::bsdf::fresnel_dielectric(wo.dot(n), eta);
+            p *= if wo.dot(n) * wi.dot(n) > 0.0 {
+                r
+            } else {
+                1.0 - r
+            };
+        }
+    }
+    p
+}
+
+#[test]
+fn lens_perturbation_lobes_forced_is_stationary_and_sampled_is_not() {
+    // The wrong densities (sampled lobes) multiply T by the lobe probabilities ΠP of the
+    // eye's specular vertices, which makes the chain stationary for f / ΠP instead of f:
+    // ΠP drifts down. Measure its drift on the glass scene (only paths whose x1 is
+    // specular can change it; 16 proposals from each).
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let g = |x: &LightPath| eye_lobe_probability(&space, x);
+    let repeats = |x: &LightPath| if x.vertices[1].delta { 16 } else { 0 };
+    for (lobes, seed) in [(Lobes::Forced, 7), (Lobes::Sampled, 7)] {
+        let m = LensPerturbation {
+            lobes,
+            ..LensPerturbation::with_radii(&space, 0.1, 8.0).unwrap()
+        };
+        let (z, p) = scalar_drift(&space, 100_000, seed, &g, &repeats, &|x, y, r| {
+            m.propose(x, y, r)
+        });
+        println!("lens perturbation, {lobes:?} lobes: drift of ΠP z = {z:.2}, p = {p:.3e}");
+        if lobes == Lobes::Forced {
+            assert!(p > ALPHA, "forced lobes: z = {z}");
+        } else {
+            assert!(p < ALPHA, "sampled lobes: z = {z}");
+        }
+    }
+}
+
+#[test]
+fn caustic_perturbation_is_stationary_on_the_glass_scene() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let repeats = |_: &LightPath| 32;
+    for (theta2, seed) in [(0.1, 3), (0.5, 6)] {
+        let m = CausticPerturbation::with_angles(&space, 1e-4, theta2).unwrap();
+        let o = stationarity(
+            &space,
+            200_000,
+            seed,
+            17,
+            &floor_region,
+            &repeats,
+            &|x, y, r| m.propose(x, y, r),
+        );
+        o.report(&format!(
+            "caustic perturbation, θ2 = {theta2}, cornell-glass"
+        ));
+        assert!(o.p_value > ALPHA, "{o:?}");
+        assert!(o.applicable > 1000, "{o:?}");
+    }
+}
+
+/// The junction's direction density `p_j` of a path the caustic perturbation applies to (0
+/// for the others).
+fn junction_pdf(m: &CausticPerturbation, x: &LightPath) -> f64 {
+    CausticPerturbation::junction(&x.vertices).map_or(0.0, |j| m.junction_pdf(&x.vertices, j))
+}
+
+#[test]
+fn caustic_perturbation_needs_the_junction_pdf() {
+    // Without 1/p_j the chain is stationary for f/p_j instead of f: p_j drifts down. With
+    // it, no drift.
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let repeats = |_: &LightPath| 32;
+    for wrong in [false, true] {
+        let m = CausticPerturbation {
+            leave_out_junction_pdf: wrong,
+            ..CausticPerturbation::with_angles(&space, 1e-4, 0.5).unwrap()
+        };
+        let g = |x: &LightPath| junction_pdf(&m, x);
+        let (z, p) = scalar_drift(&space, 200_000, 6, &g, &repeats, &|x, y, r| {
+            m.propose(x, y, r)
+        });
+        println!(
+            "caustic perturbation, 1/p_j left out: {wrong}: drift of p_j z = {z:.2}, p = {p:.3e}"
+        );
+        if wrong {
+            assert!(p < ALPHA && z < 0.0, "without 1/p_j: z = {z}");
+        } else {
+            assert!(p > ALPHA, "with 1/p_j: z = {z}");
+        }
+    }
+}
+
+#[test]
+fn caustic_perturbation_with_symmetric_densities_fails_the_test() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = CausticPerturbation::with_angles(&space, 1e-4, 0.5).unwrap();
+    let o = stationarity(
+        &space,
+        200_000,
+        6,
+        17,
+        &floor_region,
+        &|_| 32,
+        &|x, y, r| match m.propose(x, y, r) {
+            Transition::Densities { forward, .. } if forward > 0.0 => Transition::Symmetric,
+            t => t,
+        },
+    );
+    o.report("caustic perturbation with symmetric densities");
+    assert!(o.p_value < ALPHA, "{o:?}");
+}
+
+#[test]
+fn lens_subpath_is_stationary_on_both_scenes() {
+    for (name, seed) in [("cornell-box", 4), ("cornell-glass", 5)] {
+        let scene = scene(name, SIZE);
+        let space = PathSpace::new(&scene, Some(DEPTH));
+        let m = LensSubpath::new(&space);
+        let o = stationarity(
+            &space,
+            50_000,
+            seed,
+            16,
+            &image_region(SIZE),
+            &once,
+            &|x, y, r| m.propose(x, y, r),
+        );
+        o.report(&format!("lens subpath, {name}"));
+        assert!(o.p_value > ALPHA, "{name}: {o:?}");
+    }
+}
+
+#[test]
+fn lens_subpath_with_a_wrong_density_fails_the_test() {
+    let scene = scene("cornell-box", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = LensSubpath::new(&space);
+    let o = stationarity(
+        &space,
+        30_000,
+        4,
+        16,
+        &image_region(SIZE),
+        &once,
+        &|x, y, r| match m.propose(x, y, r) {
+            Transition::Densities { forward, .. } if forward > 0.0 => Transition::Symmetric,
+            t => t,
+        },
+    );
+    o.report("lens subpath with symmetric densities");
+    assert!(o.p_value < ALPHA, "{o:?}");
+}
+
+/// True if the proposal reported the mutation as not applicable, with `y` zero.
+fn not_applicable(t: Transition, y: &LightPath) -> bool {
+    t == (Transition::Densities {
+        forward: 0.0,
+        reverse: 0.0,
+    }) && y.lum == 0.0
+}
+
+#[test]
+fn paths_a_mutation_cannot_handle_are_impossible_proposals() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let mut r = rng::stream(9, 0);
+    let mut y = LightPath::default();
+    // x1 diffuse, x2 glass: no lens move can reconnect to a specular x2.
+    let x = find_path(&space, 10, &|x| {
+        x.vertices.len() > 3 && !x.vertices[1].delta && x.vertices[2].delta
+    });
+    let lens = LensPerturbation::new(&space);
+    let subpath = LensSubpath::new(&space);
+    let caustic = CausticPerturbation::new(&space);
+    assert!(not_applicable(lens.propose(&x, &mut y, &mut r), &y));
+    assert!(not_applicable(subpath.propose(&x, &mut y, &mut r), &y));
+    // ... and the caustic perturbation handles it (x_j after x2's glass chain).
+    assert!(!not_applicable(caustic.propose(&x, &mut y, &mut r), &y));
+    // x1 specular: no caustic perturbation; a path without glass: none either.
+    let x = find_path(&space, 11, &|x| x.vertices[1].delta);
+    assert!(not_applicable(caustic.propose(&x, &mut y, &mut r), &y));
+    let x = find_path(&space, 12, &|x| x.vertices.iter().all(|v| !v.delta));
+    assert!(not_applicable(caustic.propose(&x, &mut y, &mut r), &y));
+    assert!(!not_applicable(lens.propose(&x, &mut y, &mut r), &y));
+}
+
+/// Runs `n` proposals from `x` and checks every transition is a valid density pair (finite,
+/// non-negative, positive for a `y` with light); returns the mean acceptance.
+fn check_proposals(x: &LightPath, n: usize, propose: &Propose) -> f64 {
+    let mut r = rng::stream(13, 0);
+    let mut y = LightPath::default();
+    let mut accepted = 0.0;
+    for _ in 0..n {
+        let t = propose(x, &mut y, &mut r);
+        let Transition::Densities { forward, reverse } = t else {
+            panic!("the mutations report densities");
+        };
+        assert!(forward.is_finite() && reverse.is_finite(), "{t:?}");
+        assert!(forward >= 0.0 && reverse >= 0.0, "{t:?}");
+        assert!(y.lum.is_finite() && y.lum >= 0.0);
+        if y.lum > 0.0 {
+            assert!(forward > 0.0 && reverse > 0.0, "a path with light: {t:?}");
+        }
+        accepted += acceptance(x.lum, y.lum, t).unwrap();
+    }
+    accepted / n as f64
+}
+
+#[test]
+fn an_all_specular_eye_path_is_perturbed_and_regenerated() {
+    // x0 → glass … glass → light: the lens perturbation's j is k and y must end on the light.
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let x = find_path(&space, 14, &|x| {
+        let k = x.edges();
+        k >= 2 && x.vertices[1..k].iter().all(|v| v.delta)
+    });
+    assert_eq!(LensPerturbation::junction(&x.vertices), Some(x.edges()));
+    let tiny = LensPerturbation::with_radii(&space, 1e-9, 1e-9).unwrap();
+    let a = check_proposals(&x, 2000, &|x, y, r| tiny.propose(x, y, r));
+    println!(
+        "all-specular eye path of {} edges: tiny lens steps accepted {a:.4}",
+        x.edges()
+    );
+    assert!(
+        a > 0.99,
+        "a step of 1e-9 pixel changes next to nothing: {a}"
+    );
+    let lens = LensPerturbation::new(&space);
+    let a = check_proposals(&x, 2000, &|x, y, r| lens.propose(x, y, r));
+    println!("  default lens steps accepted {a:.4}");
+    let subpath = LensSubpath::new(&space);
+    let a = check_proposals(&x, 2000, &|x, y, r| subpath.propose(x, y, r));
+    println!("  lens subpaths accepted {a:.4}");
+    assert!(a > 0.0, "some new lens subpaths reach the light");
+    let mut y = LightPath::default();
+    let caustic = CausticPerturbation::new(&space);
+    assert!(not_applicable(
+        caustic.propose(&x, &mut y, &mut rng::stream(1, 1)),
+        &y
+    ));
+}
+
+#[test]
+fn tiny_and_huge_steps_give_valid_densities() {
+    let glass = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&glass, Some(DEPTH));
+    let diagonal = (2.0f64).sqrt() * SIZE as f64;
+    let diffuse = find_path(&space, 15, &|x| {
+        x.edges() >= 3 && x.vertices.iter().all(|v| !v.delta)
+    });
+    let caustic_path = find_path(&space, 16, &|x| {
+        CausticPerturbation::junction(&x.vertices).is_some()
+    });
+    for (r1, r2, at_least) in [
+        (1e-9, 1e-9, 0.99),
+        (1e-9, diagonal, 0.0),
+        (diagonal, diagonal, 0.0),
+    ] {
+        let m = LensPerturbation::with_radii(&space, r1, r2).unwrap();
+        let a = check_proposals(&diffuse, 2000, &|x, y, r| m.propose(x, y, r));
+        println!("lens r1 = {r1:e}, r2 = {r2:e}: accepted {a:.4}");
+        assert!(a >= at_least, "{a}");
+    }
+    // The defaults: Veach's 0.1 pixel to 5% of the diagonal, and 1e-4 to 0.1 radians.
+    let d = LensPerturbation::new(&space);
+    assert!(d.r1 == 0.1 && (d.r2 - 0.05 * diagonal).abs() < 1e-12 && d.lobes == Lobes::Forced);
+    let d = CausticPerturbation::new(&space);
+    assert!(d.theta1 == 1e-4 && d.theta2 == 0.1 && !d.leave_out_junction_pdf);
+    let pi = std::f64::consts::PI;
+    for (t1, t2, at_least) in [(1e-9, 1e-9, 0.99), (1e-9, pi, 0.0), (pi, pi, 0.0)] {
+        let m = CausticPerturbation::with_angles(&space, t1, t2).unwrap();
+        let a = check_proposals(&caustic_path, 2000, &|x, y, r| m.propose(x, y, r));
+        println!("caustic θ1 = {t1:e}, θ2 = {t2:e}: accepted {a:.4}");
+        assert!(a >= at_least, "{a}");
+    }
+    // Bad parameters are errors that say what is wrong.
+    for (r1, r2) in [
+        (0.0, 1.0),
+        (2.0, 1.0),
+        (f64::NAN, 1.0),
+        (1.0, f64::INFINITY),
+    ] {
+        let e = LensPerturbation::with_radii(&space, r1, r2).unwrap_err();
+        assert!(e.contains("lens perturbation") && e.contains("r1"), "{e}");
+    }
+    for (t1, t2) in [(0.0, 1.0), (0.5, 0.1), (0.1, 4.0), (f64::NAN, 1.0)] {
+        let e = CausticPerturbation::with_angles(&space, t1, t2).unwrap_err();
+        assert!(e.contains("caustic perturbation"), "{e}");
+    }
+}
+
+#[test]
+fn proposals_reuse_the_vertex_buffer() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let x = find_path(&space, 17, &|x| {
+        CausticPerturbation::junction(&x.vertices).is_some()
+    });
+    let lens = LensPerturbation::new(&space);
+    let caustic = CausticPerturbation::new(&space);
+    let subpath = LensSubpath::new(&space);
+    let mut y = LightPath::default();
+    y.vertices.reserve(space.max_vertices);
+    let buffer = y.vertices.as_ptr();
+    let mut r = rng::stream(18, 0);
+    for _ in 0..1000 {
+        lens.propose(&x, &mut y, &mut r);
+        caustic.propose(&x, &mut y, &mut r);
+        subpath.propose(&x, &mut y, &mut r);
+        assert_eq!(
+            y.vertices.as_ptr(),
+            buffer,
+            "a proposal reallocated the vertices"
+        );
+    }
+}
