@@ -62,11 +62,12 @@ pub struct Run {
     pub film: Film,
 }
 
-/// Pixels that see an emitter at their centre or a corner (true = left out).
-pub fn emitter_mask(scene: &Scene) -> Vec<bool> {
+/// The pixels the RMSE counts: true unless the pixel sees an emitter at its centre or a
+/// corner (the mask [`rmse`] takes selects the pixels where it is true).
+pub fn transport_mask(scene: &Scene) -> Vec<bool> {
     let cam = &scene.camera;
     let (w, h) = (cam.width() as usize, cam.height() as usize);
-    let mut mask = vec![false; w * h];
+    let mut mask = vec![true; w * h];
     for py in 0..h {
         for px in 0..w {
             let points = [
@@ -76,7 +77,7 @@ pub fn emitter_mask(scene: &Scene) -> Vec<bool> {
                 (0.01, 0.99),
                 (0.99, 0.99),
             ];
-            mask[py * w + px] = points.iter().any(|(du, dv)| {
+            mask[py * w + px] = !points.iter().any(|(du, dv)| {
                 let ray = cam.generate_ray(px as f64 + du, py as f64 + dv);
                 scene
                     .intersect(&ray, f64::INFINITY)
@@ -126,7 +127,7 @@ pub fn reference(
         output::write_json(&pj, &key)?;
         (a.film, b.film)
     };
-    let mask = emitter_mask(scene);
+    let mask = transport_mask(scene);
     let noise = rmse(&a, &b, Some(&mask))? / 2.0;
     let mut r = a;
     r.merge(&b)?;
@@ -184,7 +185,7 @@ pub fn compare(
     cancel: &AtomicBool,
 ) -> Result<(Vec<Run>, String), Error> {
     let (reference, noise) = reference(scene, cfg, out, cancel)?;
-    let mask = emitter_mask(scene);
+    let mask = transport_mask(scene);
     let mut runs = Vec::new();
     for (m, (method, first)) in METHODS.iter().enumerate() {
         let mut effort = *first;
@@ -243,7 +244,7 @@ pub fn compare(
         scene.name,
         cfg.reference_spp,
         noise,
-        mask.iter().filter(|&&m| m).count()
+        mask.iter().filter(|&&m| !m).count()
     );
     let mut equal = Vec::new();
     for (method, _) in METHODS {
@@ -269,7 +270,7 @@ pub fn compare(
         "height": scene.camera.height(),
         "reference_spp": cfg.reference_spp,
         "reference_rmse": number(noise),
-        "masked_pixels": mask.iter().filter(|&&m| m).count(),
+        "masked_pixels": mask.iter().filter(|&&m| !m).count(),
         "equal_time_seconds": cfg.equal_time,
         "equal_time": equal,
         "runs": runs.iter().map(|r| json!({
@@ -281,3 +282,39 @@ pub fn compare(
     Ok((runs, report))
 }
 // ANCHOR_END: compare
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mask_leaves_out_exactly_the_pixels_that_see_the_light() {
+        let scene = Scene::cornell_box([32, 32]).unwrap();
+        let mask = transport_mask(&scene);
+        let cam = &scene.camera;
+        let mut left_out = 0;
+        for (i, &keep) in mask.iter().enumerate() {
+            let (px, py) = ((i % 32) as f64, (i / 32) as f64);
+            let sees = |du: f64, dv: f64| {
+                let hit = scene.intersect(&cam.generate_ray(px + du, py + dv), f64::INFINITY);
+                hit.is_some_and(|h| scene.material(scene.triangle(&h)).is_emitter())
+            };
+            // A pixel whose centre sees the light is left out; one that sees it nowhere is kept.
+            if sees(0.5, 0.5) {
+                assert!(!keep, "pixel {i} sees the light but is kept");
+            }
+            if !sees(0.5, 0.5)
+                && !sees(0.01, 0.01)
+                && !sees(0.99, 0.99)
+                && !sees(0.01, 0.99)
+                && !sees(0.99, 0.01)
+            {
+                assert!(keep, "pixel {i} is left out");
+            }
+            left_out += usize::from(!keep);
+        }
+        // The light is a small rectangle near the top of the image.
+        assert!((4..60).contains(&left_out), "{left_out} pixels left out");
+        assert!(mask[32 * 31..].iter().all(|&k| k), "the bottom row is kept");
+    }
+}
