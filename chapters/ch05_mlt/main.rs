@@ -124,6 +124,10 @@ struct Args {
     #[arg(long, default_value = "4", value_parser = parse_positive)]
     equal_time: f64,
 
+    /// --compare: mutations per pixel of the ablation runs (each mutation left out in turn).
+    #[arg(long, default_value = "256", value_parser = parse_positive)]
+    ablation_mpp: f64,
+
     /// Largest number of bounces [default: unbounded, ended by Russian roulette].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100_000))]
     max_depth: Option<u32>,
@@ -189,6 +193,7 @@ fn main() {
             mix: cfg.mix,
             chains: cfg.chains,
             bootstrap: cfg.bootstrap,
+            ablation_mpp: args.ablation_mpp,
         };
         args.common.run_chapter("ch05_mlt", 0, |out, _| {
             Ok(ch05_compare::compare(&scene, &compare, out, &CANCEL)?.1)

@@ -25,7 +25,7 @@ use crate::film::{Film, rmse};
 use crate::mlt::{MltConfig, MutationMix, render_mlt};
 use crate::output::{self, number};
 use crate::path_tracer::render_path_with;
-use crate::plot::{LineChart, Series};
+use crate::plot::{BarChart, BarGroup, LineChart, Series};
 use crate::scene::Scene;
 
 /// What the comparison runs.
@@ -45,6 +45,8 @@ pub struct CompareConfig {
     pub chains: usize,
     /// Bootstrap samples of the MLT runs.
     pub bootstrap: usize,
+    /// Mutations per pixel of the ablation runs (0: no ablation).
+    pub ablation_mpp: f64,
 }
 
 /// One render of the series.
@@ -263,6 +265,15 @@ pub fn compare(
         equal.push(json!({"method": method, "effort": r.effort, "seconds": number(r.seconds), "rmse": number(r.rmse)}));
     }
     reference.write_png(&out.join("reference.png"), 1.0)?;
+    let ablation = ablation(scene, cfg, out, &reference, &mask, cancel)?;
+    for a in &ablation {
+        report.push_str(&format!(
+            "  ablation {:>22}: RMSE {:.5} in {:.2} s\n",
+            a["mix"].as_str().unwrap_or("?"),
+            a["rmse"].as_f64().unwrap_or(f64::NAN),
+            a["seconds"].as_f64().unwrap_or(f64::NAN),
+        ));
+    }
     let summary = json!({
         "chapter": "ch05_mlt",
         "scene": scene.name,
@@ -273,6 +284,8 @@ pub fn compare(
         "masked_pixels": mask.iter().filter(|&&m| !m).count(),
         "equal_time_seconds": cfg.equal_time,
         "equal_time": equal,
+        "ablation_mutations_per_pixel": cfg.ablation_mpp,
+        "ablation": ablation,
         "runs": runs.iter().map(|r| json!({
             "method": r.method, "effort": r.effort,
             "seconds": number(r.seconds), "rmse": number(r.rmse),
@@ -282,6 +295,99 @@ pub fn compare(
     Ok((runs, report))
 }
 // ANCHOR_END: compare
+
+/// The mixes of the ablation: all mutations, each one left out, and the bidirectional
+/// mutation alone.
+pub fn ablation_mixes(all: MutationMix) -> Vec<(&'static str, MutationMix)> {
+    vec![
+        ("all", all),
+        (
+            "no bidirectional",
+            MutationMix {
+                bidirectional: 0.0,
+                ..all
+            },
+        ),
+        ("no lens perturbation", MutationMix { lens: 0.0, ..all }),
+        (
+            "no caustic perturbation",
+            MutationMix {
+                caustic: 0.0,
+                ..all
+            },
+        ),
+        (
+            "no lens subpath",
+            MutationMix {
+                lens_subpath: 0.0,
+                ..all
+            },
+        ),
+        ("bidirectional only", MutationMix::bidirectional_only()),
+    ]
+}
+
+/// MLT with each mutation turned off in turn at the same number of mutations: RMSE,
+/// seconds and acceptance rates, and the bar chart `ablation.svg/png`.
+fn ablation(
+    scene: &Scene,
+    cfg: &CompareConfig,
+    out: &Path,
+    reference: &Film,
+    mask: &[bool],
+    cancel: &AtomicBool,
+) -> Result<Vec<Value>, Error> {
+    if cfg.ablation_mpp <= 0.0 {
+        return Ok(Vec::new());
+    }
+    let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
+    let mut rows = Vec::new();
+    for (i, (name, mix)) in ablation_mixes(cfg.mix).into_iter().enumerate() {
+        let mlt = MltConfig {
+            chains: cfg.chains,
+            bootstrap: cfg.bootstrap,
+            mix,
+            ..MltConfig::new(
+                (cfg.ablation_mpp * pixels) as u64,
+                cfg.seed + 1000 + i as u64,
+            )
+        };
+        let start = Instant::now();
+        let r = render_mlt(scene, &mlt, &|_| {}, cancel).map_err(|e| e.to_string())?;
+        let seconds = start.elapsed().as_secs_f64();
+        let e = rmse(&r.film, reference, Some(mask))?;
+        rows.push(json!({
+            "mix": name,
+            "rmse": number(e),
+            "seconds": number(seconds),
+            "acceptance_rate": r.stats.iter().map(|(n, s)| (n.clone(), number(s.acceptance_rate()))).collect::<serde_json::Map<_, _>>(),
+        }));
+    }
+    let categories: Vec<String> = rows
+        .iter()
+        .map(|r| r["mix"].as_str().unwrap_or("?").to_string())
+        .collect();
+    let groups = [BarGroup {
+        name: "RMSE".into(),
+        values: rows
+            .iter()
+            .map(|r| r["rmse"].as_f64().unwrap_or(f64::NAN))
+            .collect(),
+        errors: None,
+    }];
+    BarChart {
+        title: &format!(
+            "{}: MLT with one mutation left out, {} mutations per pixel",
+            scene.name, cfg.ablation_mpp
+        ),
+        y_label: "RMSE against the reference",
+        categories: &categories,
+        groups: &groups,
+        ..Default::default()
+    }
+    .write_svg_and_png(out, "ablation")?;
+    Ok(rows)
+}
 
 #[cfg(test)]
 mod tests {
