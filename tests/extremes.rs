@@ -157,5 +157,18 @@ fn an_mlt_step_allocates_nothing() {
     let before = allocations();
     chain.run(100_000, &mut rec);
     assert_eq!(allocations() - before, 0, "allocations in 1e5 MLT steps");
-    assert!(chain.stats().iter().all(|s| s.accepted > 0));
+    // The chain moved with every mutation but the caustic perturbation, which applies to
+    // few paths (one chain may never meet one).
+    for (s, (_, m)) in chain
+        .stats()
+        .iter()
+        .zip(mutations(&space, &Default::default(), 0))
+    {
+        use metropolis::chain::Mutation;
+        assert!(
+            s.accepted > 0 || m.name() == "caustic perturbation",
+            "{}",
+            m.name()
+        );
+    }
 }

@@ -205,7 +205,10 @@ fn mlt_agrees_with_bdpt(name: &str) {
         // applies to no path of the plain Cornell box).
         for (name, s) in &r.stats {
             assert!(s.proposals > 0, "{name} never chosen");
-            assert!(s.accepted > 0 || s.impossible == s.proposals, "{name} never accepted");
+            assert!(
+                s.accepted > 0 || s.impossible == s.proposals,
+                "{name} never accepted"
+            );
         }
     }
 }
