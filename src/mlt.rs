@@ -31,7 +31,7 @@ use crate::film::{Film, luminance};
 use crate::lens_perturbation::LensPerturbation;
 use crate::lens_subpath::LensSubpath;
 use crate::path::Vertex;
-use crate::path_space::{LightPath, PathSpace};
+use crate::path_space::{LightPath, MAX_VERTICES, PathSpace};
 use crate::recording::{Recorder, Recording};
 use crate::rng::{self, Rng, uniform};
 use crate::scene::Scene;
@@ -157,7 +157,9 @@ fn bootstrap_sample(
         uniform(&mut rng) * cam.width() as f64,
         uniform(&mut rng) * cam.height() as f64,
     );
-    let max_depth = Some((space.max_vertices - 2) as u32);
+    // Unbounded paths end by Russian roulette (walks of MAX_VERTICES would cost O(n²)
+    // connections per sample); longer candidates than the path space allows are dropped.
+    let max_depth = (space.max_vertices < MAX_VERTICES).then(|| (space.max_vertices - 2) as u32);
     let nc = generate_camera_subpath(scene, cam, uv, max_depth, &mut rng, &mut paths.0);
     let nl = generate_light_subpath(scene, &space.lights, max_depth, &mut rng, &mut paths.1);
     for t in 1..=nc {
