@@ -369,11 +369,13 @@ pub struct MltConfig {
 }
 
 impl MltConfig {
-    /// The defaults: `mutations` in 256 chains, 100,000 bootstrap samples, all mutations.
+    /// The defaults: `mutations` in 1024 chains (pbrt-v4 uses 1000; with more chains a
+    /// chain stuck on a rare bright path weighs less), 100,000 bootstrap samples, the
+    /// default mix.
     pub fn new(mutations: u64, seed: u64) -> MltConfig {
         MltConfig {
             mutations,
-            chains: 256,
+            chains: 1024,
             bootstrap: 100_000,
             max_depth: None,
             mix: MutationMix::default(),

@@ -65,7 +65,7 @@ struct Args {
     mutations_per_pixel: f64,
 
     /// MLT: the number of Markov chains.
-    #[arg(long, default_value = "256", value_parser = parse_chains)]
+    #[arg(long, default_value = "1024", value_parser = parse_chains)]
     chains: usize,
 
     /// MLT: BDPT samples that estimate b and seed the chains.

@@ -75,7 +75,7 @@ pub struct Config {
 
 impl Config {
     /// The defaults: the embedded Cornell box at its own resolution, unbounded paths, MLT
-    /// with 256 mutations per pixel in 256 chains from 100,000 bootstrap samples (64 spp for
+    /// with 256 mutations per pixel in 1024 chains from 100,000 bootstrap samples (64 spp for
     /// the other integrators).
     pub fn new(seed: u64) -> Config {
         Config {
@@ -87,7 +87,7 @@ impl Config {
             max_depth: None,
             integrator: Integrator::Mlt,
             mutations_per_pixel: 256.0,
-            chains: 256,
+            chains: 1024,
             bootstrap: 100_000,
             direct_spp: None,
             mix: MutationMix::default(),
