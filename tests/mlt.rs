@@ -268,3 +268,133 @@ fn stratified_lens_subpaths_bias_the_image() {
         "stratified lens subpaths no longer biased: z = {stratified_z:.2}"
     );
 }
+
+/// The image for a seed is the same whatever the number of threads.
+#[test]
+fn mlt_images_do_not_depend_on_the_number_of_threads() {
+    let scene = scene("cornell-glass", 16);
+    let cfg = MltConfig {
+        bootstrap: 3_000,
+        chains: 40,
+        ..MltConfig::new(16 * 16 * 64, 9)
+    };
+    let render = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap())
+    };
+    let (one, two) = (render(1), render(2));
+    assert_eq!(one.film.pixels(), two.film.pixels());
+    assert_eq!(one.b, two.b);
+    assert_eq!(one.mutations, two.mutations);
+    // And a different seed gives a different image.
+    let other = render_mlt(
+        &scene,
+        &MltConfig {
+            seed: 10,
+            ..cfg.clone()
+        },
+        &|_| {},
+        &AtomicBool::new(false),
+    )
+    .unwrap();
+    assert_ne!(one.film.pixels(), other.film.pixels());
+}
+
+/// Chains that never accept are reported, not hidden: with only the caustic perturbation
+/// on the plain Cornell box (no caustics), no proposal applies.
+#[test]
+fn chains_that_never_accept_are_reported() {
+    use metropolis::mlt::MutationMix;
+    let scene = scene("cornell-box", 16);
+    let cfg = MltConfig {
+        bootstrap: 2_000,
+        chains: 8,
+        mix: MutationMix {
+            caustic: 1.0,
+            ..MutationMix {
+                bidirectional: 0.0,
+                ..MutationMix::bidirectional_only()
+            }
+        },
+        ..MltConfig::new(16 * 16 * 8, 3)
+    };
+    let r = render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
+    assert_eq!(r.stuck_chains, 8);
+    let (name, s) = &r.stats[0];
+    assert_eq!(name, "caustic perturbation");
+    assert_eq!((s.accepted, s.impossible), (0, s.proposals));
+    // The image is still the chains' start paths, at the right total brightness.
+    assert!((luminance(r.film.mean()) - r.b).abs() < 1e-9 * r.b);
+}
+
+/// A scene whose only light reaches the camera by way of a mirror: a light hovering under
+/// a mirror ceiling, facing it, so that the floor is lit only by the light's reflection
+/// (caustic paths L S D E and longer), and the camera sees the light itself only in the
+/// mirror. MLT agrees with BDPT in the image mean and in each quarter of the image.
+#[test]
+fn mlt_renders_a_scene_lit_only_through_a_mirror() {
+    let mut d = Scene::cornell_box_description();
+    d.obj = "mirror.obj".into();
+    d.resolution = [16, 16];
+    let obj = "mtllib mirror.mtl\n\
+        usemtl white\nv -1 -1 1\nv 1 -1 1\nv 1 -1 -1\nv -1 -1 -1\nf 1 2 3 4\n\
+        usemtl mirror\nv -1 1 -1\nv 1 1 -1\nv 1 1 1\nv -1 1 1\nf 5 6 7 8\n\
+        usemtl light\nv -0.3 0.5 -0.3\nv -0.3 0.5 0.3\nv 0.3 0.5 0.3\nv 0.3 0.5 -0.3\nf 9 10 11 12\n";
+    let mtl = "newmtl white\nKd 0.8 0.8 0.8\nillum 1\n\
+        newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\n\
+        newmtl light\nKd 0 0 0\nKe 10 10 10\nillum 1\n";
+    let scene =
+        Scene::from_memory(&d, "mirror", &[("mirror.obj", obj), ("mirror.mtl", mtl)]).unwrap();
+    // The light faces the mirror (+y): no camera ray sees its emitting side directly.
+    let cam = &scene.camera;
+    for py in 0..16 {
+        for px in 0..16 {
+            let ray = cam.generate_ray(px as f64 + 0.5, py as f64 + 0.5);
+            if let Some(hit) = scene.intersect(&ray, f64::INFINITY) {
+                let t = scene.triangle(&hit);
+                let m = scene.material(t);
+                assert!(!m.is_emitter() || t.normal().dot(ray.direction) > 0.0);
+            }
+        }
+    }
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let runs = 10;
+    let mlt: Vec<_> = (0..runs)
+        .map(|i| {
+            let cfg = MltConfig {
+                bootstrap: 20_000,
+                chains: 64,
+                ..MltConfig::new(16 * 16 * 400, 40 + i)
+            };
+            render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false))
+                .unwrap()
+                .film
+        })
+        .collect();
+    let bdpt: Vec<_> = (0..runs)
+        .map(|i| render_bdpt(&scene, 64, None, 80 + i, &|_| {}))
+        .collect();
+    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
+    let bound = t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0);
+    let mut lit = 0;
+    for g in [1, 3] {
+        let (m, b) = (region_means(&mlt, g), region_means(&bdpt, g));
+        for (r, (m, b)) in m.iter().zip(&b).enumerate() {
+            println!("grid {g} region {r}: MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}", m.0, m.1, b.0, b.1);
+            // Regions that see nothing (the camera looks past the mirror's edge) are black
+            // in both.
+            if b.0 == 0.0 {
+                assert_eq!(m.0, 0.0, "region {r} should be black");
+                continue;
+            }
+            lit += 1;
+            let z = (m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt();
+            assert!(z.abs() < bound, "grid {g} region {r} off by {z:.2} standard errors");
+            assert!(m.1 < 0.1 * m.0, "region {r} too noisy to test");
+        }
+    }
+    assert!(lit >= 4, "only {lit} lit regions");
+}
