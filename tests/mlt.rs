@@ -383,7 +383,10 @@ fn mlt_renders_a_scene_lit_only_through_a_mirror() {
     for g in [1, 3] {
         let (m, b) = (region_means(&mlt, g), region_means(&bdpt, g));
         for (r, (m, b)) in m.iter().zip(&b).enumerate() {
-            println!("grid {g} region {r}: MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}", m.0, m.1, b.0, b.1);
+            println!(
+                "grid {g} region {r}: MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}",
+                m.0, m.1, b.0, b.1
+            );
             // Regions that see nothing (the camera looks past the mirror's edge) are black
             // in both.
             if b.0 == 0.0 {
@@ -392,7 +395,10 @@ fn mlt_renders_a_scene_lit_only_through_a_mirror() {
             }
             lit += 1;
             let z = (m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt();
-            assert!(z.abs() < bound, "grid {g} region {r} off by {z:.2} standard errors");
+            assert!(
+                z.abs() < bound,
+                "grid {g} region {r} off by {z:.2} standard errors"
+            );
             assert!(m.1 < 0.1 * m.0, "region {r} too noisy to test");
         }
     }
