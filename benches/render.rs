@@ -22,6 +22,10 @@
 //!    which the RMSE first reaches [`TARGET_RMSE`] is interpolated in log–log between the
 //!    bracketing budgets and compared with the Mitsuba 3 time.
 //!
+//! 4. *A Gaussian column* (RMSE-gauss): both images blurred by a σ = 0.5 px Gaussian
+//!    before the RMSE, an estimate of how much a renderer whose default reconstruction
+//!    filter is such a Gaussian (Mitsuba 3's) would report lower errors for the same noise.
+//!
 //! `REF_SPP=4096` (or any even number) in the environment forces the reference's spp;
 //! otherwise a cached 8192 (then 4096) reference is reused, else 8192 is rendered if a
 //! pilot render predicts it finishes within three minutes, else 4096.
@@ -146,6 +150,35 @@ fn reference_spp(scene: &Scene) -> usize {
     }
 }
 
+/// The film blurred by a Gaussian of standard deviation 0.5 pixel (a 5 × 5 kernel,
+/// normalised, edges renormalised): an estimate of how much a renderer whose default
+/// reconstruction filter is such a Gaussian (Mitsuba 3's `gaussian`, σ = 0.5 px) lowers the
+/// RMSE it reports, since it averages each pixel with its neighbours. Blurring a box-filtered
+/// image is not the same as filtering the samples, so this is a scale, not a match.
+fn gaussian_blur(film: &Film) -> Film {
+    let (w, h) = (film.width() as i64, film.height() as i64);
+    let weight = |d: i64| (-(d * d) as f64 / (2.0 * 0.25)).exp();
+    Film::from_fn(w as usize, h as usize, |x, y| {
+        let (mut sum, mut total) = ([0.0; 3], 0.0);
+        for dy in -2..=2i64 {
+            for dx in -2..=2i64 {
+                let (px, py) = (x as i64 + dx, y as i64 + dy);
+                if px < 0 || py < 0 || px >= w || py >= h {
+                    continue;
+                }
+                let k = weight(dx) * weight(dy);
+                let p = film.get(px as usize, py as usize).expect("inside");
+                for c in 0..3 {
+                    sum[c] += k * p[c];
+                }
+                total += k;
+            }
+        }
+        sum.map(|v| v / total)
+    })
+    .expect("valid size")
+}
+
 /// The time at which `rmse` first reaches `target`, interpolating `ln t` linearly in
 /// `ln rmse` between the two bracketing budgets; `None` if it is never reached, and the
 /// first time if it is already reached there.
@@ -215,9 +248,10 @@ fn main() {
     // 3. The timed renders. A small render first starts the thread pool.
     let _ = timed_render(&scene, 1, SEED);
     println!();
+    let blurred_reference = gaussian_blur(&reference);
     println!(
-        "{:>5} {:>9} {:>11} {:>9} {:>13} {:>13}",
-        "spp", "seconds", "M rays/s", "RMSE", "RMSE-ref.nse", "RMSE-strict"
+        "{:>5} {:>9} {:>11} {:>9} {:>13} {:>13} {:>11}",
+        "spp", "seconds", "M rays/s", "RMSE", "RMSE-ref.nse", "RMSE-strict", "RMSE-gauss"
     );
     let (mut points, mut corrected, mut strict) = (Vec::new(), Vec::new(), Vec::new());
     let (mut all_rays, mut all_seconds) = (0u64, 0.0);
@@ -227,8 +261,10 @@ fn main() {
         // Independent errors add in square: take the reference's part out.
         let own = (rmse * rmse - ref_noise * ref_noise).max(0.0).sqrt();
         let rmse_strict = film::rmse(&film, &reference, Some(&edge_mask)).expect("same size");
+        let rmse_gauss =
+            film::rmse(&gaussian_blur(&film), &blurred_reference, Some(&mask)).expect("same size");
         println!(
-            "{spp:>5} {seconds:>9.3} {:>11.2} {rmse:>9.5} {own:>13.5} {rmse_strict:>13.5}",
+            "{spp:>5} {seconds:>9.3} {:>11.2} {rmse:>9.5} {own:>13.5} {rmse_strict:>13.5} {rmse_gauss:>11.5}",
             rays as f64 / seconds / 1e6
         );
         points.push((seconds, rmse));
