@@ -26,6 +26,7 @@ pub mod light;
 pub mod material;
 pub mod mlt;
 pub mod motion_scene;
+pub mod multi_chain_perturbation;
 pub mod one_dim;
 pub mod output;
 pub mod path;

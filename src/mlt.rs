@@ -30,6 +30,7 @@ use crate::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::film::{Film, luminance};
 use crate::lens_perturbation::LensPerturbation;
 use crate::lens_subpath::LensSubpath;
+use crate::multi_chain_perturbation::MultiChainPerturbation;
 use crate::path::Vertex;
 use crate::path_space::{LightPath, MAX_VERTICES, PathSpace};
 use crate::recording::{Recorder, Recording};
@@ -48,6 +49,9 @@ pub enum PathMutation<'a> {
     Caustic(CausticPerturbation<'a>),
     /// Replace the camera's part of the path up to its first diffuse vertex.
     LensSubpath(LensSubpath<'a>),
+    /// Move the image point and turn the directions leaving diffuse vertices before
+    /// specular chains, for paths seen through mirrors and glass (E S* D S+ ...).
+    MultiChain(MultiChainPerturbation<'a>),
 }
 
 impl Mutation<LightPath> for PathMutation<'_> {
@@ -57,6 +61,7 @@ impl Mutation<LightPath> for PathMutation<'_> {
             PathMutation::Lens(_) => "lens perturbation",
             PathMutation::Caustic(_) => "caustic perturbation",
             PathMutation::LensSubpath(_) => "lens subpath",
+            PathMutation::MultiChain(_) => "multi-chain perturbation",
         }
     }
 
@@ -66,6 +71,7 @@ impl Mutation<LightPath> for PathMutation<'_> {
             PathMutation::Lens(m) => m.propose(x, y, rng),
             PathMutation::Caustic(m) => m.propose(x, y, rng),
             PathMutation::LensSubpath(m) => m.propose(x, y, rng),
+            PathMutation::MultiChain(m) => m.propose(x, y, rng),
         }
     }
 }
@@ -281,6 +287,10 @@ pub struct MutationMix {
     pub caustic: f64,
     /// The lens subpath mutation.
     pub lens_subpath: f64,
+    /// The multi-chain perturbation (off by default: on the glass scene it changed the RMSE
+    /// at equal mutations by less than the seed-to-seed spread; the ablation of
+    /// `ch05_mlt --compare` measures it).
+    pub multi_chain: f64,
     /// Stratify the lens subpath mutation's image points over the pixels (Veach's
     /// heuristic). **Off by default: it biases the image** (the proposals then depend on
     /// the chain's history; `stratified_lens_subpaths_bias_the_image` in `tests/mlt.rs`
@@ -295,6 +305,7 @@ impl Default for MutationMix {
             lens: 0.3,
             caustic: 0.1,
             lens_subpath: 0.2,
+            multi_chain: 0.0,
             stratified: false,
         }
     }
@@ -309,6 +320,7 @@ impl MutationMix {
             lens: 0.0,
             caustic: 0.0,
             lens_subpath: 0.0,
+            multi_chain: 0.0,
             stratified: false,
         }
     }
@@ -340,6 +352,10 @@ pub fn mutations<'a>(
             PathMutation::Caustic(CausticPerturbation::new(space)),
         ),
         (mix.lens_subpath, PathMutation::LensSubpath(lens_subpath)),
+        (
+            mix.multi_chain,
+            PathMutation::MultiChain(MultiChainPerturbation::new(space)),
+        ),
     ];
     all.into_iter().filter(|(p, _)| *p > 0.0).collect()
 }

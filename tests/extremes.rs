@@ -147,8 +147,12 @@ fn an_mlt_step_allocates_nothing() {
     let boot = Bootstrap::run(&space, 2000, 1, 0);
     let mut x0 = boot.draw(&space, [0.3, 0.6]).unwrap();
     x0.vertices.reserve(space.max_vertices);
-    let mix: Vec<(f64, PathMutation)> = mutations(&space, &Default::default(), 0);
-    assert_eq!(mix.len(), 4);
+    let all = metropolis::mlt::MutationMix {
+        multi_chain: 0.1,
+        ..Default::default()
+    };
+    let mix: Vec<(f64, PathMutation)> = mutations(&space, &all, 0);
+    assert_eq!(mix.len(), 5);
     let mut chain = Chain::new(PathTarget { min_edges: 0 }, mix, x0, rng::stream(2, 0)).unwrap();
     chain.set_recording(Recording::ExpectedValues);
     let mut film = metropolis::film::Film::new(128, 128).unwrap();
@@ -157,8 +161,8 @@ fn an_mlt_step_allocates_nothing() {
     let before = allocations();
     chain.run(100_000, &mut rec);
     assert_eq!(allocations() - before, 0, "allocations in 1e5 MLT steps");
-    // The chain moved with every mutation but the caustic perturbation, which applies to
-    // few paths (one chain may never meet one).
+    // The chain moved with every mutation but the caustic and multi-chain perturbations,
+    // which apply to few paths (one chain may never meet one).
     for (s, (_, m)) in chain
         .stats()
         .iter()

@@ -93,6 +93,11 @@ struct Args {
     #[arg(long, default_value = "0.1", value_parser = parse_weight)]
     caustic: f64,
 
+    /// MLT: selection weight of the multi-chain perturbation (paths seen through mirrors and
+    /// glass, E S* D S+ ...).
+    #[arg(long, default_value = "0", value_parser = parse_weight)]
+    multi_chain: f64,
+
     /// MLT: selection weight of the lens subpath mutation.
     #[arg(long, default_value = "0.2", value_parser = parse_weight)]
     lens_subpath: f64,
@@ -166,6 +171,7 @@ fn main() {
             lens: args.lens,
             caustic: args.caustic,
             lens_subpath: args.lens_subpath,
+            multi_chain: args.multi_chain,
             stratified: args.stratified,
         },
         expected_values: !args.plain_recording,

@@ -296,8 +296,8 @@ pub fn compare(
 }
 // ANCHOR_END: compare
 
-/// The mixes of the ablation: all mutations, each one left out, and the bidirectional
-/// mutation alone.
+/// The mixes of the ablation: the default mix, each of its mutations left out, the
+/// bidirectional mutation alone, and the default mix with the multi-chain perturbation.
 pub fn ablation_mixes(all: MutationMix) -> Vec<(&'static str, MutationMix)> {
     vec![
         ("all", all),
@@ -324,6 +324,13 @@ pub fn ablation_mixes(all: MutationMix) -> Vec<(&'static str, MutationMix)> {
             },
         ),
         ("bidirectional only", MutationMix::bidirectional_only()),
+        (
+            "with multi-chain perturbation",
+            MutationMix {
+                multi_chain: 0.1,
+                ..all
+            },
+        ),
     ]
 }
 

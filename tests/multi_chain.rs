@@ -1,0 +1,571 @@
+//! The multi-chain perturbation: one-step stationarity against weighted BDPT candidates on
+//! the glass scene, a wrong density that the test catches, and edge cases.
+//!
+//! **The stationarity test** is the one of `tests/perturbations.rs`: BDPT draws candidate
+//! paths `x_i` with weights `w_i` (each strategy's path weighted by `lum(w_{s,t} C_{s,t})`),
+//! so `Σ w_i h(x_i)` estimates `∫ lum(f) h dμ`; one Metropolis–Hastings step of a mutation
+//! with the right densities leaves `lum(f)` invariant, so the weighted change
+//! `D = Σ w a (g(y) - g(x))` of any statistic `g` has mean zero. We test `D` against zero,
+//! for `g` the one-hot vector of an image region with the Hotelling-type statistic
+//! `Dᵀ S⁻¹ D` (chi-square), and for a scalar `g` by its standardised sum (normal). The BDPT
+//! samples are independent; the strategies of one sample are summed before the squares are
+//! taken. False-alarm rate 1e-3 per assertion (fixed seeds).
+//!
+//! The mutation applies to about 2% of the glass scene's weight and moves the image point by
+//! about a pixel, so the image-region test has no power against wrong densities (measured:
+//! p = 0.8 with symmetric densities on an 8 × 8 grid). The wrong densities are caught by the
+//! drift of the quantity they get wrong instead: a chain with the densities multiplied by
+//! `h(y)` (forward) and `h(x)` (reverse) is stationary for `f / h`, so `ln h` drifts down.
+
+use metropolis::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
+use metropolis::chain::{Transition, acceptance};
+use metropolis::film::luminance;
+use metropolis::gof::chi_square_p_value;
+use metropolis::multi_chain_perturbation::MultiChainPerturbation;
+use metropolis::path::Vertex;
+use metropolis::path_space::{LightPath, PathSpace};
+use metropolis::rng::{self, Rng, uniform};
+use metropolis::scene::Scene;
+
+const ALPHA: f64 = 1e-3;
+const SIZE: u32 = 16;
+const DEPTH: u32 = 6;
+const SAMPLES: u64 = 50_000;
+
+type Propose<'p> = dyn Fn(&LightPath, &mut LightPath, &mut Rng) -> Transition + 'p;
+
+/// What one stationarity run measured.
+#[derive(Debug)]
+struct Outcome {
+    statistic: f64,
+    dof: usize,
+    p_value: f64,
+    candidates: usize,
+    applicable: usize,
+    /// The share of the candidates' weight on paths the mutation applies to.
+    applicable_weight: f64,
+    /// The summed acceptance probability of the applicable candidates' proposals.
+    accepted: f64,
+}
+
+impl Outcome {
+    fn report(&self, what: &str) {
+        println!(
+            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable \
+             ({:.1}% of the weight), mean acceptance of applicable {:.3}",
+            self.statistic,
+            self.dof,
+            self.p_value,
+            self.candidates,
+            self.applicable,
+            100.0 * self.applicable_weight,
+            self.accepted / self.applicable.max(1) as f64
+        );
+    }
+}
+
+/// One MH step from each candidate of `samples` BDPT samples (`repeats` proposals from each
+/// applicable one, averaged); the Hotelling statistic of the weighted change of `stat` (a
+/// region index below `bins`).
+fn stationarity(
+    space: &PathSpace,
+    samples: u64,
+    seed: u64,
+    bins: usize,
+    stat: &dyn Fn(&LightPath) -> usize,
+    repeats: usize,
+    propose: &Propose,
+) -> Outcome {
+    let mut total = vec![0.0; bins];
+    let mut s = vec![0.0; bins * bins];
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut y = LightPath::default();
+    let mut d = vec![0.0; bins];
+    let (mut candidates, mut applicable, mut accepted) = (0, 0, 0.0);
+    let (mut weight, mut applicable_weight) = (0.0, 0.0);
+    for i in 0..samples {
+        let mut r = rng::stream(seed ^ 0x5eed, i);
+        d.iter_mut().for_each(|v| *v = 0.0);
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+            candidates += 1;
+            weight += w;
+            for rep in 0..repeats {
+                let t = propose(x, &mut y, &mut r);
+                if let Transition::Densities { forward: 0.0, .. } = t {
+                    assert!(
+                        MultiChainPerturbation::stop(&x.vertices).is_none(),
+                        "an applicable path reported as not applicable: {t:?}"
+                    );
+                    return;
+                }
+                if rep == 0 {
+                    applicable += 1;
+                    applicable_weight += w;
+                }
+                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
+                assert!((0.0..=1.0).contains(&a), "acceptance {a}");
+                accepted += a / repeats as f64;
+                if a > 0.0 {
+                    let wa = w * a / repeats as f64;
+                    d[stat(&y)] += wa;
+                    d[stat(x)] -= wa;
+                }
+            }
+        });
+        for a in 0..bins {
+            total[a] += d[a];
+            for b in 0..bins {
+                s[a * bins + b] += d[a] * d[b];
+            }
+        }
+    }
+    // The bins that ever changed, less one (the changes sum to zero).
+    let mut active: Vec<usize> = (0..bins).filter(|&a| s[a * bins + a] > 0.0).collect();
+    active.pop();
+    let n = active.len();
+    assert!(n >= 2, "too few regions changed: {n}");
+    let mut m: Vec<f64> = active
+        .iter()
+        .flat_map(|&a| active.iter().map(move |&b| (a, b)))
+        .map(|(a, b)| s[a * bins + b])
+        .collect();
+    let mut v: Vec<f64> = active.iter().map(|&a| total[a]).collect();
+    let statistic = solve_quadratic_form(&mut m, &mut v, n);
+    Outcome {
+        statistic,
+        dof: n,
+        p_value: chi_square_p_value(statistic, n).unwrap(),
+        candidates,
+        applicable,
+        applicable_weight: applicable_weight / weight,
+        accepted,
+    }
+}
+
+fn scene(name: &str, size: u32) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .join("scene.json");
+    let mut s = Scene::load(&path).unwrap();
+    let c = s.camera;
+    s.camera = metropolis::camera::Camera::look_at(
+        c.origin(),
+        c.origin() + c.forward(),
+        glam::DVec3::Y,
+        39.3077,
+        size,
+        size,
+    )
+    .unwrap();
+    s
+}
+
+/// Calls `visit(path, weight)` for every strategy's path of BDPT sample `i`.
+fn bdpt_sample(
+    space: &PathSpace,
+    seed: u64,
+    i: u64,
+    bufs: &mut (Vec<Vertex>, Vec<Vertex>),
+    visit: &mut dyn FnMut(&LightPath, f64),
+) {
+    let scene = space.scene;
+    let cam = &scene.camera;
+    let mut r = rng::stream(seed, i);
+    let uv = (
+        uniform(&mut r) * cam.width() as f64,
+        uniform(&mut r) * cam.height() as f64,
+    );
+    let max_depth = Some((space.max_vertices - 2) as u32);
+    let nc = generate_camera_subpath(scene, cam, uv, max_depth, &mut r, &mut bufs.0);
+    let nl = generate_light_subpath(scene, &space.lights, max_depth, &mut r, &mut bufs.1);
+    let mut path = LightPath::default();
+    for t in 1..=nc {
+        for s in 0..=nl {
+            if s + t < 2 || s + t > space.max_vertices {
+                continue;
+            }
+            let (zs, ys) = (&bufs.0[..t], &bufs.1[..s]);
+            let Some(c) = connect(scene, cam, zs, ys) else {
+                continue;
+            };
+            let w = luminance((c.l * mis_weight(scene, &space.lights, cam, zs, ys)).to_array());
+            if !(w > 0.0 && w.is_finite()) {
+                continue;
+            }
+            path.vertices.clear();
+            path.vertices.extend_from_slice(zs);
+            path.vertices.extend(ys.iter().rev());
+            if !space.end_on_light(&mut path.vertices) {
+                continue;
+            }
+            space.evaluate(&mut path);
+            if path.lum > 0.0 {
+                visit(&path, w);
+            }
+        }
+    }
+}
+
+/// `vᵀ M⁻¹ v` for a symmetric positive definite `n × n` matrix `M` (Cholesky).
+fn solve_quadratic_form(m: &mut [f64], v: &mut [f64], n: usize) -> f64 {
+    for j in 0..n {
+        let mut diag = m[j * n + j];
+        for k in 0..j {
+            diag -= m[j * n + k] * m[j * n + k];
+        }
+        assert!(diag > 0.0, "covariance not positive definite");
+        let l = diag.sqrt();
+        m[j * n + j] = l;
+        for i in j + 1..n {
+            let mut x = m[i * n + j];
+            for k in 0..j {
+                x -= m[i * n + k] * m[j * n + k];
+            }
+            m[i * n + j] = x / l;
+        }
+    }
+    // Forward substitution: L z = v, then vᵀ M⁻¹ v = |z|².
+    let mut q = 0.0;
+    for i in 0..n {
+        let mut x = v[i];
+        for k in 0..i {
+            x -= m[i * n + k] * v[k];
+        }
+        v[i] = x / m[i * n + i];
+        q += v[i] * v[i];
+    }
+    q
+}
+
+/// The image point's region in a 4 × 4 grid.
+fn image_region(size: u32) -> impl Fn(&LightPath) -> usize {
+    move |x| {
+        let cell = size as f64 / 4.0;
+        let (i, j) = (
+            ((x.image.0 / cell) as usize).min(3),
+            ((x.image.1 / cell) as usize).min(3),
+        );
+        i + 4 * j
+    }
+}
+
+/// One MH step from each candidate (`repeats(x)` proposals, averaged); the drift
+/// `D = Σ w a (g(y) - g(x))` of a scalar statistic, standardised by its sample deviation
+/// (`z`, normal under the hypothesis), and the two-sided p-value.
+fn scalar_drift(
+    space: &PathSpace,
+    samples: u64,
+    seed: u64,
+    g: &dyn Fn(&LightPath) -> f64,
+    repeats: &dyn Fn(&LightPath) -> usize,
+    propose: &Propose,
+) -> (f64, f64) {
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut y = LightPath::default();
+    let (mut total, mut squares) = (0.0, 0.0);
+    for i in 0..samples {
+        let mut r = rng::stream(seed ^ 0x5eed, i);
+        let mut d = 0.0;
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+            let repeats = repeats(x);
+            for _ in 0..repeats {
+                let t = propose(x, &mut y, &mut r);
+                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
+                if a > 0.0 {
+                    d += w * a * (g(&y) - g(x)) / repeats as f64;
+                }
+            }
+        });
+        total += d;
+        squares += d * d;
+    }
+    assert!(squares > 0.0, "the statistic never changed");
+    let z = total / squares.sqrt();
+    (z, chi_square_p_value(z * z, 1).unwrap())
+}
+
+/// The first BDPT candidate (seed `seed`) that `pred` accepts.
+fn find_path(space: &PathSpace, seed: u64, pred: &dyn Fn(&LightPath) -> bool) -> LightPath {
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut found = None;
+    for i in 0..200_000 {
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, _| {
+            if found.is_none() && pred(x) {
+                found = Some(x.clone());
+            }
+        });
+        if let Some(x) = found {
+            return x;
+        }
+    }
+    panic!("no candidate path of the kind asked for");
+}
+
+/// True if the proposal reported the mutation as not applicable, with `y` zero.
+fn not_applicable(t: Transition, y: &LightPath) -> bool {
+    t == (Transition::Densities {
+        forward: 0.0,
+        reverse: 0.0,
+    }) && y.lum == 0.0
+}
+
+/// Runs `n` proposals from `x` and checks every transition is a valid density pair (finite,
+/// non-negative, positive for a `y` with light); returns the mean acceptance.
+fn check_proposals(x: &LightPath, n: usize, propose: &Propose) -> f64 {
+    let mut r = rng::stream(13, 0);
+    let mut y = LightPath::default();
+    let mut accepted = 0.0;
+    for _ in 0..n {
+        let t = propose(x, &mut y, &mut r);
+        let Transition::Densities { forward, reverse } = t else {
+            panic!("the mutations report densities");
+        };
+        assert!(forward.is_finite() && reverse.is_finite(), "{t:?}");
+        assert!(forward >= 0.0 && reverse >= 0.0, "{t:?}");
+        assert!(y.lum.is_finite() && y.lum >= 0.0);
+        if y.lum > 0.0 {
+            assert!(forward > 0.0 && reverse > 0.0, "a path with light: {t:?}");
+        }
+        accepted += acceptance(x.lum, y.lum, t).unwrap();
+    }
+    accepted / n as f64
+}
+
+/// `ln Π p_d` of a path the mutation applies to (0 for the others, which never move). The
+/// logarithm weights each change by how much it changes the wrong acceptance ratio
+/// `Π p_d(x) / Π p_d(y)`, which gives the drift test its power.
+fn log_middle_pdfs(m: &MultiChainPerturbation, x: &LightPath) -> f64 {
+    MultiChainPerturbation::stop(&x.vertices).map_or(0.0, |s| m.middle_pdfs(&x.vertices, s).ln())
+}
+
+/// Eight proposals from each path the mutation applies to.
+fn eight_if_applicable(x: &LightPath) -> usize {
+    if MultiChainPerturbation::stop(&x.vertices).is_some() {
+        8
+    } else {
+        0
+    }
+}
+
+#[test]
+fn multi_chain_perturbation_is_stationary_on_the_glass_scene() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    // Veach's defaults (r from 0.1 pixel to 5% of the diagonal, θ from 1e-4 to 0.1), and
+    // larger turns.
+    for (theta2, seed) in [(0.1, 21), (0.5, 22)] {
+        let m = MultiChainPerturbation {
+            theta2,
+            ..MultiChainPerturbation::new(&space)
+        };
+        let o = stationarity(
+            &space,
+            SAMPLES,
+            seed,
+            16,
+            &image_region(SIZE),
+            8,
+            &|x, y, r| m.propose(x, y, r),
+        );
+        o.report(&format!(
+            "multi-chain perturbation, θ2 = {theta2}, cornell-glass"
+        ));
+        assert!(o.p_value > ALPHA, "{o:?}");
+        // The glass sphere's caustic and the floor seen through the sphere carry a share of
+        // the image the mutation must reach.
+        assert!(o.applicable_weight > 0.01, "{o:?}");
+        assert!(o.applicable > 1000, "{o:?}");
+    }
+}
+
+#[test]
+fn multi_chain_perturbation_needs_the_middle_pdfs() {
+    // Without 1/Π p_d the chain is stationary for f / Π p_d instead of f: Π p_d drifts down.
+    // With it, no drift.
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    for wrong in [false, true] {
+        let m = MultiChainPerturbation {
+            leave_out_vertex_pdfs: wrong,
+            ..MultiChainPerturbation::with_parameters(&space, 0.1, 1.0, 1e-4, 0.5).unwrap()
+        };
+        let g = |x: &LightPath| log_middle_pdfs(&m, x);
+        let (z, p) = scalar_drift(
+            &space,
+            8 * SAMPLES,
+            23,
+            &g,
+            &eight_if_applicable,
+            &|x, y, r| m.propose(x, y, r),
+        );
+        println!(
+            "multi-chain perturbation, 1/Π p_d left out: {wrong}: drift of ln Π p_d z = {z:.2}, p = {p:.3e}"
+        );
+        if wrong {
+            assert!(p < ALPHA && z < 0.0, "without 1/Π p_d: z = {z}");
+        } else {
+            assert!(p > ALPHA, "with 1/Π p_d: z = {z}");
+        }
+    }
+}
+
+/// A glass-scene candidate the mutation applies to, regenerating up to the light
+/// (`to_light`) or up to an inner vertex, with at least `middles` middle diffuse vertices.
+fn applicable_path(space: &PathSpace, seed: u64, to_light: bool, middles: usize) -> LightPath {
+    find_path(space, seed, &|x| {
+        MultiChainPerturbation::stop(&x.vertices).is_some_and(|m| {
+            (m == x.edges()) == to_light
+                && (1..m).filter(|&d| !x.vertices[d].delta).count() >= middles
+        })
+    })
+}
+
+#[test]
+fn paths_it_cannot_handle_are_impossible_proposals() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = MultiChainPerturbation::new(&space);
+    let mut r = rng::stream(24, 0);
+    let mut y = LightPath::default();
+    // No specular vertex: the lens perturbation's paths.
+    let x = find_path(&space, 25, &|x| x.vertices.iter().all(|v| !v.delta));
+    assert!(not_applicable(m.propose(&x, &mut y, &mut r), &y));
+    // Glass seen first, then two diffuse vertices: x_{j+1} is not specular.
+    let x = find_path(&space, 26, &|x| {
+        x.vertices.len() > 3 && x.vertices[1].delta && {
+            let j = (1..x.vertices.len())
+                .find(|&i| !x.vertices[i].delta)
+                .unwrap();
+            j + 1 < x.vertices.len() && !x.vertices[j + 1].delta
+        }
+    });
+    assert!(not_applicable(m.propose(&x, &mut y, &mut r), &y));
+    // Only specular vertices between the camera and the light (j = k).
+    let x = find_path(&space, 27, &|x| {
+        let k = x.edges();
+        k >= 2 && x.vertices[1..k].iter().all(|v| v.delta)
+    });
+    assert!(not_applicable(m.propose(&x, &mut y, &mut r), &y));
+    // Both kinds of path it does handle propose something.
+    for to_light in [true, false] {
+        let x = applicable_path(&space, 28, to_light, 1);
+        let t = m.propose(&x, &mut y, &mut r);
+        assert!(!not_applicable(t, &y), "{to_light}: {t:?}");
+    }
+}
+
+#[test]
+fn tiny_and_huge_steps_give_valid_densities() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let diagonal = (2.0f64).sqrt() * SIZE as f64;
+    let pi = std::f64::consts::PI;
+    // The defaults: the lens perturbation's radii and the caustic perturbation's angles.
+    let d = MultiChainPerturbation::new(&space);
+    assert!(d.r1 == 0.1 && (d.r2 - 0.05 * diagonal).abs() < 1e-12);
+    assert!(d.theta1 == 1e-4 && d.theta2 == 0.1 && !d.leave_out_vertex_pdfs);
+    // One specular chain into the light, one to an inner vertex, and two chains (two middle
+    // vertices) into the light.
+    for (to_light, middles, seed) in [(true, 1, 29), (false, 1, 30), (true, 2, 31)] {
+        let x = applicable_path(&space, seed, to_light, middles);
+        for (r1, r2, t1, t2, at_least) in [
+            (1e-9, 1e-9, 1e-9, 1e-9, 0.99),
+            (1e-9, diagonal, 1e-9, pi, 0.0),
+            (diagonal, diagonal, pi, pi, 0.0),
+            (0.1, 0.05 * diagonal, 1e-4, 0.1, 0.0),
+        ] {
+            let m = MultiChainPerturbation::with_parameters(&space, r1, r2, t1, t2).unwrap();
+            let a = check_proposals(&x, 2000, &|x, y, r| m.propose(x, y, r));
+            println!(
+                "{} edges, {middles} middle vertices, m = k: {to_light}; r in [{r1:e}, {r2:e}], θ in [{t1:e}, {t2:e}]: accepted {a:.4}",
+                x.edges()
+            );
+            assert!(a >= at_least, "{a}");
+        }
+    }
+    // Bad parameters are errors that say what is wrong.
+    for (r1, r2, t1, t2, what) in [
+        (0.0, 1.0, 0.1, 0.2, "r1"),
+        (2.0, 1.0, 0.1, 0.2, "r1"),
+        (f64::NAN, 1.0, 0.1, 0.2, "r1"),
+        (1.0, f64::INFINITY, 0.1, 0.2, "r1"),
+        (0.1, 1.0, 0.0, 0.2, "θ1"),
+        (0.1, 1.0, 0.5, 0.2, "θ1"),
+        (0.1, 1.0, 0.1, 4.0, "θ1"),
+        (0.1, 1.0, f64::NAN, 0.2, "θ1"),
+    ] {
+        let e = MultiChainPerturbation::with_parameters(&space, r1, r2, t1, t2).unwrap_err();
+        assert!(
+            e.contains("multi-chain perturbation") && e.contains(what),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn proposals_reuse_the_vertex_buffer() {
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let x = applicable_path(&space, 31, true, 2);
+    let m = MultiChainPerturbation::new(&space);
+    let mut y = LightPath::default();
+    y.vertices.reserve(space.max_vertices);
+    let buffer = y.vertices.as_ptr();
+    let mut r = rng::stream(32, 0);
+    for _ in 0..1000 {
+        m.propose(&x, &mut y, &mut r);
+        assert_eq!(
+            y.vertices.as_ptr(),
+            buffer,
+            "a proposal reallocated the vertices"
+        );
+    }
+}
+
+/// `ln T(x → ·)` up to a constant: the logarithm of the density the mutation reports for
+/// a path it applies to (0 for the others, which never move).
+fn log_density(m: &MultiChainPerturbation, x: &LightPath) -> f64 {
+    match MultiChainPerturbation::stop(&x.vertices) {
+        Some(s) => match m.densities(x, x, s) {
+            Transition::Densities { reverse, .. } => reverse.ln(),
+            Transition::Symmetric => 0.0,
+        },
+        None => 0.0,
+    }
+}
+
+#[test]
+fn multi_chain_perturbation_with_symmetric_densities_fails_the_test() {
+    // Symmetric densities leave out the Jacobian from the image point and the turned
+    // directions to the path's vertices, which makes the chain stationary for f · T(x → ·)
+    // instead of f: ln T drifts up. With the right densities it does not. (The image-region test has no power against this: the
+    // mutation applies to 2% of the weight and moves the image point by about a pixel.)
+    let scene = scene("cornell-glass", SIZE);
+    let space = PathSpace::new(&scene, Some(DEPTH));
+    let m = MultiChainPerturbation::with_parameters(&space, 0.1, 1.0, 1e-4, 0.5).unwrap();
+    let g = |x: &LightPath| log_density(&m, x);
+    for symmetric in [false, true] {
+        let (z, p) = scalar_drift(
+            &space,
+            4 * SAMPLES,
+            33,
+            &g,
+            &eight_if_applicable,
+            &|x, y, r| match m.propose(x, y, r) {
+                Transition::Densities { forward, .. } if symmetric && forward > 0.0 => {
+                    Transition::Symmetric
+                }
+                t => t,
+            },
+        );
+        println!(
+            "multi-chain perturbation, symmetric densities: {symmetric}: drift of ln T z = {z:.2}, p = {p:.3e}"
+        );
+        if symmetric {
+            assert!(p < ALPHA && z > 0.0, "symmetric densities: z = {z}");
+        } else {
+            assert!(p > ALPHA, "the right densities: z = {z}");
+        }
+    }
+}
