@@ -17,15 +17,14 @@
 //! drift of the quantity they get wrong instead: a chain with the densities multiplied by
 //! `h(y)` (forward) and `h(x)` (reverse) is stationary for `f / h`, so `ln h` drifts down.
 
-use metropolis::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
+mod path_candidates;
+
 use metropolis::chain::{Transition, acceptance};
-use metropolis::film::luminance;
 use metropolis::gof::chi_square_p_value;
 use metropolis::multi_chain_perturbation::MultiChainPerturbation;
-use metropolis::path::Vertex;
 use metropolis::path_space::{LightPath, PathSpace};
-use metropolis::rng::{self, Rng, uniform};
-use metropolis::scene::Scene;
+use metropolis::rng::{self, Rng};
+use path_candidates::{bdpt_sample, scene};
 
 const ALPHA: f64 = 1e-3;
 const SIZE: u32 = 16;
@@ -139,71 +138,6 @@ fn stationarity(
         applicable,
         applicable_weight: applicable_weight / weight,
         accepted,
-    }
-}
-
-fn scene(name: &str, size: u32) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
-        .join("scene.json");
-    let mut s = Scene::load(&path).unwrap();
-    let c = s.camera;
-    s.camera = metropolis::camera::Camera::look_at(
-        c.origin(),
-        c.origin() + c.forward(),
-        glam::DVec3::Y,
-        39.3077,
-        size,
-        size,
-    )
-    .unwrap();
-    s
-}
-
-/// Calls `visit(path, weight)` for every strategy's path of BDPT sample `i`.
-fn bdpt_sample(
-    space: &PathSpace,
-    seed: u64,
-    i: u64,
-    bufs: &mut (Vec<Vertex>, Vec<Vertex>),
-    visit: &mut dyn FnMut(&LightPath, f64),
-) {
-    let scene = space.scene;
-    let cam = &scene.camera;
-    let mut r = rng::stream(seed, i);
-    let uv = (
-        uniform(&mut r) * cam.width() as f64,
-        uniform(&mut r) * cam.height() as f64,
-    );
-    let max_depth = Some((space.max_vertices - 2) as u32);
-    let nc = generate_camera_subpath(scene, cam, uv, max_depth, &mut r, &mut bufs.0);
-    let nl = generate_light_subpath(scene, &space.lights, max_depth, &mut r, &mut bufs.1);
-    let mut path = LightPath::default();
-    for t in 1..=nc {
-        for s in 0..=nl {
-            if s + t < 2 || s + t > space.max_vertices {
-                continue;
-            }
-            let (zs, ys) = (&bufs.0[..t], &bufs.1[..s]);
-            let Some(c) = connect(scene, cam, zs, ys) else {
-                continue;
-            };
-            let w = luminance((c.l * mis_weight(scene, &space.lights, cam, zs, ys)).to_array());
-            if !(w > 0.0 && w.is_finite()) {
-                continue;
-            }
-            path.vertices.clear();
-            path.vertices.extend_from_slice(zs);
-            path.vertices.extend(ys.iter().rev());
-            if !space.end_on_light(&mut path.vertices) {
-                continue;
-            }
-            space.evaluate(&mut path);
-            if path.lum > 0.0 {
-                visit(&path, w);
-            }
-        }
     }
 }
 
