@@ -23,15 +23,16 @@ use metropolis::chain::{Transition, acceptance};
 use metropolis::gof::chi_square_p_value;
 use metropolis::multi_chain_perturbation::MultiChainPerturbation;
 use metropolis::path_space::{LightPath, PathSpace};
-use metropolis::rng::{self, Rng};
-use path_candidates::{bdpt_sample, scene};
+use metropolis::rng;
+use path_candidates::{
+    Propose, bdpt_sample, check_proposals, find_path, image_region, not_applicable, scalar_drift,
+    scene, solve_quadratic_form,
+};
 
 const ALPHA: f64 = 1e-3;
 const SIZE: u32 = 16;
 const DEPTH: u32 = 6;
 const SAMPLES: u64 = 50_000;
-
-type Propose<'p> = dyn Fn(&LightPath, &mut LightPath, &mut Rng) -> Transition + 'p;
 
 /// What one stationarity run measured.
 #[derive(Debug)]
@@ -139,131 +140,6 @@ fn stationarity(
         applicable_weight: applicable_weight / weight,
         accepted,
     }
-}
-
-/// `vᵀ M⁻¹ v` for a symmetric positive definite `n × n` matrix `M` (Cholesky).
-fn solve_quadratic_form(m: &mut [f64], v: &mut [f64], n: usize) -> f64 {
-    for j in 0..n {
-        let mut diag = m[j * n + j];
-        for k in 0..j {
-            diag -= m[j * n + k] * m[j * n + k];
-        }
-        assert!(diag > 0.0, "covariance not positive definite");
-        let l = diag.sqrt();
-        m[j * n + j] = l;
-        for i in j + 1..n {
-            let mut x = m[i * n + j];
-            for k in 0..j {
-                x -= m[i * n + k] * m[j * n + k];
-            }
-            m[i * n + j] = x / l;
-        }
-    }
-    // Forward substitution: L z = v, then vᵀ M⁻¹ v = |z|².
-    let mut q = 0.0;
-    for i in 0..n {
-        let mut x = v[i];
-        for k in 0..i {
-            x -= m[i * n + k] * v[k];
-        }
-        v[i] = x / m[i * n + i];
-        q += v[i] * v[i];
-    }
-    q
-}
-
-/// The image point's region in a 4 × 4 grid.
-fn image_region(size: u32) -> impl Fn(&LightPath) -> usize {
-    move |x| {
-        let cell = size as f64 / 4.0;
-        let (i, j) = (
-            ((x.image.0 / cell) as usize).min(3),
-            ((x.image.1 / cell) as usize).min(3),
-        );
-        i + 4 * j
-    }
-}
-
-/// One MH step from each candidate (`repeats(x)` proposals, averaged); the drift
-/// `D = Σ w a (g(y) - g(x))` of a scalar statistic, standardised by its sample deviation
-/// (`z`, normal under the hypothesis), and the two-sided p-value.
-fn scalar_drift(
-    space: &PathSpace,
-    samples: u64,
-    seed: u64,
-    g: &dyn Fn(&LightPath) -> f64,
-    repeats: &dyn Fn(&LightPath) -> usize,
-    propose: &Propose,
-) -> (f64, f64) {
-    let mut bufs = (Vec::new(), Vec::new());
-    let mut y = LightPath::default();
-    let (mut total, mut squares) = (0.0, 0.0);
-    for i in 0..samples {
-        let mut r = rng::stream(seed ^ 0x5eed, i);
-        let mut d = 0.0;
-        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
-            let repeats = repeats(x);
-            for _ in 0..repeats {
-                let t = propose(x, &mut y, &mut r);
-                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
-                if a > 0.0 {
-                    d += w * a * (g(&y) - g(x)) / repeats as f64;
-                }
-            }
-        });
-        total += d;
-        squares += d * d;
-    }
-    assert!(squares > 0.0, "the statistic never changed");
-    let z = total / squares.sqrt();
-    (z, chi_square_p_value(z * z, 1).unwrap())
-}
-
-/// The first BDPT candidate (seed `seed`) that `pred` accepts.
-fn find_path(space: &PathSpace, seed: u64, pred: &dyn Fn(&LightPath) -> bool) -> LightPath {
-    let mut bufs = (Vec::new(), Vec::new());
-    let mut found = None;
-    for i in 0..200_000 {
-        bdpt_sample(space, seed, i, &mut bufs, &mut |x, _| {
-            if found.is_none() && pred(x) {
-                found = Some(x.clone());
-            }
-        });
-        if let Some(x) = found {
-            return x;
-        }
-    }
-    panic!("no candidate path of the kind asked for");
-}
-
-/// True if the proposal reported the mutation as not applicable, with `y` zero.
-fn not_applicable(t: Transition, y: &LightPath) -> bool {
-    t == (Transition::Densities {
-        forward: 0.0,
-        reverse: 0.0,
-    }) && y.lum == 0.0
-}
-
-/// Runs `n` proposals from `x` and checks every transition is a valid density pair (finite,
-/// non-negative, positive for a `y` with light); returns the mean acceptance.
-fn check_proposals(x: &LightPath, n: usize, propose: &Propose) -> f64 {
-    let mut r = rng::stream(13, 0);
-    let mut y = LightPath::default();
-    let mut accepted = 0.0;
-    for _ in 0..n {
-        let t = propose(x, &mut y, &mut r);
-        let Transition::Densities { forward, reverse } = t else {
-            panic!("the mutations report densities");
-        };
-        assert!(forward.is_finite() && reverse.is_finite(), "{t:?}");
-        assert!(forward >= 0.0 && reverse >= 0.0, "{t:?}");
-        assert!(y.lum.is_finite() && y.lum >= 0.0);
-        if y.lum > 0.0 {
-            assert!(forward > 0.0 && reverse > 0.0, "a path with light: {t:?}");
-        }
-        accepted += acceptance(x.lum, y.lum, t).unwrap();
-    }
-    accepted / n as f64
 }
 
 /// `ln Π p_d` of a path the mutation applies to (0 for the others, which never move). The

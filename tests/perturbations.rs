@@ -21,8 +21,11 @@ use metropolis::gof::chi_square_p_value;
 use metropolis::lens_perturbation::LensPerturbation;
 use metropolis::lens_subpath::LensSubpath;
 use metropolis::path_space::{LightPath, Lobes, PathSpace};
-use metropolis::rng::{self, Rng};
-use path_candidates::{bdpt_sample, scene};
+use metropolis::rng;
+use path_candidates::{
+    Propose, bdpt_sample, check_proposals, find_path, image_region, not_applicable, scalar_drift,
+    scene, solve_quadratic_form,
+};
 
 const ALPHA: f64 = 1e-3;
 
@@ -52,8 +55,6 @@ impl Outcome {
         );
     }
 }
-
-type Propose<'p> = dyn Fn(&LightPath, &mut LightPath, &mut Rng) -> Transition + 'p;
 
 /// One MH step from each of the candidates of `samples` BDPT samples (`repeats`
 /// independent proposals from each, averaged: less noise from the proposals); the Hotelling
@@ -126,49 +127,6 @@ fn stationarity(
     }
 }
 
-/// `vᵀ M⁻¹ v` for a symmetric positive definite `n × n` matrix `M` (Cholesky).
-fn solve_quadratic_form(m: &mut [f64], v: &mut [f64], n: usize) -> f64 {
-    for j in 0..n {
-        let mut diag = m[j * n + j];
-        for k in 0..j {
-            diag -= m[j * n + k] * m[j * n + k];
-        }
-        assert!(diag > 0.0, "covariance not positive definite");
-        let l = diag.sqrt();
-        m[j * n + j] = l;
-        for i in j + 1..n {
-            let mut x = m[i * n + j];
-            for k in 0..j {
-                x -= m[i * n + k] * m[j * n + k];
-            }
-            m[i * n + j] = x / l;
-        }
-    }
-    // Forward substitution: L z = v, then vᵀ M⁻¹ v = |z|².
-    let mut q = 0.0;
-    for i in 0..n {
-        let mut x = v[i];
-        for k in 0..i {
-            x -= m[i * n + k] * v[k];
-        }
-        v[i] = x / m[i * n + i];
-        q += v[i] * v[i];
-    }
-    q
-}
-
-/// The image point's region in a 4 × 4 grid.
-fn image_region(size: u32) -> impl Fn(&LightPath) -> usize {
-    move |x| {
-        let cell = size as f64 / 4.0;
-        let (i, j) = (
-            ((x.image.0 / cell) as usize).min(3),
-            ((x.image.1 / cell) as usize).min(3),
-        );
-        i + 4 * j
-    }
-}
-
 /// `x1`'s region on the glass scene's floor (y = -1) in a 4 × 4 grid over the sphere's
 /// caustic, and one region for everything else.
 fn floor_region(x: &LightPath) -> usize {
@@ -183,58 +141,6 @@ fn floor_region(x: &LightPath) -> usize {
         return 16;
     }
     i as usize + 4 * j as usize
-}
-
-/// One MH step from each candidate (`repeats(x)` proposals, averaged); the drift
-/// `D = Σ w a (g(y) - g(x))` of a scalar statistic, standardised by its sample deviation
-/// (`z`, normal under the hypothesis), and the two-sided p-value.
-fn scalar_drift(
-    space: &PathSpace,
-    samples: u64,
-    seed: u64,
-    g: &dyn Fn(&LightPath) -> f64,
-    repeats: &dyn Fn(&LightPath) -> usize,
-    propose: &Propose,
-) -> (f64, f64) {
-    let mut bufs = (Vec::new(), Vec::new());
-    let mut y = LightPath::default();
-    let (mut total, mut squares) = (0.0, 0.0);
-    for i in 0..samples {
-        let mut r = rng::stream(seed ^ 0x5eed, i);
-        let mut d = 0.0;
-        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
-            let repeats = repeats(x);
-            for _ in 0..repeats {
-                let t = propose(x, &mut y, &mut r);
-                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
-                if a > 0.0 {
-                    d += w * a * (g(&y) - g(x)) / repeats as f64;
-                }
-            }
-        });
-        total += d;
-        squares += d * d;
-    }
-    assert!(squares > 0.0, "the statistic never changed");
-    let z = total / squares.sqrt();
-    (z, chi_square_p_value(z * z, 1).unwrap())
-}
-
-/// The first BDPT candidate (seed `seed`) that `pred` accepts.
-fn find_path(space: &PathSpace, seed: u64, pred: &dyn Fn(&LightPath) -> bool) -> LightPath {
-    let mut bufs = (Vec::new(), Vec::new());
-    let mut found = None;
-    for i in 0..200_000 {
-        bdpt_sample(space, seed, i, &mut bufs, &mut |x, _| {
-            if found.is_none() && pred(x) {
-                found = Some(x.clone());
-            }
-        });
-        if let Some(x) = found {
-            return x;
-        }
-    }
-    panic!("no candidate path of the kind asked for");
 }
 
 fn once(_: &LightPath) -> usize {
@@ -477,14 +383,6 @@ fn lens_subpath_with_a_wrong_density_fails_the_test() {
     assert!(o.p_value < ALPHA, "{o:?}");
 }
 
-/// True if the proposal reported the mutation as not applicable, with `y` zero.
-fn not_applicable(t: Transition, y: &LightPath) -> bool {
-    t == (Transition::Densities {
-        forward: 0.0,
-        reverse: 0.0,
-    }) && y.lum == 0.0
-}
-
 #[test]
 fn paths_a_mutation_cannot_handle_are_impossible_proposals() {
     let scene = scene("cornell-glass", SIZE);
@@ -508,28 +406,6 @@ fn paths_a_mutation_cannot_handle_are_impossible_proposals() {
     let x = find_path(&space, 12, &|x| x.vertices.iter().all(|v| !v.delta));
     assert!(not_applicable(caustic.propose(&x, &mut y, &mut r), &y));
     assert!(!not_applicable(lens.propose(&x, &mut y, &mut r), &y));
-}
-
-/// Runs `n` proposals from `x` and checks every transition is a valid density pair (finite,
-/// non-negative, positive for a `y` with light); returns the mean acceptance.
-fn check_proposals(x: &LightPath, n: usize, propose: &Propose) -> f64 {
-    let mut r = rng::stream(13, 0);
-    let mut y = LightPath::default();
-    let mut accepted = 0.0;
-    for _ in 0..n {
-        let t = propose(x, &mut y, &mut r);
-        let Transition::Densities { forward, reverse } = t else {
-            panic!("the mutations report densities");
-        };
-        assert!(forward.is_finite() && reverse.is_finite(), "{t:?}");
-        assert!(forward >= 0.0 && reverse >= 0.0, "{t:?}");
-        assert!(y.lum.is_finite() && y.lum >= 0.0);
-        if y.lum > 0.0 {
-            assert!(forward > 0.0 && reverse > 0.0, "a path with light: {t:?}");
-        }
-        accepted += acceptance(x.lum, y.lum, t).unwrap();
-    }
-    accepted / n as f64
 }
 
 #[test]
