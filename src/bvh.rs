@@ -64,22 +64,38 @@ impl Aabb {
     }
 
     /// True if the ray's parameter interval inside the box meets `[0, t_max]`. `inv` is
-    /// `1 / direction` per axis. A zero direction component with the origin exactly on
-    /// that axis' slab plane makes `0 * inf = NaN`; such a NaN is read as "no limit" (the
-    /// ray runs inside the closed slab). The far end is widened by a few rounding errors
-    /// so a box is never missed by rounding.
+    /// `1 / direction` per axis and `negative` is 1 on the axes where it is negative
+    /// (`-0.0` gives `-∞`, so negative zero counts), which decide per axis which face the
+    /// ray enters by and which it leaves by. A zero direction component with the origin
+    /// exactly on that face's plane makes `0 · ∞ = NaN`; [`max_skip_nan`] and
+    /// [`min_skip_nan`] skip it, so that axis sets no limit (the ray runs inside the closed
+    /// slab). The far end is widened by a few rounding errors so a box is never missed by
+    /// rounding.
     #[inline]
-    fn hit(&self, origin: DVec3, inv: DVec3, t_max: f64) -> bool {
-        let t0 = (self.min - origin) * inv;
-        let t1 = (self.max - origin) * inv;
-        let lo = |t: DVec3| DVec3::select(t.is_nan_mask(), DVec3::NEG_INFINITY, t);
-        let hi = |t: DVec3| DVec3::select(t.is_nan_mask(), DVec3::INFINITY, t);
-        let near = lo(t0).min(lo(t1));
-        let far = hi(t0).max(hi(t1));
-        let t_near = near.max_element().max(0.0);
-        let t_far = far.min_element().min(t_max) * (1.0 + 4.0 * f64::EPSILON);
+    fn hit(&self, origin: DVec3, inv: DVec3, negative: [usize; 3], t_max: f64) -> bool {
+        // The face entered and the face left on each axis.
+        let corner = [self.min, self.max];
+        let [nx, ny, nz] = negative;
+        let near = (DVec3::new(corner[nx].x, corner[ny].y, corner[nz].z) - origin) * inv;
+        let far = (DVec3::new(corner[1 - nx].x, corner[1 - ny].y, corner[1 - nz].z) - origin) * inv;
+        let t_near = max_skip_nan(near.z, max_skip_nan(near.y, max_skip_nan(near.x, 0.0)));
+        let t_far = min_skip_nan(far.z, min_skip_nan(far.y, min_skip_nan(far.x, t_max)));
+        let t_far = t_far * (1.0 + 4.0 * f64::EPSILON);
         t_near <= t_far
     }
+}
+
+/// The larger of `x` and `acc`, or `acc` if `x` is NaN (one `maxsd` on x86-64, where
+/// `f64::max`, which also skips a NaN `acc`, costs several instructions).
+#[inline]
+fn max_skip_nan(x: f64, acc: f64) -> f64 {
+    if x > acc { x } else { acc }
+}
+
+/// The smaller of `x` and `acc`, or `acc` if `x` is NaN.
+#[inline]
+fn min_skip_nan(x: f64, acc: f64) -> f64 {
+    if x < acc { x } else { acc }
 }
 
 /// The closest hit of a ray: its parameter, which triangle (an index into
@@ -241,7 +257,7 @@ impl Bvh {
         }
         let sheared = ShearedRay::new(ray);
         let inv = ray.direction.recip();
-        let negative = [inv.x < 0.0, inv.y < 0.0, inv.z < 0.0];
+        let negative = [inv.x, inv.y, inv.z].map(|v| usize::from(v < 0.0));
         let mut closest: Option<Hit> = None;
         let mut t_max = t_max;
         let mut stack = [0u32; STACK];
@@ -249,7 +265,7 @@ impl Bvh {
         let mut at = 0usize;
         loop {
             let node = &self.nodes[at];
-            if node.bounds.hit(ray.origin, inv, t_max) {
+            if node.bounds.hit(ray.origin, inv, negative, t_max) {
                 if node.count > 0 {
                     // A leaf: test its triangles.
                     let start = node.offset as usize;
@@ -272,7 +288,7 @@ impl Bvh {
                     }
                 } else {
                     // Visit the nearer child first; keep the other for later.
-                    let (near, far) = if negative[node.axis as usize] {
+                    let (near, far) = if negative[node.axis as usize] == 1 {
                         (node.offset as usize, at + 1)
                     } else {
                         (at + 1, node.offset as usize)
@@ -419,5 +435,25 @@ mod tests {
             brute_force_intersect(bvh.triangles(), &ray, f64::INFINITY).map(|h| h.t),
             Some(1.0)
         );
+        // A negative zero and subnormal components (1 / d = ±∞) on the same boundary, and
+        // rays along the other face of the box's y slab (origin on its upper plane).
+        for dy in [-0.0, 1e-310, -1e-310] {
+            let ray = Ray::new(DVec3::new(-1.0, 0.0, 0.5), DVec3::new(1.0, dy, 0.0));
+            assert_eq!(
+                bvh.intersect(&ray, f64::INFINITY).map(|h| h.t),
+                brute_force_intersect(bvh.triangles(), &ray, f64::INFINITY).map(|h| h.t),
+                "direction y = {dy:e}"
+            );
+            // Below y = 0 at x = 0 (off the square) only for the negative subnormal.
+            let hits = bvh.intersect(&ray, f64::INFINITY).is_some();
+            assert_eq!(hits, dy >= 0.0, "dy = {dy:e}");
+        }
+        for dy in [0.0, -0.0] {
+            let ray = Ray::new(DVec3::new(-1.0, 1.0, 0.5), DVec3::new(1.0, dy, 0.0));
+            assert!(
+                bvh.intersect(&ray, f64::INFINITY).is_some(),
+                "top, dy = {dy:e}"
+            );
+        }
     }
 }
