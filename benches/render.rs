@@ -16,8 +16,9 @@
 //!    much of the error; a stricter mask that also drops them (any of a 3 × 3 grid of
 //!    points over the pixel sees an emitter) gives a second RMSE column for comparison.
 //! 3. *Timed renders* at 4 … 128 spp with the default settings (unbounded paths with
-//!    Russian roulette, next-event estimation with MIS, all threads): seconds, rays per
-//!    second, and RMSE against the reference with the mask ([`film::rmse`]: the root of the
+//!    Russian roulette, next-event estimation with MIS, all threads), each with four
+//!    seeds: mean seconds, rays per second, and the RMSE against the reference with the
+//!    mask (the root of the mean squared error over the seeds) ([`film::rmse`]: the root of the
 //!    mean over kept pixels and the three channels of the squared difference). The time at
 //!    which the RMSE first reaches [`TARGET_RMSE`] is interpolated in log–log between the
 //!    bracketing budgets and compared with the issue's Mitsuba 3 time.
@@ -26,11 +27,21 @@
 //!    before the RMSE, an estimate of how much a renderer whose default reconstruction
 //!    filter is such a Gaussian (Mitsuba 3's) would report lower errors for the same noise.
 //!
+//! 5. *Mitsuba 3 in the same run*, only if `MITSUBA_PYTHON` names a Python with Mitsuba 3
+//!    installed (`pip install mitsuba`; CI never does this): `tools/mitsuba_cornell.py`
+//!    renders the same Cornell box (`mitsuba.cornell_box()`) at the same budgets and seeds
+//!    with a box filter and unbounded depth, timed; its RMSEs against *our* reference and
+//!    mask, and the time our path tracer takes to reach the RMSE Mitsuba reaches at 64
+//!    spp, set against Mitsuba's 64-spp time. It also renders Mitsuba's shipped setting
+//!    (Gaussian filter, max_depth 8) at 64 spp against Mitsuba's own 1024-spp reference of
+//!    that setting, the kind of figure the issue quotes.
+//!
 //! `REF_SPP=4096` (or any even number) in the environment forces the reference's spp;
 //! otherwise a cached 8192 (then 4096) reference is reused, else 8192 is rendered if a
 //! pilot render predicts it finishes within three minutes, else 4096.
 //!
 //!     cargo bench --bench render
+//!     MITSUBA_PYTHON=python3 cargo bench --bench render   # with Mitsuba 3 beside it
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -44,8 +55,10 @@ use metropolis::scene::Scene;
 const SIDE: u32 = 128;
 /// Seeds of the two reference halves (no timed render uses them).
 const REF_SEEDS: [u64; 2] = [0x5EED_0001, 0x5EED_0002];
-/// Seed of the timed renders.
-const SEED: u64 = 1;
+/// Seeds of the timed renders: each budget is rendered once per seed, and the figures are
+/// means over them (seconds, and squared errors before the root), since one seed's RMSE
+/// swings by a quarter with the luck of a few bright paths.
+const SEEDS: [u64; 4] = [1, 2, 3, 4];
 /// Sample budgets of the timed renders.
 const BUDGETS: [usize; 6] = [4, 8, 16, 32, 64, 128];
 /// The RMSE to reach: the issue's figure for Mitsuba 3 at 64 spp.
@@ -246,7 +259,7 @@ fn main() {
     );
 
     // 3. The timed renders. A small render first starts the thread pool.
-    let _ = timed_render(&scene, 1, SEED);
+    let _ = timed_render(&scene, 1, SEEDS[0]);
     println!();
     let blurred_reference = gaussian_blur(&reference);
     println!(
@@ -256,22 +269,33 @@ fn main() {
     let (mut points, mut corrected, mut strict) = (Vec::new(), Vec::new(), Vec::new());
     let (mut all_rays, mut all_seconds) = (0u64, 0.0);
     for spp in BUDGETS {
-        let (film, seconds, rays) = timed_render(&scene, spp, SEED);
-        let rmse = film::rmse(&film, &reference, Some(&mask)).expect("same size");
+        let (mut seconds, mut rays) = (0.0, 0u64);
+        let mut mse = [0.0; 3];
+        for seed in SEEDS {
+            let (film, s, r) = timed_render(&scene, spp, seed);
+            seconds += s / SEEDS.len() as f64;
+            rays += r;
+            let errors = [
+                film::rmse(&film, &reference, Some(&mask)),
+                film::rmse(&film, &reference, Some(&edge_mask)),
+                film::rmse(&gaussian_blur(&film), &blurred_reference, Some(&mask)),
+            ];
+            for (m, e) in mse.iter_mut().zip(errors) {
+                *m += e.expect("same size").powi(2) / SEEDS.len() as f64;
+            }
+        }
+        let [rmse, rmse_strict, rmse_gauss] = mse.map(f64::sqrt);
         // Independent errors add in square: take the reference's part out.
         let own = (rmse * rmse - ref_noise * ref_noise).max(0.0).sqrt();
-        let rmse_strict = film::rmse(&film, &reference, Some(&edge_mask)).expect("same size");
-        let rmse_gauss =
-            film::rmse(&gaussian_blur(&film), &blurred_reference, Some(&mask)).expect("same size");
         println!(
             "{spp:>5} {seconds:>9.3} {:>11.2} {rmse:>9.5} {own:>13.5} {rmse_strict:>13.5} {rmse_gauss:>11.5}",
-            rays as f64 / seconds / 1e6
+            rays as f64 / (seconds * SEEDS.len() as f64) / 1e6
         );
         points.push((seconds, rmse));
         corrected.push((seconds, own));
         strict.push((seconds, rmse_strict));
         all_rays += rays;
-        all_seconds += seconds;
+        all_seconds += seconds * SEEDS.len() as f64;
     }
     println!(
         "overall: {:.2} M rays/s ({} rays in {all_seconds:.2} s)",
@@ -321,4 +345,112 @@ fn main() {
             }
         }
     }
+
+    // 5. Mitsuba 3 in the same run, if asked for.
+    if let Ok(python) = std::env::var("MITSUBA_PYTHON") {
+        mitsuba(&python, &reference, &mask, &points);
+    }
+}
+
+/// Runs `tools/mitsuba_cornell.py` with `python` and sets its renders beside ours
+/// (`ours`: seconds and RMSE per budget): the RMSE of its box-filtered, unbounded renders
+/// against our reference with our mask, its times, and how long our path tracer takes to
+/// reach the RMSE Mitsuba reaches at 64 spp; then its shipped setting (Gaussian filter,
+/// max_depth 8) at 64 spp against its own reference of the same setting.
+fn mitsuba(python: &str, reference: &Film, mask: &[bool], ours: &[(f64, f64)]) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target")
+        .join("bench-cache")
+        .join("mitsuba");
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let budgets: Vec<String> = BUDGETS.iter().map(|b| b.to_string()).collect();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/mitsuba_cornell.py");
+    println!();
+    println!(
+        "Mitsuba 3 (scalar_rgb), measured in this run: {python} {}",
+        script.display()
+    );
+    let status = std::process::Command::new(python)
+        .arg(&script)
+        .arg(&dir)
+        .arg(SIDE.to_string())
+        .arg(budgets.join(","))
+        .arg(SEEDS.map(|s| s.to_string()).join(","))
+        .arg("1024")
+        .status();
+    match status {
+        Ok(s) if s.success() => {}
+        Ok(s) => {
+            eprintln!("error: {} exited with {s}", script.display());
+            return;
+        }
+        Err(e) => {
+            eprintln!("error: cannot run {python}: {e}");
+            return;
+        }
+    }
+    let times: serde_json::Value = std::fs::read_to_string(dir.join("times.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .expect("the script writes times.json");
+    let read = |name: &str| {
+        Film::read_exr(
+            &dir.join(format!("{name}.exr")),
+            SIDE as usize,
+            SIDE as usize,
+        )
+        .unwrap_or_else(|e| panic!("{name}: {}", e.message))
+    };
+    println!(
+        "{:>5} {:>9} {:>9}   (box filter, unbounded depth, against our reference)",
+        "spp", "seconds", "RMSE"
+    );
+    let mut theirs = Vec::new();
+    for spp in BUDGETS {
+        let (mut seconds, mut mse) = (0.0, 0.0);
+        for seed in SEEDS {
+            let name = format!("box-spp{spp}-seed{seed}");
+            seconds += times[&name].as_f64().expect("a time per render") / SEEDS.len() as f64;
+            let e = film::rmse(&read(&name), reference, Some(mask)).expect("same size");
+            mse += e * e / SEEDS.len() as f64;
+        }
+        let rmse = mse.sqrt();
+        println!("{spp:>5} {seconds:>9.3} {rmse:>9.5}");
+        theirs.push((spp, seconds, rmse));
+    }
+    let &(_, m_seconds, m_rmse) = theirs.iter().find(|t| t.0 == 64).expect("a 64-spp render");
+    match time_to(m_rmse, ours) {
+        Some((t, _)) => println!(
+            "ours reaches Mitsuba's 64-spp RMSE {m_rmse:.5} at {t:.3} s; Mitsuba takes {m_seconds:.3} s: \
+             ratio ours / Mitsuba {:.2} ({})",
+            t / m_seconds,
+            if t <= m_seconds {
+                "target met"
+            } else {
+                "target NOT met"
+            }
+        ),
+        None => {
+            println!("ours does not reach Mitsuba's 64-spp RMSE {m_rmse:.5} within the budgets")
+        }
+    }
+    let (a, b) = (read("default-ref-a"), read("default-ref-b"));
+    let own = Film::from_fn(SIDE as usize, SIDE as usize, |x, y| {
+        let (p, q) = (a.get(x, y).unwrap(), b.get(x, y).unwrap());
+        std::array::from_fn(|c| 0.5 * (p[c] + q[c]))
+    })
+    .expect("valid size");
+    let noise = film::rmse(&a, &b, Some(mask)).expect("same size") / 2.0;
+    let (mut seconds, mut mse) = (0.0, 0.0);
+    for seed in SEEDS {
+        let name = format!("default-spp64-seed{seed}");
+        seconds += times[&name].as_f64().expect("a time per render") / SEEDS.len() as f64;
+        let e = film::rmse(&read(&name), &own, Some(mask)).expect("same size");
+        mse += e * e / SEEDS.len() as f64;
+    }
+    println!(
+        "Mitsuba as shipped (Gaussian filter, max_depth 8), 64 spp: {seconds:.3} s, RMSE {:.5} \
+         against its own 1024-spp reference of that setting (reference noise {noise:.5})",
+        mse.sqrt()
+    );
 }
