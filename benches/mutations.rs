@@ -1,109 +1,267 @@
 //! Mutations per second of chapter 2's mix (10% mutate1, 90% mutate2, expected values into
-//! a 50-bin histogram), next to the limit set by the random numbers alone: the same number
-//! of uniform draws per step (one to choose the mutation, one for the proposal, one for the
-//! accept test), summed so that the compiler cannot drop them. Both are measured in the
-//! same run, several times, and the best of each is reported with their ratio.
+//! a 50-bin histogram), next to the limit set by the random numbers alone, and what each
+//! part of the library's step costs on top of the algorithm itself.
+//!
+//! - *RNG-bound limit*: three uniform draws per step (one to choose the mutation, one for
+//!   the proposal, one for the accept test; the chain draws the third only when
+//!   0 < a < 1, so it draws fewer), each added into its own accumulator so that the loop
+//!   waits on the generator and not on a chain of dependent additions.
+//! - *Hand-written loops* with plain `f64` state and bins: with no recording at all (what
+//!   the chain's serial dependency x → y → f(y) → accept → x costs), and with
+//!   expected-values recording.
+//! - *The library's pieces*, swapped into the hand loop one at a time: its accept test
+//!   (draw the uniform only when 0 < a < 1, which keeps every chain's random stream as it
+//!   is, but branches on a ≥ 1, a coin toss for this target); its [`Histogram`] (blocked
+//!   compensated sums and counts per bin); its [`acceptance`] (checks for NaN, zero and
+//!   ranges where the ratio would lose digits); its per-mutation statistics. The last row
+//!   has all four and matches the library chain.
+//! - *The library chain* itself, with expected-values and with plain recording.
+//!
+//! Every rate is measured [`REPEATS`] times, round-robin (this machine's speed wanders by
+//! tens of percent over seconds, so each repeat sees all variants at about the same
+//! speed), and the best of each is reported with its ratio to the limit's best.
 //!
 //!     cargo bench --bench mutations
 
 use std::hint::black_box;
 use std::time::Instant;
 
+use metropolis::chain::{Transition, acceptance};
 use metropolis::histogram::Histogram;
 use metropolis::one_dim::Strategy;
 use metropolis::recording::Recording;
-use metropolis::rng;
+use metropolis::rng::{self, Rng};
+use metropolis::sum::BlockedSum;
 
 const STEPS: u64 = 20_000_000;
 const REPEATS: usize = 5;
+
+/// Steps per second of `body`, which runs all [`STEPS`].
+fn rate(body: impl FnOnce()) -> f64 {
+    let t = Instant::now();
+    body();
+    STEPS as f64 / t.elapsed().as_secs_f64()
+}
 
 fn chain_rate(recording: Recording) -> f64 {
     let mut chain = Strategy::mix(0.1, 0.1)
         .chain(recording, rng::stream(1, 0))
         .unwrap();
     let mut h = Histogram::new(0.0, 1.0, 50).unwrap();
-    let t = Instant::now();
-    chain.run(STEPS, &mut h);
-    let s = t.elapsed().as_secs_f64();
+    let r = rate(|| chain.run(STEPS, &mut h));
     black_box(h.total_weight());
-    STEPS as f64 / s
+    r
 }
 
-/// The same chain written out by hand with no abstraction (plain f64 state, inlined f,
-/// plain f64 bins): what the algorithm itself costs, for comparison with the library chain.
-fn hand_written_rate() -> f64 {
-    let f = |x: f64| {
-        if (0.0..=1.0).contains(&x) {
-            (x - 0.5) * (x - 0.5)
-        } else {
-            0.0
-        }
-    };
+/// The deck's f, inlined.
+#[inline(always)]
+fn f(x: f64) -> f64 {
+    if (0.0..=1.0).contains(&x) {
+        (x - 0.5) * (x - 0.5)
+    } else {
+        0.0
+    }
+}
+
+/// The mix's proposal from `x`: which mutation (0: mutate1, 1: mutate2) and y.
+#[inline(always)]
+fn propose(x: f64, r: &mut Rng) -> (usize, f64) {
+    if rng::uniform(r) < 0.1 {
+        (0, rng::uniform(r))
+    } else {
+        (1, x + 0.1 * (rng::uniform(r) - 0.5))
+    }
+}
+
+/// The chain written out by hand with no abstraction: plain f64 state, inlined f, plain
+/// f64 bins (or none), one uniform drawn for every accept test.
+fn hand_written_rate(record: bool) -> f64 {
     let mut r = rng::stream(1, 0);
     let mut bins = [0.0f64; 50];
-    let mut x = 0.3;
-    let mut fx = f(x);
-    let t = Instant::now();
-    for _ in 0..STEPS {
-        let y = if rng::uniform(&mut r) < 0.1 {
-            rng::uniform(&mut r)
-        } else {
-            x + 0.1 * (rng::uniform(&mut r) - 0.5)
-        };
-        let fy = f(y);
-        let a = if fx == 0.0 { 1.0 } else { (fy / fx).min(1.0) };
-        bins[((x * 50.0) as usize).min(49)] += 1.0 - a;
-        if a > 0.0 {
-            bins[((y * 50.0) as usize).min(49)] += a;
+    let (mut x, mut fx) = (0.3, f(0.3));
+    let rate = rate(|| {
+        for _ in 0..STEPS {
+            let (_, y) = propose(x, &mut r);
+            let fy = f(y);
+            let a = if fx == 0.0 { 1.0 } else { (fy / fx).min(1.0) };
+            if record {
+                bins[((x * 50.0) as usize).min(49)] += 1.0 - a;
+                if a > 0.0 {
+                    bins[((y * 50.0) as usize).min(49)] += a;
+                }
+            }
+            if rng::uniform(&mut r) < a {
+                x = y;
+                fx = fy;
+            }
         }
-        if rng::uniform(&mut r) < a {
-            x = y;
-            fx = fy;
+    });
+    black_box((bins, x));
+    rate
+}
+
+/// Which of the library's pieces the hand loop uses.
+#[derive(Clone, Copy)]
+struct Pieces {
+    accept_test: bool,
+    histogram: bool,
+    acceptance: bool,
+    stats: bool,
+}
+
+/// The hand loop with expected values and the chosen library pieces.
+fn pieces_rate(p: Pieces) -> f64 {
+    let mut r = rng::stream(1, 0);
+    let mut bins = [0.0f64; 50];
+    let mut h = Histogram::new(0.0, 1.0, 50).unwrap();
+    // proposals, accepted, sum of a, per mutation
+    let mut stats = [(0u64, 0u64, BlockedSum::ZERO); 2];
+    let (mut x, mut fx) = (0.3, f(0.3));
+    let rate = rate(|| {
+        for _ in 0..STEPS {
+            let (i, y) = propose(x, &mut r);
+            let fy = f(y);
+            let a = if p.acceptance {
+                acceptance(fx, fy, Transition::Symmetric).unwrap_or(0.0)
+            } else if fx == 0.0 {
+                1.0
+            } else {
+                (fy / fx).min(1.0)
+            };
+            if p.stats {
+                stats[i].0 += 1;
+                stats[i].2.add(a);
+            }
+            if p.histogram {
+                h.add(x, 1.0 - a);
+                if a > 0.0 {
+                    h.add(y, a);
+                }
+            } else {
+                bins[((x * 50.0) as usize).min(49)] += 1.0 - a;
+                if a > 0.0 {
+                    bins[((y * 50.0) as usize).min(49)] += a;
+                }
+            }
+            let accepted = if p.accept_test {
+                a >= 1.0 || (a > 0.0 && rng::uniform(&mut r) < a)
+            } else {
+                rng::uniform(&mut r) < a
+            };
+            if accepted {
+                x = y;
+                fx = fy;
+                if p.stats {
+                    stats[i].1 += 1;
+                }
+            }
         }
-    }
-    let s = t.elapsed().as_secs_f64();
-    black_box(bins);
-    STEPS as f64 / s
+    });
+    black_box((bins, &h, &stats, x));
+    rate
 }
 
 fn rng_rate() -> f64 {
     let mut r = rng::stream(1, 0);
-    let t = Instant::now();
-    let mut acc = 0.0;
-    for _ in 0..STEPS {
-        acc += rng::uniform(&mut r);
-        acc += rng::uniform(&mut r);
-        acc += rng::uniform(&mut r);
-    }
-    let s = t.elapsed().as_secs_f64();
+    let mut acc = [0.0; 3];
+    let rate = rate(|| {
+        for _ in 0..STEPS {
+            acc[0] += rng::uniform(&mut r);
+            acc[1] += rng::uniform(&mut r);
+            acc[2] += rng::uniform(&mut r);
+        }
+    });
     black_box(acc);
-    STEPS as f64 / s
+    rate
 }
 
+/// A named rate to measure.
+type Variant = (&'static str, Box<dyn Fn() -> f64>);
+
 fn main() {
-    let best = |f: &dyn Fn() -> f64| (0..REPEATS).map(|_| f()).fold(0.0, f64::max);
-    let limit = best(&rng_rate);
-    let ev = best(&|| chain_rate(Recording::ExpectedValues));
-    let plain = best(&|| chain_rate(Recording::Plain));
-    let hand = best(&hand_written_rate);
-    println!("ch02 mix, {STEPS} steps, best of {REPEATS}:");
-    println!(
-        "  RNG-bound limit (3 uniforms/step): {:>7.1} M steps/s",
-        limit / 1e6
-    );
-    println!(
-        "  chain, expected values:            {:>7.1} M steps/s  ({:.2}x slower than the limit)",
-        ev / 1e6,
-        limit / ev
-    );
-    println!(
-        "  hand-written loop, no abstraction: {:>7.1} M steps/s  ({:.2}x slower than the limit)",
-        hand / 1e6,
-        limit / hand
-    );
-    println!(
-        "  chain, plain recording:            {:>7.1} M steps/s  ({:.2}x slower than the limit)",
-        plain / 1e6,
-        limit / plain
-    );
+    let none = Pieces {
+        accept_test: false,
+        histogram: false,
+        acceptance: false,
+        stats: false,
+    };
+    let test = Pieces {
+        accept_test: true,
+        ..none
+    };
+    let variants: Vec<Variant> = vec![
+        ("RNG-bound limit (3 uniforms/step)", Box::new(rng_rate)),
+        (
+            "hand loop, no recording",
+            Box::new(|| hand_written_rate(false)),
+        ),
+        (
+            "hand loop, expected values",
+            Box::new(|| hand_written_rate(true)),
+        ),
+        (
+            "  + library accept test",
+            Box::new(move || pieces_rate(test)),
+        ),
+        (
+            "  + library accept test, Histogram",
+            Box::new(move || {
+                pieces_rate(Pieces {
+                    histogram: true,
+                    ..test
+                })
+            }),
+        ),
+        (
+            "  + library accept test, acceptance()",
+            Box::new(move || {
+                pieces_rate(Pieces {
+                    acceptance: true,
+                    ..test
+                })
+            }),
+        ),
+        (
+            "  + library accept test, statistics",
+            Box::new(move || {
+                pieces_rate(Pieces {
+                    stats: true,
+                    ..test
+                })
+            }),
+        ),
+        (
+            "  + all four",
+            Box::new(move || {
+                pieces_rate(Pieces {
+                    accept_test: true,
+                    histogram: true,
+                    acceptance: true,
+                    stats: true,
+                })
+            }),
+        ),
+        (
+            "library chain, expected values",
+            Box::new(|| chain_rate(Recording::ExpectedValues)),
+        ),
+        (
+            "library chain, plain recording",
+            Box::new(|| chain_rate(Recording::Plain)),
+        ),
+    ];
+    let mut best = vec![0.0f64; variants.len()];
+    for _ in 0..REPEATS {
+        for (b, (_, run)) in best.iter_mut().zip(&variants) {
+            *b = b.max(run());
+        }
+    }
+    println!("ch02 mix, {STEPS} steps, best of {REPEATS} (round-robin):");
+    for ((name, _), b) in variants.iter().zip(&best) {
+        println!(
+            "  {name:<40} {:>7.1} M steps/s  ({:.2}x slower than the limit)",
+            b / 1e6,
+            best[0] / b
+        );
+    }
 }
