@@ -6,7 +6,10 @@
 //!
 //! In the same run, samples per second of stratified and of Metropolis rendering (one
 //! thread each, 16 samples per pixel), and the overhead of each over the bare radiance
-//! calls: what the chain itself costs next to ray tracing.
+//! calls: what the chain itself costs next to ray tracing. Two floors under that overhead,
+//! measured on the same free image: the same chain written out by hand as one loop (plain
+//! state, the two mutations inlined, one box-filter splat per step into a plain film, no
+//! statistics, no bootstrap), and the random numbers its steps draw, drawn alone.
 //!
 //!     cargo bench --bench tracer
 
@@ -63,21 +66,6 @@ fn main() {
             (u, v, metropolis::rng::uniform(&mut r))
         })
         .collect();
-    let mut best_random = 0.0f64;
-    for _ in 0..REPEATS {
-        let start = Instant::now();
-        let mut acc = 0.0;
-        for &(u, v, t) in &points {
-            acc += scene.radiance(black_box(u), v, t)[1];
-        }
-        black_box(acc);
-        best_random = best_random.max(points.len() as f64 / start.elapsed().as_secs_f64());
-    }
-    println!(
-        "radiance at random points: {:.2} M calls/s",
-        best_random / 1e6
-    );
-
     // Stratified and Metropolis rendering on one thread, at 16 spp
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(1)
@@ -95,44 +83,142 @@ fn main() {
         filter: Filter::Box,
         seed,
     };
-    let (mut best_strat, mut best_metro, mut best_chain) = (0.0f64, 0.0f64, 0.0f64);
+    // Every repeat measures every rate in turn, and the shares of a radiance call are
+    // taken within a repeat: this machine's speed wanders by up to 2x over seconds, so
+    // rates from different moments do not divide into a meaningful ratio.
+    let ns = |rate: f64| 1e9 / rate;
+    let mut rows: Vec<[f64; 6]> = Vec::new();
     for r in 0..REPEATS {
         let start = Instant::now();
+        let mut acc = 0.0;
+        for &(u, v, t) in &points {
+            acc += scene.radiance(black_box(u), v, t)[1];
+        }
+        black_box(acc);
+        let random = points.len() as f64 / start.elapsed().as_secs_f64();
+        let start = Instant::now();
         let film = pool.install(|| image_chain::render_stratified(&scene, spp, r as u64).unwrap());
-        best_strat = best_strat.max(total as f64 / start.elapsed().as_secs_f64());
+        let strat = total as f64 / start.elapsed().as_secs_f64();
         black_box(film.mean());
         let start = Instant::now();
         let img = pool.install(|| {
             image_chain::render_metropolis(&scene, &metro_cfg(r as u64), &|_| {}).unwrap()
         });
-        best_metro = best_metro.max(img.samples as f64 / start.elapsed().as_secs_f64());
+        let metro = img.samples as f64 / start.elapsed().as_secs_f64();
         black_box(img.film.mean());
         // The chain alone: the same render of an image that costs almost nothing to evaluate
         let start = Instant::now();
         let img = pool.install(|| {
             image_chain::render_metropolis(&Flat(w, h), &metro_cfg(r as u64), &|_| {}).unwrap()
         });
-        best_chain = best_chain.max(img.samples as f64 / start.elapsed().as_secs_f64());
+        let chain = img.samples as f64 / start.elapsed().as_secs_f64();
         black_box(img.film.mean());
+        let (hand, draws) = hand_written_chain(w, h, r as u64);
+        let rng = rng_rate(draws);
+        rows.push([random, strat, metro, chain, hand, rng]);
     }
-    let ns = |rate: f64| 1e9 / rate;
+    let best = |k: usize| rows.iter().map(|row| row[k]).fold(0.0, f64::max);
+    // The median over repeats of a rate's cost as a share of a radiance call
+    let share = |k: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|row| 100.0 * row[0] / row[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "radiance at random points: {:.2} M calls/s ({:.0} ns/call)",
+        best(0) / 1e6,
+        ns(best(0))
+    );
     println!(
         "stratified rendering: {:.2} M samples/s ({:.0} ns/sample)",
-        best_strat / 1e6,
-        ns(best_strat)
+        best(1) / 1e6,
+        ns(best(1))
     );
     println!(
         "Metropolis rendering: {:.2} M samples/s ({:.0} ns/sample)",
-        best_metro / 1e6,
-        ns(best_metro)
+        best(2) / 1e6,
+        ns(best(2))
     );
     println!(
-        "Metropolis on a free image (the chain alone): {:.2} M samples/s ({:.0} ns/sample), {:.1}% of a radiance call at random points ({:.0} ns)",
-        best_chain / 1e6,
-        ns(best_chain),
-        100.0 * ns(best_chain) / ns(best_random),
-        ns(best_random)
+        "Metropolis on a free image (the chain alone): {:.2} M samples/s ({:.0} ns/sample), {:.1}% of a radiance call at random points",
+        best(3) / 1e6,
+        ns(best(3)),
+        share(3)
     );
+    println!(
+        "  floor 1, the chain written by hand on the free image: {:.2} M steps/s ({:.0} ns/step), {:.1}% of a radiance call",
+        best(4) / 1e6,
+        ns(best(4)),
+        share(4)
+    );
+    println!(
+        "  floor 2, its random numbers alone (4 uniforms/step): {:.0} ns/step, {:.1}% of a radiance call",
+        ns(best(5)),
+        share(5)
+    );
+    println!(
+        "(rates: best of {REPEATS}; shares: median over the repeats of the ratio within each)"
+    );
+}
+
+/// Steps of the hand-written loop.
+const HAND_STEPS: u64 = 5_000_000;
+
+/// Chapter 3's chain on a constant image written out by hand: 10% new samples, 90%
+/// ±8 px / ±0.01 perturbations, proposals outside Ω rejected, f constant (so every other
+/// proposal is accepted), expected values with one box-filter splat of the accepted
+/// proposal per step into a plain f64 film. Steps per second and the uniforms drawn.
+fn hand_written_chain(w: usize, h: usize, seed: u64) -> (f64, u64) {
+    let mut r = metropolis::rng::stream(seed, 0);
+    let uniform = metropolis::rng::uniform;
+    let (wf, hf) = (w as f64, h as f64);
+    let mut film = vec![[0.0f64; 3]; w * h];
+    let rgb = [0.5; 3];
+    let (mut u, mut v, mut t) = (0.5 * wf, 0.5 * hf, 0.5);
+    let mut draws = 0u64;
+    let start = Instant::now();
+    for _ in 0..HAND_STEPS {
+        let (yu, yv, yt) = if uniform(&mut r) < 0.1 {
+            (wf * uniform(&mut r), hf * uniform(&mut r), uniform(&mut r))
+        } else {
+            (
+                u + 8.0 * (2.0 * uniform(&mut r) - 1.0),
+                v + 8.0 * (2.0 * uniform(&mut r) - 1.0),
+                t + 0.01 * (2.0 * uniform(&mut r) - 1.0),
+            )
+        };
+        draws += 4;
+        // Inside Ω, f(y) = f(x) and a = 1; outside, f(y) = 0 and a = 0
+        if (0.0..wf).contains(&yu) && (0.0..hf).contains(&yv) && (0.0..=1.0).contains(&yt) {
+            let p = &mut film[yv as usize * w + yu as usize];
+            for c in 0..3 {
+                p[c] += rgb[c];
+            }
+            (u, v, t) = (yu, yv, yt);
+        } else {
+            let p = &mut film[v as usize * w + u as usize];
+            for c in 0..3 {
+                p[c] += rgb[c];
+            }
+        }
+    }
+    let rate = HAND_STEPS as f64 / start.elapsed().as_secs_f64();
+    black_box(&film);
+    (rate, draws)
+}
+
+/// Steps per second of drawing `draws` uniforms over [`HAND_STEPS`] steps, each into one
+/// of four sums (so the loop waits on the generator, not on its additions).
+fn rng_rate(draws: u64) -> f64 {
+    let mut r = metropolis::rng::stream(1, 0);
+    let mut acc = [0.0; 4];
+    let start = Instant::now();
+    for k in 0..draws {
+        acc[(k % 4) as usize] += metropolis::rng::uniform(&mut r);
+    }
+    let rate = HAND_STEPS as f64 / start.elapsed().as_secs_f64();
+    black_box(acc);
+    rate
 }
 
 /// An image that costs next to nothing: constant grey.
