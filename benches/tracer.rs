@@ -73,21 +73,22 @@ fn main() {
         .unwrap();
     let spp = 16;
     let total = (spp * w * h) as u64;
-    let metro_cfg = |seed: u64| MetropolisConfig {
+    let metro_cfg_times = |seed: u64, times: u64| MetropolisConfig {
         bootstrap: (total / 10) as usize,
         chains: 16,
-        mutations: (total - total / 10) / 16,
+        mutations: times * (total - total / 10) / 16,
         p_new: 0.1,
         perturbation: Perturbation::new(8.0, 0.01).unwrap(),
         recording: Recording::ExpectedValues,
         filter: Filter::Box,
         seed,
     };
+    let metro_cfg = |seed: u64| metro_cfg_times(seed, 1);
     // Every repeat measures every rate in turn, and the shares of a radiance call are
     // taken within a repeat: this machine's speed wanders by up to 2x over seconds, so
     // rates from different moments do not divide into a meaningful ratio.
     let ns = |rate: f64| 1e9 / rate;
-    let mut rows: Vec<[f64; 6]> = Vec::new();
+    let mut rows: Vec<[f64; 8]> = Vec::new();
     for r in 0..REPEATS {
         let start = Instant::now();
         let mut acc = 0.0;
@@ -111,11 +112,24 @@ fn main() {
         let img = pool.install(|| {
             image_chain::render_metropolis(&Flat(w, h), &metro_cfg(r as u64), &|_| {}).unwrap()
         });
-        let chain = img.samples as f64 / start.elapsed().as_secs_f64();
+        let seconds = start.elapsed().as_secs_f64();
+        let chain = img.samples as f64 / seconds;
         black_box(img.film.mean());
+        // The same with four times the mutations: the difference is steps alone, so it
+        // splits the render into a cost per step and a fixed cost (the estimate of b, the
+        // group films, their merge)
+        let start = Instant::now();
+        let img4 = pool.install(|| {
+            image_chain::render_metropolis(&Flat(w, h), &metro_cfg_times(r as u64, 4), &|_| {})
+                .unwrap()
+        });
+        let seconds4 = start.elapsed().as_secs_f64();
+        black_box(img4.film.mean());
+        let step = (seconds4 - seconds) / (img4.samples - img.samples) as f64;
+        let fixed = seconds - step * (img.samples - total / 10) as f64;
         let (hand, draws) = hand_written_chain(w, h, r as u64);
         let rng = rng_rate(draws);
-        rows.push([random, strat, metro, chain, hand, rng]);
+        rows.push([random, strat, metro, chain, hand, rng, 1.0 / step, fixed]);
     }
     let best = |k: usize| rows.iter().map(|row| row[k]).fold(0.0, f64::max);
     // The median over repeats of a rate's cost as a share of a radiance call
@@ -145,6 +159,19 @@ fn main() {
         ns(best(3)),
         share(3)
     );
+    let median = |k: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|row| row[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    println!(
+        "  of which: {:.0} ns per chain step ({:.1}% of a radiance call), and a fixed {:.1} ms \
+         (estimate of b, group films, merge: {:.0} ns per sample of this render)",
+        ns(median(6)),
+        share(6),
+        1e3 * median(7),
+        1e9 * median(7) / total as f64
+    );
     println!(
         "  floor 1, the chain written by hand on the free image: {:.2} M steps/s ({:.0} ns/step), {:.1}% of a radiance call",
         best(4) / 1e6,
@@ -157,7 +184,7 @@ fn main() {
         share(5)
     );
     println!(
-        "(rates: best of {REPEATS}; shares: median over the repeats of the ratio within each)"
+        "(rates: best of {REPEATS}; shares, step cost and fixed cost: medians over the repeats, shares of the ratio within each)"
     );
 }
 
