@@ -35,6 +35,7 @@ use std::f64::consts::PI;
 use glam::DVec3;
 
 use crate::bsdf::{reflect, refract};
+use crate::camera::Camera;
 use crate::chain::Transition;
 use crate::material::Surface;
 use crate::path::Vertex;
@@ -92,6 +93,22 @@ pub fn first_non_specular(x: &[Vertex]) -> Option<usize> {
 /// Log-uniform size on `[lo, hi]`: `hi (lo / hi)^ξ` (the point `lo` if `lo = hi`).
 pub fn log_uniform(lo: f64, hi: f64, xi: f64) -> f64 {
     (hi * (lo / hi).powf(xi)).clamp(lo, hi)
+}
+
+/// The image point `image` moved by a log-uniform distance on `[r1, r2]` pixels in a
+/// uniform direction (two uniforms, in that order), or `None` if it leaves the image.
+pub(crate) fn perturb_image_point(
+    image: (f64, f64),
+    r1: f64,
+    r2: f64,
+    cam: &Camera,
+    rng: &mut Rng,
+) -> Option<(f64, f64)> {
+    let r = log_uniform(r1, r2, uniform(rng));
+    let phi = 2.0 * PI * uniform(rng);
+    let (u, v) = (image.0 + r * phi.cos(), image.1 + r * phi.sin());
+    ((0.0..cam.width() as f64).contains(&u) && (0.0..cam.height() as f64).contains(&v))
+        .then_some((u, v))
 }
 
 /// The densities of a proposal that failed (the chain rejects `f(y) = 0`).
@@ -168,12 +185,9 @@ impl<'a> LensPerturbation<'a> {
         };
         let k = x.edges();
         // 1. The new image point: a log-uniform step in a uniform direction.
-        let r = log_uniform(self.r1, self.r2, uniform(rng));
-        let phi = 2.0 * PI * uniform(rng);
-        let (u, v) = (x.image.0 + r * phi.cos(), x.image.1 + r * phi.sin());
-        if !(0.0..cam.width() as f64).contains(&u) || !(0.0..cam.height() as f64).contains(&v) {
+        let Some((u, v)) = perturb_image_point(x.image, self.r1, self.r2, cam, rng) else {
             return failed(y);
-        }
+        };
         // 2. Trace from the pinhole through the specular vertices, following x's lobes.
         y.vertices.push(xv[0]);
         let mut w = cam.generate_ray(u, v).direction;

@@ -54,7 +54,7 @@ use crate::bsdf::{self, orthonormal_basis};
 use crate::chain::Transition;
 use crate::lens_perturbation::{
     LensPerturbation, NOT_APPLICABLE, failed, first_non_specular, follow_lobe, log_uniform,
-    reflected_at, surface,
+    perturb_image_point, reflected_at, surface,
 };
 use crate::path::Vertex;
 use crate::path_space::{Generation, LightPath, Lobes, PathSpace, dir};
@@ -157,12 +157,9 @@ impl<'a> MultiChainPerturbation<'a> {
         };
         let k = x.edges();
         // 1. The new image point: a log-uniform step in a uniform direction.
-        let r = log_uniform(self.r1, self.r2, uniform(rng));
-        let phi = 2.0 * PI * uniform(rng);
-        let (u, v) = (x.image.0 + r * phi.cos(), x.image.1 + r * phi.sin());
-        if !(0.0..cam.width() as f64).contains(&u) || !(0.0..cam.height() as f64).contains(&v) {
+        let Some((u, v)) = perturb_image_point(x.image, self.r1, self.r2, cam, rng) else {
             return failed(y);
-        }
+        };
         // 2. Trace y1 … y_m: through specular vertices by x's lobes, from each middle
         //    diffuse vertex along x's old direction turned a little.
         y.vertices.push(xv[0]);
