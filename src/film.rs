@@ -193,6 +193,12 @@ impl Film {
         Ok(())
     }
 
+    /// Makes the film black again (and its outside count zero), keeping its memory.
+    pub fn clear(&mut self) {
+        self.pixels.fill([0.0; 3]);
+        self.outside = 0;
+    }
+
     fn same_size(&self, other: &Film) -> Result<(), FilmError> {
         if (self.width, self.height) != (other.width, other.height) {
             return Err(error(format!(

@@ -612,74 +612,91 @@ pub fn render_metropolis_with<L: ImageFunction>(
         ));
     }
     let chunk = 10_000;
-    // Run the chains in fixed groups, in parallel
+    // Run the chains in fixed groups: group g fills its own film with chains g, g + groups,
+    // g + 2 groups, ... in that order
     let groups = GROUPS.min(cfg.chains);
-    type GroupResult = (Film, Vec<MutationStats>, Option<ChainDiagnostics>);
-    let results: Vec<Result<GroupResult, String>> = (0..groups)
-        .into_par_iter()
-        .map(|g| {
-            let mut rec = FilmRecorder {
-                film: Film::new(w, h).map_err(|e| e.to_string())?,
-                filter: cfg.filter,
-            };
-            let mut stats: Vec<MutationStats> = Vec::new();
-            // The first chain (k = 0) is in group 0: only it is traced
-            let trace_len = |d: &DiagnosticsConfig| {
-                if g == 0 {
-                    d.trace_len.min(cfg.mutations as usize)
-                } else {
-                    0
-                }
-            };
-            let mut diag = diagnostics.map(|d| ChainDiagnostics::new(d, trace_len(d)));
-            for k in (g..cfg.chains).step_by(groups) {
-                let mut rng = rng::stream(cfg.seed, k as u64);
-                // Start in proportion to f among the bootstrap samples: no start-up bias
-                let x0 = boot.draw(&mut rng);
-                let target = ImageTarget::new(image);
-                let (Some(diag), Some(d)) = (diag.as_mut(), diagnostics) else {
-                    let mut c = Chain::new(target, mutations.clone(), x0, rng)
-                        .map_err(|e| e.to_string())?;
-                    c.set_recording(cfg.recording);
-                    let mut done = 0;
-                    while done < cfg.mutations {
-                        let n = chunk.min(cfg.mutations - done);
-                        c.run(n, &mut rec);
-                        progress(n);
-                        done += n;
-                    }
-                    merge_stats(&mut stats, c.stats());
-                    continue;
-                };
-                // With diagnostics: step by step, reading each proposal's step length
-                let trace_cap = if k == 0 { trace_len(d) } else { 0 };
-                let chain = TracedChain {
-                    mutations: &mutations,
-                    perturb_index,
-                    region: d.region,
-                    trace_cap,
-                };
-                let s = chain.run(target, x0, rng, cfg, &mut rec, diag, progress)?;
-                merge_stats(&mut stats, &s);
+    type GroupResult = (Vec<MutationStats>, Option<ChainDiagnostics>);
+    let run_group = |g: usize, rec: &mut FilmRecorder| -> Result<GroupResult, String> {
+        let mut stats: Vec<MutationStats> = Vec::new();
+        // The first chain (k = 0) is in group 0: only it is traced
+        let trace_len = |d: &DiagnosticsConfig| {
+            if g == 0 {
+                d.trace_len.min(cfg.mutations as usize)
+            } else {
+                0
             }
-            Ok((rec.film, stats, diag))
+        };
+        let mut diag = diagnostics.map(|d| ChainDiagnostics::new(d, trace_len(d)));
+        for k in (g..cfg.chains).step_by(groups) {
+            let mut rng = rng::stream(cfg.seed, k as u64);
+            // Start in proportion to f among the bootstrap samples: no start-up bias
+            let x0 = boot.draw(&mut rng);
+            let target = ImageTarget::new(image);
+            let (Some(diag), Some(d)) = (diag.as_mut(), diagnostics) else {
+                let mut c =
+                    Chain::new(target, mutations.clone(), x0, rng).map_err(|e| e.to_string())?;
+                c.set_recording(cfg.recording);
+                let mut done = 0;
+                while done < cfg.mutations {
+                    let n = chunk.min(cfg.mutations - done);
+                    c.run(n, rec);
+                    progress(n);
+                    done += n;
+                }
+                merge_stats(&mut stats, c.stats());
+                continue;
+            };
+            // With diagnostics: step by step, reading each proposal's step length
+            let trace_cap = if k == 0 { trace_len(d) } else { 0 };
+            let chain = TracedChain {
+                mutations: &mutations,
+                perturb_index,
+                region: d.region,
+                trace_cap,
+            };
+            let s = chain.run(target, x0, rng, cfg, rec, diag, progress)?;
+            merge_stats(&mut stats, &s);
+        }
+        Ok((stats, diag))
+    };
+    // Waves of as many groups as there are threads run in parallel; their films are merged
+    // in group order, cleared, and reused by the next wave (fresh 1.8 MB films for all 16
+    // groups cost the system more than the chains of a small render). The order of every
+    // addition is the same whatever the number of threads.
+    let threads = rayon::current_num_threads().clamp(1, groups);
+    let mut recorders = (0..threads)
+        .map(|_| {
+            Film::new(w, h).map(|film| FilmRecorder {
+                film,
+                filter: cfg.filter,
+            })
         })
-        .collect();
-    // Merge in group order and scale by b / N
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| e.to_string())?;
     let mut film = Film::new(w, h).map_err(|e| e.to_string())?;
     let mut stats: Vec<MutationStats> = Vec::new();
-    let mut diagnostics: Option<ChainDiagnostics> = None;
-    for r in results {
-        let (f, s, d) = r?;
-        film.merge(&f).map_err(|e| e.to_string())?;
-        merge_stats(&mut stats, &s);
-        if let Some(d) = d {
-            match diagnostics.as_mut() {
-                None => diagnostics = Some(d),
-                Some(all) => all.merge(d),
+    let mut traced: Option<ChainDiagnostics> = None;
+    for wave in (0..groups).step_by(threads) {
+        let results: Vec<Result<GroupResult, String>> = recorders
+            .par_iter_mut()
+            .zip(wave..(wave + threads).min(groups))
+            .map(|(rec, g)| run_group(g, rec))
+            .collect();
+        // Merge in group order
+        for (rec, r) in recorders.iter_mut().zip(results) {
+            let (s, d) = r?;
+            film.merge(&rec.film).map_err(|e| e.to_string())?;
+            rec.film.clear();
+            merge_stats(&mut stats, &s);
+            if let Some(d) = d {
+                match traced.as_mut() {
+                    None => traced = Some(d),
+                    Some(all) => all.merge(d),
+                }
             }
         }
     }
+    // Scale by b / N
     let n = cfg.chains as f64 * cfg.mutations as f64;
     // Each step records a total weight of one; pixel values are per unit area
     film.scale(boot.b / n);
@@ -689,7 +706,7 @@ pub fn render_metropolis_with<L: ImageFunction>(
         b_std_error: boot.std_error,
         stats,
         samples: cfg.bootstrap as u64 + cfg.chains as u64 * cfg.mutations,
-        diagnostics,
+        diagnostics: traced,
     })
 }
 // ANCHOR_END: render
