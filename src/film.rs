@@ -437,6 +437,12 @@ mod tests {
         assert_eq!(a.get(1, 0), Some([4.0, 2.0, 4.0]));
         assert_eq!(a.mean(), [3.0, 3.0, 4.0]);
         assert!(a.merge(&Film::new(2, 3).unwrap()).is_err());
+        // Cleared, it is a new black film again: pixels and the outside count
+        assert!(!a.splat(5.0, 0.5, [1.0; 3], 1.0));
+        assert_eq!(a.outside_count(), 1);
+        a.clear();
+        assert_eq!(a.pixels(), Film::new(2, 2).unwrap().pixels());
+        assert_eq!(a.outside_count(), 0);
     }
 
     #[test]
