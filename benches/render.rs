@@ -381,12 +381,15 @@ fn mitsuba(python: &str, reference: &Film, mask: &[bool], ours: &[(f64, f64)]) {
     match status {
         Ok(s) if s.success() => {}
         Ok(s) => {
-            eprintln!("error: {} exited with {s}", script.display());
-            return;
+            eprintln!(
+                "error: MITSUBA_PYTHON: {python} {} exited with {s} (is Mitsuba 3 installed? pip install mitsuba)",
+                script.display()
+            );
+            std::process::exit(2);
         }
         Err(e) => {
-            eprintln!("error: cannot run {python}: {e}");
-            return;
+            eprintln!("error: MITSUBA_PYTHON: cannot run {python}: {e}");
+            std::process::exit(2);
         }
     }
     let times: serde_json::Value = std::fs::read_to_string(dir.join("times.json"))
