@@ -104,11 +104,14 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
     }
     let (forward, reverse) = match t {
         Transition::Symmetric => (1.0, 1.0),
-        Transition::Densities { forward, reverse } => (forward, reverse),
+        Transition::Densities { forward, reverse } => {
+            // Reject a move the mutation could not have made
+            if !(forward.is_finite() && forward > 0.0 && reverse.is_finite() && reverse >= 0.0) {
+                return Err(Rejection::ImpossibleProposal);
+            }
+            (forward, reverse)
+        }
     };
-    if !(forward.is_finite() && forward > 0.0 && reverse.is_finite() && reverse >= 0.0) {
-        return Err(Rejection::ImpossibleProposal);
-    }
     // Outside the support of f, or a move that could never be reversed
     if fy == 0.0 || reverse == 0.0 {
         return Ok(0.0);

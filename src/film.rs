@@ -157,8 +157,10 @@ impl Film {
             self.outside += 1;
             return false;
         }
-        let px = (u as usize).min(self.width - 1);
-        let py = (v as usize).min(self.height - 1);
+        // u, v ≥ 0 and at most MAX_SIDE here: the cast through i64 truncates exactly as a
+        // cast to usize would, in fewer instructions (x86-64 has no direct f64 → u64)
+        let px = (u as i64 as usize).min(self.width - 1);
+        let py = (v as i64 as usize).min(self.height - 1);
         let p = &mut self.pixels[py * self.width + px];
         for c in 0..3 {
             p[c] += weight * rgb[c];

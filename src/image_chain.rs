@@ -254,7 +254,7 @@ struct FilmRecorder {
 }
 
 impl Recorder<ImageSample> for FilmRecorder {
-    #[inline]
+    #[inline(always)]
     fn record(&mut self, x: &ImageSample, w: f64) {
         // ANCHOR: record
         if x.f > 0.0 && w != 0.0 {
