@@ -178,6 +178,11 @@ fn rng_rate() -> f64 {
 /// A named rate to measure.
 type Variant = (&'static str, Box<dyn Fn() -> f64>);
 
+/// The hand loop with the library pieces `p`, as a variant named `name`.
+fn pieces(name: &'static str, p: Pieces) -> Variant {
+    (name, Box::new(move || pieces_rate(p)))
+}
+
 fn main() {
     let none = Pieces {
         accept_test: false,
@@ -199,47 +204,36 @@ fn main() {
             "hand loop, expected values",
             Box::new(|| hand_written_rate(true)),
         ),
-        (
-            "  + library accept test",
-            Box::new(move || pieces_rate(test)),
-        ),
-        (
+        pieces("  + library accept test", test),
+        pieces(
             "  + library accept test, Histogram",
-            Box::new(move || {
-                pieces_rate(Pieces {
-                    histogram: true,
-                    ..test
-                })
-            }),
+            Pieces {
+                histogram: true,
+                ..test
+            },
         ),
-        (
+        pieces(
             "  + library accept test, acceptance()",
-            Box::new(move || {
-                pieces_rate(Pieces {
-                    acceptance: true,
-                    ..test
-                })
-            }),
+            Pieces {
+                acceptance: true,
+                ..test
+            },
         ),
-        (
+        pieces(
             "  + library accept test, statistics",
-            Box::new(move || {
-                pieces_rate(Pieces {
-                    stats: true,
-                    ..test
-                })
-            }),
+            Pieces {
+                stats: true,
+                ..test
+            },
         ),
-        (
+        pieces(
             "  + all four",
-            Box::new(move || {
-                pieces_rate(Pieces {
-                    accept_test: true,
-                    histogram: true,
-                    acceptance: true,
-                    stats: true,
-                })
-            }),
+            Pieces {
+                accept_test: true,
+                histogram: true,
+                acceptance: true,
+                stats: true,
+            },
         ),
         (
             "library chain, expected values",
