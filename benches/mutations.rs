@@ -9,6 +9,9 @@
 //! - *Hand-written loops* with plain `f64` state and bins: with no recording at all (what
 //!   the chain's serial dependency x → y → f(y) → accept → x costs), and with
 //!   expected-values recording.
+//! - *Four hand loops in turn*: four independent chains, each with its own stream and bins,
+//!   stepped alternately in one loop, next to the limit for four streams. The processor can
+//!   overlap their dependency chains; what they still cost is the arithmetic.
 //! - *The library's pieces*, swapped into the hand loop one at a time: its accept test
 //!   (draw the uniform only when 0 < a < 1, which keeps every chain's random stream as it
 //!   is, but branches on a ≥ 1, a coin toss for this target); its [`Histogram`] (blocked
@@ -100,6 +103,44 @@ fn hand_written_rate(record: bool) -> f64 {
     rate
 }
 
+/// Chains run side by side in the interleaved variants.
+const LANES: usize = 4;
+
+/// [`LANES`] independent hand loops (own streams, own bins) advanced in turn, one step each
+/// per round: the processor can overlap the lanes' dependency chains x → y → f(y) → accept
+/// → x, so what remains is the arithmetic. Counts steps over all lanes.
+fn interleaved_rate(record: bool) -> f64 {
+    let mut r: [Rng; LANES] = std::array::from_fn(|k| rng::stream(1, k as u64));
+    let mut bins = [[0.0f64; 50]; LANES];
+    let mut x = [0.3; LANES];
+    let mut fx = [f(0.3); LANES];
+    let rate = rate(|| {
+        for _ in 0..STEPS / LANES as u64 {
+            for k in 0..LANES {
+                let (_, y) = propose(x[k], &mut r[k]);
+                let fy = f(y);
+                let a = if fx[k] == 0.0 {
+                    1.0
+                } else {
+                    (fy / fx[k]).min(1.0)
+                };
+                if record {
+                    bins[k][((x[k] * 50.0) as usize).min(49)] += 1.0 - a;
+                    if a > 0.0 {
+                        bins[k][((y * 50.0) as usize).min(49)] += a;
+                    }
+                }
+                if rng::uniform(&mut r[k]) < a {
+                    x[k] = y;
+                    fx[k] = fy;
+                }
+            }
+        }
+    });
+    black_box((bins, x));
+    rate
+}
+
 /// Which of the library's pieces the hand loop uses.
 #[derive(Clone, Copy)]
 struct Pieces {
@@ -175,6 +216,24 @@ fn rng_rate() -> f64 {
     rate
 }
 
+/// The limit for the interleaved variants: three uniforms per step from [`LANES`] streams
+/// in turn.
+fn interleaved_rng_rate() -> f64 {
+    let mut r: [Rng; LANES] = std::array::from_fn(|k| rng::stream(1, k as u64));
+    let mut acc = [[0.0; 3]; LANES];
+    let rate = rate(|| {
+        for _ in 0..STEPS / LANES as u64 {
+            for (r, acc) in r.iter_mut().zip(&mut acc) {
+                acc[0] += rng::uniform(r);
+                acc[1] += rng::uniform(r);
+                acc[2] += rng::uniform(r);
+            }
+        }
+    });
+    black_box(acc);
+    rate
+}
+
 /// A named rate to measure.
 type Variant = (&'static str, Box<dyn Fn() -> f64>);
 
@@ -203,6 +262,18 @@ fn main() {
         (
             "hand loop, expected values",
             Box::new(|| hand_written_rate(true)),
+        ),
+        (
+            "RNG limit, 4 streams in turn",
+            Box::new(interleaved_rng_rate),
+        ),
+        (
+            "4 hand loops in turn, no recording",
+            Box::new(|| interleaved_rate(false)),
+        ),
+        (
+            "4 hand loops in turn, expected values",
+            Box::new(|| interleaved_rate(true)),
         ),
         pieces("  + library accept test", test),
         pieces(
