@@ -5,15 +5,22 @@
 //! are reported, the best of several repeats.
 //!
 //! In the same run, samples per second of stratified and of Metropolis rendering (one
-//! thread each, 16 samples per pixel), and the overhead of each over the bare radiance
-//! calls: what the chain itself costs next to ray tracing. Two floors under that overhead,
+//! thread each, 16 samples per pixel), and the overhead of each over its own radiance
+//! calls replayed alone in the same order (each render traced through a wrapper that logs
+//! the points it asks for): what the sampler costs next to ray tracing. Two floors under
+//! that overhead,
 //! measured on the same free image: the same chain written out by hand as one loop (plain
 //! state, the two mutations inlined, one box-filter splat per step into a plain film, no
 //! statistics, no bootstrap), and the random numbers its steps draw, drawn alone.
 //!
 //!     cargo bench --bench tracer
+//!
+//! With `--instructions stratified|metropolis|flat|hand` it runs one such render (or the
+//! hand-written chain) and its replay for `tools/instructions.sh`, which counts their
+//! instructions with callgrind: figures that do not wander with the machine's speed.
 
 use std::hint::black_box;
+use std::sync::Mutex;
 use std::time::Instant;
 
 use metropolis::image_chain::{self, Filter, MetropolisConfig, Perturbation};
@@ -23,9 +30,31 @@ use metropolis::recording::Recording;
 const REPEATS: usize = 5;
 const TIMES: usize = 8;
 
+/// Chapter 3's Metropolis settings for a `w` × `h` render at `spp` samples per pixel, with
+/// `times` as many mutations.
+fn metro_config(w: usize, h: usize, spp: usize, times: u64, seed: u64) -> MetropolisConfig {
+    let total = (spp * w * h) as u64;
+    MetropolisConfig {
+        bootstrap: (total / 10) as usize,
+        chains: 16,
+        mutations: times * (total - total / 10) / 16,
+        p_new: 0.1,
+        perturbation: Perturbation::new(8.0, 0.01).unwrap(),
+        recording: Recording::ExpectedValues,
+        filter: Filter::Box,
+        seed,
+    }
+}
+
 fn main() {
     let (w, h) = (320usize, 240usize);
     let scene = Scene::default_scene(w, h).expect("default scene");
+    // `tools/instructions.sh` runs one render and its replay under callgrind
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--instructions") {
+        instructions(&scene, args.get(i + 1).map_or("", String::as_str));
+        return;
+    }
     let (mut best_calls, mut best_rays) = (0.0f64, 0.0f64);
     for _ in 0..REPEATS {
         let (mut calls, mut rays, mut acc) = (0u64, 0u64, 0.0);
@@ -73,22 +102,13 @@ fn main() {
         .unwrap();
     let spp = 16;
     let total = (spp * w * h) as u64;
-    let metro_cfg_times = |seed: u64, times: u64| MetropolisConfig {
-        bootstrap: (total / 10) as usize,
-        chains: 16,
-        mutations: times * (total - total / 10) / 16,
-        p_new: 0.1,
-        perturbation: Perturbation::new(8.0, 0.01).unwrap(),
-        recording: Recording::ExpectedValues,
-        filter: Filter::Box,
-        seed,
-    };
+    let metro_cfg_times = |seed: u64, times: u64| metro_config(w, h, spp, times, seed);
     let metro_cfg = |seed: u64| metro_cfg_times(seed, 1);
     // Every repeat measures every rate in turn, and the shares of a radiance call are
     // taken within a repeat: this machine's speed wanders by up to 2x over seconds, so
     // rates from different moments do not divide into a meaningful ratio.
     let ns = |rate: f64| 1e9 / rate;
-    let mut rows: Vec<[f64; 8]> = Vec::new();
+    let mut rows: Vec<[f64; 11]> = Vec::new();
     for r in 0..REPEATS {
         let start = Instant::now();
         let mut acc = 0.0;
@@ -99,14 +119,32 @@ fn main() {
         let random = points.len() as f64 / start.elapsed().as_secs_f64();
         let start = Instant::now();
         let film = pool.install(|| image_chain::render_stratified(&scene, spp, r as u64).unwrap());
-        let strat = total as f64 / start.elapsed().as_secs_f64();
+        let t_strat = start.elapsed().as_secs_f64();
+        let strat = total as f64 / t_strat;
         black_box(film.mean());
         let start = Instant::now();
         let img = pool.install(|| {
             image_chain::render_metropolis(&scene, &metro_cfg(r as u64), &|_| {}).unwrap()
         });
-        let metro = img.samples as f64 / start.elapsed().as_secs_f64();
+        let t_metro = start.elapsed().as_secs_f64();
+        let metro = img.samples as f64 / t_metro;
         black_box(img.film.mean());
+        // Each render's own radiance calls, replayed alone in the order it made them: its
+        // ray-tracing cost, as coherent as in the render. What the render takes beyond that
+        // is its sampler's overhead.
+        let strat_points = traced_points(&scene, |l| {
+            pool.install(|| black_box(image_chain::render_stratified(l, spp, r as u64).unwrap()));
+        });
+        let metro_points = traced_points(&scene, |l| {
+            pool.install(|| {
+                black_box(image_chain::render_metropolis(l, &metro_cfg(r as u64), &|_| {}).unwrap())
+            });
+        });
+        let t_strat_rays = replay(&scene, &strat_points);
+        let t_metro_rays = replay(&scene, &metro_points);
+        let strat_over = 100.0 * (t_strat / t_strat_rays - 1.0);
+        let metro_over = 100.0 * (t_metro / t_metro_rays - 1.0);
+        let metro_calls = metro_points.len() as f64 / t_metro_rays;
         // The chain alone: the same render of an image that costs almost nothing to evaluate
         let start = Instant::now();
         let img = pool.install(|| {
@@ -129,12 +167,29 @@ fn main() {
         let fixed = seconds - step * (img.samples - total / 10) as f64;
         let (hand, draws) = hand_written_chain(w, h, r as u64);
         let rng = rng_rate(draws);
-        rows.push([random, strat, metro, chain, hand, rng, 1.0 / step, fixed]);
+        rows.push([
+            random,
+            strat,
+            metro,
+            chain,
+            hand,
+            rng,
+            1.0 / step,
+            fixed,
+            strat_over,
+            metro_over,
+            metro_calls,
+        ]);
     }
     let best = |k: usize| rows.iter().map(|row| row[k]).fold(0.0, f64::max);
     // The median over repeats of a rate's cost as a share of a radiance call
     let share = |k: usize| {
         let mut v: Vec<f64> = rows.iter().map(|row| 100.0 * row[0] / row[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let median = |k: usize| {
+        let mut v: Vec<f64> = rows.iter().map(|row| row[k]).collect();
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
@@ -154,16 +209,21 @@ fn main() {
         ns(best(2))
     );
     println!(
+        "radiance at the Metropolis render's own points, in its order: {:.2} M calls/s ({:.0} ns/call)",
+        best(10) / 1e6,
+        ns(best(10))
+    );
+    println!(
+        "overhead of each render over its own radiance calls replayed alone: stratified {:.1}%, Metropolis {:.1}%",
+        median(8),
+        median(9)
+    );
+    println!(
         "Metropolis on a free image (the chain alone): {:.2} M samples/s ({:.0} ns/sample), {:.1}% of a radiance call at random points",
         best(3) / 1e6,
         ns(best(3)),
         share(3)
     );
-    let median = |k: usize| {
-        let mut v: Vec<f64> = rows.iter().map(|row| row[k]).collect();
-        v.sort_by(f64::total_cmp);
-        v[v.len() / 2]
-    };
     println!(
         "  of which: {:.0} ns per chain step ({:.1}% of a radiance call), and a fixed {:.1} ms \
          (estimate of b, group films, merge: {:.0} ns per sample of this render)",
@@ -246,6 +306,131 @@ fn rng_rate(draws: u64) -> f64 {
     let rate = HAND_STEPS as f64 / start.elapsed().as_secs_f64();
     black_box(acc);
     rate
+}
+
+/// The scene, logging every point its radiance is asked for, in the order asked (on one
+/// thread, the order in which the render traced them).
+struct Logged<'a> {
+    scene: &'a Scene,
+    points: Mutex<Vec<(f64, f64, f64)>>,
+}
+
+impl image_chain::ImageFunction for Logged<'_> {
+    fn width(&self) -> usize {
+        self.scene.width()
+    }
+    fn height(&self) -> usize {
+        self.scene.height()
+    }
+    fn radiance(&self, u: f64, v: f64, t: f64) -> [f64; 3] {
+        self.points.lock().unwrap().push((u, v, t));
+        self.scene.radiance(u, v, t)
+    }
+}
+
+/// Seconds to trace `points` in order: the ray-tracing part of the render they came from.
+fn replay(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
+    let start = Instant::now();
+    let mut acc = 0.0;
+    for &(u, v, t) in points {
+        acc += scene.radiance(black_box(u), v, t)[1];
+    }
+    black_box(acc);
+    start.elapsed().as_secs_f64()
+}
+
+/// The points a render traces, in order.
+fn traced_points(scene: &Scene, render: impl FnOnce(&Logged)) -> Vec<(f64, f64, f64)> {
+    let logged = Logged {
+        scene,
+        points: Mutex::new(Vec::new()),
+    };
+    render(&logged);
+    logged.points.into_inner().unwrap()
+}
+
+/// Which render [`render_once`] makes.
+#[derive(Clone, Copy)]
+enum Render {
+    Stratified,
+    Metropolis,
+    /// Metropolis on the constant image: the chain alone.
+    Flat,
+    /// The hand-written chain on the constant image ([`HAND_STEPS`] steps).
+    Hand,
+}
+
+/// Samples per pixel of the renders counted by `tools/instructions.sh`.
+const COUNTED_SPP: usize = 16;
+
+/// One render on the calling thread; its film's mean, so that nothing is optimised away.
+#[inline(never)]
+fn render_once(scene: &Scene, what: Render) -> f64 {
+    let (w, h) = (scene.width(), scene.height());
+    let cfg = metro_config(w, h, COUNTED_SPP, 1, 1);
+    let film = match what {
+        Render::Stratified => image_chain::render_stratified(scene, COUNTED_SPP, 1).unwrap(),
+        Render::Metropolis => {
+            image_chain::render_metropolis(scene, &cfg, &|_| {})
+                .unwrap()
+                .film
+        }
+        Render::Flat => {
+            image_chain::render_metropolis(&Flat(w, h), &cfg, &|_| {})
+                .unwrap()
+                .film
+        }
+        Render::Hand => return hand_written_chain(w, h, 1).0,
+    };
+    film.mean()[1]
+}
+
+/// The radiance calls at `points`, in order.
+#[inline(never)]
+fn replay_once(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
+    let mut acc = 0.0;
+    for &(u, v, t) in points {
+        acc += scene.radiance(black_box(u), v, t)[1];
+    }
+    acc
+}
+
+/// For callgrind, which counts the instructions of `render_once` and of `replay_once`
+/// (one at a time, with `--toggle-collect`): the render named `what`, then the radiance
+/// calls it made, replayed alone. Prints how many samples and calls that was.
+fn instructions(scene: &Scene, what: &str) {
+    let what = match what {
+        "stratified" => Render::Stratified,
+        "metropolis" => Render::Metropolis,
+        "flat" => Render::Flat,
+        "hand" => Render::Hand,
+        _ => {
+            eprintln!("--instructions needs one of: stratified, metropolis, flat, hand");
+            std::process::exit(2);
+        }
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let (w, h) = (scene.width(), scene.height());
+    let points = match what {
+        Render::Stratified => traced_points(scene, |l| {
+            pool.install(|| black_box(image_chain::render_stratified(l, COUNTED_SPP, 1).unwrap()));
+        }),
+        Render::Metropolis => traced_points(scene, |l| {
+            let cfg = metro_config(w, h, COUNTED_SPP, 1, 1);
+            pool.install(|| black_box(image_chain::render_metropolis(l, &cfg, &|_| {}).unwrap()));
+        }),
+        Render::Flat | Render::Hand => Vec::new(),
+    };
+    black_box(pool.install(|| render_once(scene, what)));
+    black_box(replay_once(scene, &points));
+    let samples = match what {
+        Render::Hand => HAND_STEPS as usize,
+        _ => COUNTED_SPP * w * h,
+    };
+    println!("samples {samples} calls {}", points.len());
 }
 
 /// An image that costs next to nothing: constant grey.

@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Instructions per sample of chapter 3's renders, counted by callgrind: deterministic where
+# timings on a shared machine wander. For each render at 16 samples per pixel (stratified,
+# Metropolis, Metropolis of a constant image: the chain alone) it counts the render, then
+# the render's own radiance calls replayed alone, and prints the render's overhead over its
+# ray tracing; last, the chain written by hand (benches/tracer.rs), per step.
+#
+#     bash tools/instructions.sh        (needs valgrind; about two minutes)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! command -v valgrind >/dev/null; then
+    echo "tools/instructions.sh needs valgrind (e.g. apt install valgrind)" >&2
+    exit 2
+fi
+exe=$(cargo bench --bench tracer --no-run --message-format=json 2>/dev/null |
+    grep '"name":"tracer"' | grep -o '"executable":"[^"]*"' | tail -1 | cut -d'"' -f4)
+if [ -z "$exe" ]; then
+    echo "could not build the tracer bench (cargo bench --bench tracer --no-run)" >&2
+    exit 2
+fi
+# The instructions collected inside function $2 while the binary runs render $1
+count() {
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null --collect-atstart=no \
+        --toggle-collect="tracer::$2" "$exe" --instructions "$1" 2>&1 |
+        sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
+}
+# The binary's own count of samples and calls for render $1
+sizes() { "$exe" --instructions "$1"; }
+echo "instructions per sample (callgrind), 320 x 240 default scene, one thread:"
+for what in stratified metropolis flat hand; do
+    read -r _ samples _ calls < <(sizes "$what")
+    render=$(count "$what" render_once)
+    replay=$(count "$what" replay_once)
+    awk -v w="$what" -v s="$samples" -v c="$calls" -v r="$render" -v p="$replay" 'BEGIN {
+        if (c > 0)
+            printf "  %-10s render %6.0f, its %d radiance calls alone %6.0f (%.0f per call): overhead %.1f%%\n",
+                w, r / s, c, p / s, p / c, 100 * (r / p - 1)
+        else
+            printf "  %-10s render %6.0f (the constant image: no ray tracing)\n", w, r / s
+    }'
+done
