@@ -152,7 +152,8 @@ impl Film {
     /// it adds nothing, is counted in [`Film::outside_count`], and `false` is returned.
     #[inline]
     pub fn splat(&mut self, u: f64, v: f64, rgb: Rgb, weight: f64) -> bool {
-        let (w, h) = (self.width as f64, self.height as f64);
+        // Both sides are at most MAX_SIDE: through u32 the conversion is one instruction
+        let (w, h) = (self.width as u32 as f64, self.height as u32 as f64);
         if !((0.0..=w).contains(&u) && (0.0..=h).contains(&v)) {
             self.outside += 1;
             return false;

@@ -189,6 +189,7 @@ impl Mutation<ImageSample> for ImageMutation {
         }
     }
 
+    #[inline(always)]
     // ANCHOR: propose
     fn propose(&self, x: &ImageSample, y: &mut ImageSample, rng: &mut Rng) -> Transition {
         match self {
@@ -225,23 +226,27 @@ pub enum Filter {
 }
 
 /// Adds `rgb · w` to the film at (u, v) through the filter.
-#[inline]
+#[inline(always)]
 fn splat(film: &mut Film, filter: Filter, u: f64, v: f64, rgb: Rgb, w: f64) {
     match filter {
         Filter::Box => {
             film.splat(u, v, rgb, w);
         }
-        Filter::Tent => {
-            // The four pixel centres around (u, v), each weighted by the tent (1-|dx|)(1-|dy|)
-            let (cx, cy) = (u - 0.5, v - 0.5);
-            let (x0, y0) = (cx.floor(), cy.floor());
-            let (fx, fy) = (cx - x0, cy - y0);
-            for (px, wx) in [(x0, 1.0 - fx), (x0 + 1.0, fx)] {
-                for (py, wy) in [(y0, 1.0 - fy), (y0 + 1.0, fy)] {
-                    if px >= 0.0 && py >= 0.0 {
-                        let _ = film.add(px as usize, py as usize, rgb, w * wx * wy);
-                    }
-                }
+        Filter::Tent => splat_tent(film, u, v, rgb, w),
+    }
+}
+
+/// The tent filter's splat (kept out of line, so that the box filter's stays small).
+#[inline(never)]
+fn splat_tent(film: &mut Film, u: f64, v: f64, rgb: Rgb, w: f64) {
+    // The four pixel centres around (u, v), each weighted by the tent (1-|dx|)(1-|dy|)
+    let (cx, cy) = (u - 0.5, v - 0.5);
+    let (x0, y0) = (cx.floor(), cy.floor());
+    let (fx, fy) = (cx - x0, cy - y0);
+    for (px, wx) in [(x0, 1.0 - fx), (x0 + 1.0, fx)] {
+        for (py, wy) in [(y0, 1.0 - fy), (y0 + 1.0, fy)] {
+            if px >= 0.0 && py >= 0.0 {
+                let _ = film.add(px as usize, py as usize, rgb, w * wx * wy);
             }
         }
     }
