@@ -263,18 +263,6 @@ fn main() {
             "hand loop, expected values",
             Box::new(|| hand_written_rate(true)),
         ),
-        (
-            "RNG limit, 4 streams in turn",
-            Box::new(interleaved_rng_rate),
-        ),
-        (
-            "4 hand loops in turn, no recording",
-            Box::new(|| interleaved_rate(false)),
-        ),
-        (
-            "4 hand loops in turn, expected values",
-            Box::new(|| interleaved_rate(true)),
-        ),
         pieces("  + library accept test", test),
         pieces(
             "  + library accept test, Histogram",
@@ -313,6 +301,18 @@ fn main() {
         (
             "library chain, plain recording",
             Box::new(|| chain_rate(Recording::Plain)),
+        ),
+        (
+            "RNG limit, 4 streams in turn",
+            Box::new(interleaved_rng_rate),
+        ),
+        (
+            "4 hand loops in turn, no recording",
+            Box::new(|| interleaved_rate(false)),
+        ),
+        (
+            "4 hand loops in turn, expected values",
+            Box::new(|| interleaved_rate(true)),
         ),
     ];
     let mut best = vec![0.0f64; variants.len()];
