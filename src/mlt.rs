@@ -444,10 +444,25 @@ pub fn render_mlt(
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<MltRender, MltError> {
-    if cfg.chains == 0 || cfg.bootstrap == 0 {
-        return Err(MltError(
-            "MLT needs at least one chain and one bootstrap sample".into(),
-        ));
+    if cfg.chains == 0 || cfg.bootstrap < 2 {
+        return Err(MltError(format!(
+            "MLT needs at least one chain and two bootstrap samples (for b and its standard error), got {} and {}",
+            cfg.chains, cfg.bootstrap
+        )));
+    }
+    let m = &cfg.mix;
+    let weights = [
+        m.bidirectional,
+        m.lens,
+        m.caustic,
+        m.lens_subpath,
+        m.multi_chain,
+    ];
+    let total: f64 = weights.iter().sum();
+    if weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || !total.is_finite() {
+        return Err(MltError(format!(
+            "the mutation weights (bidirectional, lens, caustic, lens subpath, multi-chain) {weights:?} must be finite, at least zero, and have a finite sum (they sum to {total})"
+        )));
     }
     let space = PathSpace::new(scene, cfg.max_depth);
     let min_edges = if cfg.direct_spp.is_some() { 3 } else { 0 };
@@ -484,7 +499,7 @@ pub fn render_mlt(
     );
     let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
         .into_par_iter()
-        .map(|g| {
+        .map(|g| -> Result<Group, MltError> {
             let rays0 = crate::scene::rays_on_this_thread();
             let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
             let mut stats = vec![MutationStats::default(); names.len()];
@@ -499,10 +514,8 @@ pub fn render_mlt(
                 // Room for the longest path, in the state and (by cloning) the proposal.
                 x0.vertices.reserve(space.max_vertices);
                 let target = PathTarget { min_edges };
-                let Ok(mut ch) = Chain::new(target, mutations(&space, &cfg.mix, chain), x0, rng)
-                else {
-                    continue;
-                };
+                let mut ch = Chain::new(target, mutations(&space, &cfg.mix, chain), x0, rng)
+                    .map_err(|e| MltError(format!("chain {chain}: {e}")))?;
                 ch.set_recording(cfg.recording);
                 let n = per_chain + u64::from((chain as u64) < extra);
                 let mut rec = FilmRecorder { film: &mut film };
@@ -535,9 +548,9 @@ pub fn render_mlt(
                 }
             }
             let rays = crate::scene::rays_on_this_thread() - rays0;
-            (film, stats, done, stuck, rays, tau)
+            Ok((film, stats, done, stuck, rays, tau))
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     // 3. Merge in group order and scale by b P / N.
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
     let mut stats = vec![MutationStats::default(); names.len()];

@@ -106,9 +106,32 @@ pub fn number(x: f64) -> serde_json::Value {
         .unwrap_or(serde_json::Value::Null)
 }
 
+/// A number as it goes into a file name: plain for everyday sizes (`8`, `0.5`, `80`), in
+/// exponent form beyond them (`1e300`, `1e-9`), so that a name stays short whatever the
+/// value.
+pub fn file_label(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e6).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn file_labels_stay_short() {
+        assert_eq!(file_label(8.0), "8");
+        assert_eq!(file_label(0.5), "0.5");
+        assert_eq!(file_label(80.0), "80");
+        assert_eq!(file_label(0.0), "0");
+        assert_eq!(file_label(1e300), "1e300");
+        assert_eq!(file_label(1e-9), "1e-9");
+        assert_eq!(file_label(2.5e6), "2.5e6");
+        assert!((0..600).all(|k| file_label(10f64.powi(k - 300)).len() <= 8));
+    }
 
     fn temp_dir(name: &str) -> PathBuf {
         let d =

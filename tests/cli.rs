@@ -326,6 +326,25 @@ fn ch03_bad_flags_are_rejected_with_a_message() {
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(stderr.contains(needle), "{args:?}: {stderr}");
     }
+    // More chains than the smallest budget has mutations for: rejected before any render,
+    // rather than spending more samples than the budget under its name
+    let out = out_dir("ch03-too-many-chains");
+    let o = Command::new(bin)
+        .args([
+            "--width", "32", "--height", "24", "--spp", "1", "--chains", "100000",
+        ])
+        .args(["--reference-spp", "4", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("--chains 100000") && stderr.contains("at most 384"),
+        "{stderr}"
+    );
+    assert!(!out.join("summary.json").exists());
+    let _ = std::fs::remove_dir_all(&out);
 }
 
 #[test]
@@ -437,6 +456,71 @@ fn ch04_runs_its_study_and_writes_its_summary() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// A perturbation of 1e300 pixels is valid (every proposal leaves the image and is
+/// rejected): the run finishes and its study image gets a short file name.
+#[test]
+fn ch03_with_a_huge_perturbation_runs_and_names_its_files_shortly() {
+    let out = out_dir("ch03-huge-du");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch03_motion_blur"))
+        .args([
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--spp",
+            "1",
+            "--reference-spp",
+            "4",
+            "--study-spp",
+            "1",
+            "--du",
+            "1e300",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("metropolis_1spp_1e300px.png").exists());
+    assert_eq!(read_summary(&out)["du"], 1e300);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// With no perturbations (`--p-new 1`) there is no acceptance-by-step-length figure to draw:
+/// the run says so and still writes its summary, rather than failing at the end.
+#[test]
+fn ch04_without_perturbations_skips_that_figure_and_still_writes_its_summary() {
+    let out = out_dir("ch04-p-new-1");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch04_exponential"))
+        .args([
+            "--width",
+            "32",
+            "--height",
+            "24",
+            "--spp",
+            "1",
+            "--reference-spp",
+            "16",
+            "--study-spp",
+            "1",
+            "--chains",
+            "4",
+            "--p-new",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("acceptance_by_step_length: not drawn"));
+    assert_eq!(read_summary(&out)["p_new"], 1.0);
+    assert!(!out.join("acceptance_by_step_length.svg").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[test]
 fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     let out = out_dir("ch05");
@@ -540,6 +624,7 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
         ["--mutations-per-pixel=-1", ""],
         ["--bidirectional", "nan"],
         ["--bootstrap", "0"],
+        ["--bootstrap", "1"],
     ] {
         let bad: Vec<&str> = bad.iter().copied().filter(|a| !a.is_empty()).collect();
         let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
@@ -576,6 +661,30 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
         .unwrap();
     assert!(!none.status.success());
     assert!(String::from_utf8_lossy(&none.stderr).contains("all mutation probabilities are zero"));
+    // Weights each finite but summing to infinity: an error before any work, not an empty
+    // image reported as interrupted
+    let huge_out = out_dir("ch05-huge-weights");
+    let huge = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+        .args([
+            "--bidirectional",
+            "1e308",
+            "--lens",
+            "1e308",
+            "--width",
+            "4",
+            "--height",
+            "4",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&huge_out)
+        .output()
+        .unwrap();
+    assert!(!huge.status.success());
+    let err = String::from_utf8_lossy(&huge.stderr);
+    assert!(err.contains("finite sum"), "{err}");
+    assert!(!huge_out.join("image.png").exists());
+    let _ = std::fs::remove_dir_all(&huge_out);
     let missing = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
         .args(["--scene", "/no/such/scene.json", "--quiet", "--out"])
         .arg(&out)

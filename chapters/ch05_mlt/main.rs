@@ -21,6 +21,16 @@ fn parse_chains(s: &str) -> Result<usize, String> {
     }
 }
 
+/// Bootstrap samples: at least two, so that b has a standard error.
+fn parse_bootstrap(s: &str) -> Result<u64, String> {
+    match parse_count(s)? {
+        n if n >= 2 => Ok(n),
+        n => Err(format!(
+            "{n} bootstrap sample cannot estimate b and its standard error (need at least 2)"
+        )),
+    }
+}
+
 /// A mutation's selection weight: finite and at least zero.
 fn parse_weight(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
@@ -68,8 +78,8 @@ struct Args {
     #[arg(long, default_value = "1024", value_parser = parse_chains)]
     chains: usize,
 
-    /// MLT: BDPT samples that estimate b and seed the chains.
-    #[arg(long, default_value = "100000", value_parser = parse_count)]
+    /// MLT: BDPT samples that estimate b and seed the chains (at least 2).
+    #[arg(long, default_value = "100000", value_parser = parse_bootstrap)]
     bootstrap: u64,
 
     /// MLT: render direct lighting (paths of one or two edges) separately by BDPT with

@@ -18,7 +18,7 @@ use crate::image_chain::{
     PerturbationKind, render_metropolis_with, render_stratified,
 };
 use crate::motion_scene::Scene;
-use crate::output::{self, number};
+use crate::output::{self, file_label, number};
 use crate::plot::{LineChart, Series};
 use crate::recording::Recording;
 
@@ -91,6 +91,34 @@ pub fn split_budget(total: u64, chains: usize) -> (usize, u64) {
     (bootstrap as usize, mutations)
 }
 // ANCHOR_END: split_budget
+
+/// Checks that every budget (the sweep's and the study's) leaves each of the `--chains`
+/// chains at least one mutation, so that no render takes more samples than its budget.
+pub fn check_budgets(cfg: &Config) -> Result<(), Error> {
+    if cfg.spp_list.is_empty() || cfg.spp_list.contains(&0) || cfg.study_spp == 0 {
+        return Err("the budgets (--spp, --study-spp) must be counts of at least 1".into());
+    }
+    let px = (cfg.width * cfg.height) as u64;
+    let smallest = cfg
+        .spp_list
+        .iter()
+        .copied()
+        .chain([cfg.study_spp])
+        .min()
+        .unwrap_or(1);
+    let total = smallest as u64 * px;
+    let (bootstrap, _) = split_budget(total, cfg.chains);
+    let room = total - bootstrap as u64;
+    if (cfg.chains as u64) > room {
+        return Err(format!(
+            "--chains {} is more than the {room} mutations left at {smallest} spp \
+             ({total} samples, {bootstrap} of them for b): use at most {room} chains, or larger budgets",
+            cfg.chains
+        )
+        .into());
+    }
+    Ok(())
+}
 
 /// The perturbation sizes of the study: the deck's too large, the default, and too small.
 fn study_sizes(cfg: &Config) -> [(f64, f64); 3] {
@@ -302,9 +330,7 @@ pub fn metropolis_with(
 /// Runs the chapter and writes the images, the figures and `summary.json` into `out`.
 pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
     let start = Instant::now();
-    if cfg.spp_list.is_empty() || cfg.spp_list.contains(&0) {
-        return Err("the budgets (--spp) must be one or more counts of at least 1".into());
-    }
+    check_budgets(cfg)?;
     let scene = Scene::default_scene(cfg.width, cfg.height)?;
     let mut report = String::new();
     // The reference image
@@ -355,12 +381,13 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             &setup,
             cfg.study_spp,
             (du, dt),
-            format!("metropolis ±{du}px ±{dt}"),
+            format!("metropolis ±{}px ±{}", file_label(du), file_label(dt)),
             render_seed(cfg.seed, seed_index),
         )?;
         seed_index += 1;
         if let Some(f) = m.film() {
-            write_images(out, &format!("metropolis_{}spp_{du}px", cfg.study_spp), f)?;
+            let stem = format!("metropolis_{}spp_{}px", cfg.study_spp, file_label(du));
+            write_images(out, &stem, f)?;
         }
         report.push_str(&m.line());
         study.push(m);

@@ -23,7 +23,7 @@ use crate::autocorr;
 use crate::exponential::ExponentialPerturbation;
 use crate::image_chain::{ChainDiagnostics, DiagnosticsConfig, Perturbation, PerturbationKind};
 use crate::motion_scene::Scene;
-use crate::output::{self, number};
+use crate::output::{self, file_label, number};
 use crate::plot::{HistogramChart, LineChart, Series};
 
 /// Settings of chapter 4.
@@ -209,18 +209,16 @@ fn exp_name(p: &ExponentialPerturbation) -> String {
     )
 }
 
-/// A number in three significant digits.
+/// A number in three significant digits (in exponent form when very large or small).
 fn short(x: f64) -> String {
-    format!("{}", format!("{x:.2e}").parse::<f64>().unwrap_or(x))
+    file_label(format!("{x:.2e}").parse::<f64>().unwrap_or(x))
 }
 
 /// Runs the chapter and writes the images, the figures and `summary.json` into `out`.
 pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
     let start = std::time::Instant::now();
     let b = &cfg.base;
-    if b.spp_list.is_empty() || b.spp_list.contains(&0) {
-        return Err("the budgets (--spp) must be one or more counts of at least 1".into());
-    }
+    ch03::check_budgets(b)?;
     if cfg.study_r.is_empty() || cfg.study_t.is_empty() {
         return Err("the study needs at least one space range and one time range".into());
     }
@@ -326,7 +324,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             let row = match *kind {
                 PerturbationKind::Exponential(p) => render(p, spp, seed)?,
                 PerturbationKind::Uniform(p) => {
-                    let name = format!("metropolis ±{}px ±{}", p.du, p.dt);
+                    let name = format!("metropolis ±{}px ±{}", file_label(p.du), file_label(p.dt));
                     let m =
                         ch03::metropolis_with(&setup, spp, *kind, Some(diag.clone()), name, seed)?;
                     Row {
@@ -339,7 +337,9 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
                 && let Some(f) = row.m.film()
             {
                 let stem = match kind {
-                    PerturbationKind::Uniform(p) => format!("metropolis_{spp}spp_{}px", p.du),
+                    PerturbationKind::Uniform(p) => {
+                        format!("metropolis_{spp}spp_{}px", file_label(p.du))
+                    }
                     PerturbationKind::Exponential(p) if *p == chosen => {
                         format!("exponential_{spp}spp")
                     }
@@ -373,7 +373,9 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         .as_ref()
         .and_then(|m| m.diagnostics.as_ref())
         .ok_or("the chosen render recorded no step lengths")?;
-    write_figures(out, &curves, &chosen, sizes)?;
+    for skipped in write_figures(out, &curves, &chosen, sizes)? {
+        report.push_str(&format!("{skipped}\n"));
+    }
     let table: Vec<Value> = curves
         .iter()
         .filter_map(|c| c.last())
@@ -414,13 +416,14 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
 }
 
 /// Figures 4.x: step lengths against their density, acceptance by step length, and error
-/// against time for every method.
+/// against time for every method. Returns a line for each figure left out for want of data.
 fn write_figures(
     out: &Path,
     curves: &[Vec<Row>],
     chosen: &ExponentialPerturbation,
     sizes: &ChainDiagnostics,
-) -> Result<(), Error> {
+) -> Result<Vec<String>, Error> {
+    let mut skipped = Vec::new();
     // Histogram of log10 of the proposed step length, against its exact density: flat,
     // 1 / log10(r_max / r_min) on [log10 r_min, log10 r_max], shown averaged over the bins
     let edges: Vec<f64> = sizes.size_edges.iter().map(|e| e.log10()).collect();
@@ -477,22 +480,29 @@ fn write_figures(
                 .zip(&d.accepted)
                 .zip(d.size_edges.windows(2))
                 // Bins with too few proposals to show a rate are left out
-                .filter(|((p, _), _)| **p >= 100)
+                .filter(|((p, _), _)| **p >= MIN_PROPOSALS)
                 .map(|((&p, &a), e)| ((e[0] * e[1]).sqrt(), a as f64 / p as f64))
                 .collect::<Vec<_>>();
             (!points.is_empty()).then(|| Series::new(row.m.name.clone(), points))
         })
         .collect();
-    LineChart {
-        title: "Acceptance rate by proposed step length",
-        x_label: "step length |(du, dv)| in pixels",
-        y_label: "acceptance rate",
-        series: &by_size,
-        log_x: true,
-        y_range: Some((0.0, 1.0)),
-        ..Default::default()
+    if by_size.is_empty() {
+        skipped.push(format!(
+            "acceptance_by_step_length: not drawn, no step-length bin got {MIN_PROPOSALS} \
+             perturbations at this budget (a larger --spp, or --p-new below 1, fills them)"
+        ));
+    } else {
+        LineChart {
+            title: "Acceptance rate by proposed step length",
+            x_label: "step length |(du, dv)| in pixels",
+            y_label: "acceptance rate",
+            series: &by_size,
+            log_x: true,
+            y_range: Some((0.0, 1.0)),
+            ..Default::default()
+        }
+        .write_svg_and_png(out, "acceptance_by_step_length")?;
     }
-    .write_svg_and_png(out, "acceptance_by_step_length")?;
     // Error against time
     let by_seconds: Vec<Series> = curves
         .iter()
@@ -514,5 +524,8 @@ fn write_figures(
         ..Default::default()
     }
     .write_svg_and_png(out, "rmse_vs_seconds")?;
-    Ok(())
+    Ok(skipped)
 }
+
+/// Proposals a step-length bin needs for its acceptance rate to be drawn.
+const MIN_PROPOSALS: u64 = 100;
