@@ -130,7 +130,11 @@ mod tests {
         assert_eq!(file_label(1e300), "1e300");
         assert_eq!(file_label(1e-9), "1e-9");
         assert_eq!(file_label(2.5e6), "2.5e6");
-        assert!((0..600).all(|k| file_label(10f64.powi(k - 300)).len() <= 8));
+        // Every power of ten a user can type stays short
+        for k in -300..=300 {
+            let x: f64 = format!("1e{k}").parse().unwrap();
+            assert!(file_label(x).len() <= 7, "{x}: {}", file_label(x));
+        }
     }
 
     fn temp_dir(name: &str) -> PathBuf {

@@ -89,8 +89,15 @@ impl std::error::Error for SceneError {}
 impl SceneDescription {
     /// Parses the JSON text of description file `file` (the name is used in errors).
     pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
-        serde_json::from_str(text)
-            .map_err(|e| SceneError(format!("{file}: bad scene description: {e}")))
+        serde_json::from_str(text).map_err(|e| {
+            // An OBJ or MTL file given where the description belongs: say what is wanted
+            let hint = if file.ends_with(".obj") || file.ends_with(".mtl") {
+                " (--scene wants the scene.json that names the OBJ file, or its folder)"
+            } else {
+                ""
+            };
+            SceneError(format!("{file}: bad scene description: {e}{hint}"))
+        })
     }
 
     /// Reads a description file.
@@ -602,6 +609,10 @@ mod tests {
             .unwrap_err()
             .0;
         assert!(e.starts_with("x.json: bad scene description"), "{e}");
+        let e = SceneDescription::parse("v 0 0 0\n", "box.obj")
+            .unwrap_err()
+            .0;
+        assert!(e.contains("wants the scene.json"), "{e}");
         let e = SceneDescription::parse(&CORNELL_BOX_JSON.replace("\"obj\"", "\"objx\""), "x.json");
         assert!(e.is_err());
         let mut d = description();

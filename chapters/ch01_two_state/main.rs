@@ -9,7 +9,7 @@ use metropolis::experiments::ch01;
 
 /// Chapter 1: Metropolis sampling on two states, f(a) = 9, f(b) = 1.
 #[derive(Parser)]
-#[command(version, long_about = None)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

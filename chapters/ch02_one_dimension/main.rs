@@ -9,7 +9,7 @@ use metropolis::experiments::ch02;
 
 /// Chapter 2: Metropolis sampling of f(x) = (x - 0.5)^2 in one dimension.
 #[derive(Parser)]
-#[command(version, long_about = None)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

@@ -21,7 +21,7 @@ enum FilterArg {
 
 /// Chapter 3: Metropolis sampling of a motion-blurred image against stratified sampling.
 #[derive(Parser)]
-#[command(version, long_about = None)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

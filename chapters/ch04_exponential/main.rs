@@ -11,7 +11,7 @@ use metropolis::experiments::ch04;
 
 /// Chapter 4: exponentially distributed perturbation sizes, and what they buy.
 #[derive(Parser)]
-#[command(version, long_about = None)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

@@ -52,7 +52,7 @@ enum IntegratorArg {
 
 /// Chapter 5: render an OBJ scene by Metropolis light transport, or by path tracing or BDPT.
 #[derive(Parser)]
-#[command(version, long_about = None)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
 struct Args {
     #[command(flatten)]
     common: CommonArgs,

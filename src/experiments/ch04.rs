@@ -186,7 +186,7 @@ impl Row {
     fn table_line(&self) -> String {
         let opt = |x: Option<f64>, p: usize| x.map_or("-".to_string(), |x| format!("{x:.p$}"));
         format!(
-            "{:<40} {:>4} spp {:>10} {:>8.3} s  RMSE {:.5}  accept {:>5}  ESS {:>8}\n",
+            "{:<46} {:>4} spp {:>10} {:>8.3} s  RMSE {:.5}  accept {:>5}  ESS {:>8}\n",
             self.m.name,
             self.m.spp,
             self.m.samples,
