@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Regenerates the book's figures and numbers: runs each chapter binary with the settings the
+# book quotes, writing into book/pages/figures/, then deletes what no page shows (the PNG
+# copies of SVG charts, EXR images, cached reference images), keeping every summary.json and
+# CSV table. Timings in the new summaries will differ from the book's; every other number
+# depends only on the seed.
+#
+#     bash tools/figures.sh              every chapter (chapter 5 takes by far the longest)
+#     bash tools/figures.sh ch01 ch03    only those chapters
+set -euo pipefail
+cd "$(dirname "$0")/.."
+figures=book/pages/figures
+
+run() { # run BINARY OUT_SUBDIR [ARGS...]
+    local bin=$1 dir=$figures/$2
+    shift 2
+    echo "== $bin $* -> $dir" >&2
+    cargo run --quiet --release --bin "$bin" -- --quiet --out "$dir" "$@"
+}
+
+# Deletes the files under $1 that no page of the book names, except summaries and CSVs
+prune() {
+    local f rel
+    find "$figures/$1" -type f | while read -r f; do
+        rel=${f#book/pages/}
+        case $f in *.json | *.csv) continue ;; esac
+        grep -rqF -- "$rel" book/pages/*.md || rm -- "$f"
+    done
+}
+
+chapters=("$@")
+[ ${#chapters[@]} -gt 0 ] || chapters=(ch01 ch02 ch03 ch04 ch05)
+for ch in "${chapters[@]}"; do
+    case $ch in
+    ch01) run ch01_two_state ch01 ;;
+    ch02) run ch02_one_dimension ch02 ;;
+    ch03) run ch03_motion_blur ch03 ;;
+    ch04) run ch04_exponential ch04 ;;
+    ch05)
+        # Chapter 5, first page: the renderer's images (the commands it lists)
+        for scene in cornell cornell-glass door-ajar; do
+            args=()
+            [ $scene = cornell ] || args=(--scene scenes/$scene)
+            name=${scene}
+            [ $scene = door-ajar ] && big=512 || big=256
+            run ch05_mlt ch05/path_$name --integrator path --spp 64 "${args[@]}"
+            run ch05_mlt ch05/bdpt_$name --integrator bdpt --spp 64 "${args[@]}"
+            run ch05_mlt ch05/path_${name}_$big --integrator path --spp $big "${args[@]}"
+        done
+        # Second page: MLT's default run and the three comparisons
+        run ch05_mlt ch05/mlt_cornell
+        run ch05_mlt ch05/compare_cornell --compare --reference-spp 4096 --max-seconds 16 --equal-time 4
+        run ch05_mlt ch05/compare_glass --compare --scene scenes/cornell-glass --reference-spp 2048 --max-seconds 16 --equal-time 4
+        run ch05_mlt ch05/compare_door --compare --scene scenes/door-ajar --reference-spp 2048 --max-seconds 16 --equal-time 4
+        ;;
+    *)
+        echo "unknown chapter '$ch' (expected ch01 to ch05)" >&2
+        exit 2
+        ;;
+    esac
+    prune "$ch"
+done
