@@ -11,6 +11,25 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
+/// Runs a chapter 3 or 4 binary on a 32 × 24 image at 1 sample per pixel (a 4-spp
+/// reference, a 1-spp study), quietly into `out`, with `extra` flags.
+fn run_small_image(bin: &str, extra: &[&str], out: &std::path::Path) -> std::process::Output {
+    Command::new(bin)
+        .args(["--width", "32", "--height", "24", "--spp", "1"])
+        .args([
+            "--reference-spp",
+            "4",
+            "--study-spp",
+            "1",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 fn read_summary(dir: &std::path::Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
     serde_json::from_str(&text).expect("summary.json is valid JSON")
@@ -329,14 +348,7 @@ fn ch03_bad_flags_are_rejected_with_a_message() {
     // More chains than the smallest budget has mutations for: rejected before any render,
     // rather than spending more samples than the budget under its name
     let out = out_dir("ch03-too-many-chains");
-    let o = Command::new(bin)
-        .args([
-            "--width", "32", "--height", "24", "--spp", "1", "--chains", "100000",
-        ])
-        .args(["--reference-spp", "4", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run_small_image(bin, &["--chains", "100000"], &out);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -461,26 +473,11 @@ fn ch04_runs_its_study_and_writes_its_summary() {
 #[test]
 fn ch03_with_a_huge_perturbation_runs_and_names_its_files_shortly() {
     let out = out_dir("ch03-huge-du");
-    let o = Command::new(env!("CARGO_BIN_EXE_ch03_motion_blur"))
-        .args([
-            "--width",
-            "32",
-            "--height",
-            "24",
-            "--spp",
-            "1",
-            "--reference-spp",
-            "4",
-            "--study-spp",
-            "1",
-            "--du",
-            "1e300",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = run_small_image(
+        env!("CARGO_BIN_EXE_ch03_motion_blur"),
+        &["--du", "1e300"],
+        &out,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(out.join("metropolis_1spp_1e300px.png").exists());
     assert_eq!(read_summary(&out)["du"], 1e300);
@@ -492,28 +489,8 @@ fn ch03_with_a_huge_perturbation_runs_and_names_its_files_shortly() {
 #[test]
 fn ch04_without_perturbations_skips_that_figure_and_still_writes_its_summary() {
     let out = out_dir("ch04-p-new-1");
-    let o = Command::new(env!("CARGO_BIN_EXE_ch04_exponential"))
-        .args([
-            "--width",
-            "32",
-            "--height",
-            "24",
-            "--spp",
-            "1",
-            "--reference-spp",
-            "16",
-            "--study-spp",
-            "1",
-            "--chains",
-            "4",
-            "--p-new",
-            "1",
-            "--quiet",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let bin = env!("CARGO_BIN_EXE_ch04_exponential");
+    let o = run_small_image(bin, &["--chains", "4", "--p-new", "1"], &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains("acceptance_by_step_length: not drawn"));
     assert_eq!(read_summary(&out)["p_new"], 1.0);
