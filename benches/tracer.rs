@@ -110,13 +110,7 @@ fn main() {
     let ns = |rate: f64| 1e9 / rate;
     let mut rows: Vec<[f64; 11]> = Vec::new();
     for r in 0..REPEATS {
-        let start = Instant::now();
-        let mut acc = 0.0;
-        for &(u, v, t) in &points {
-            acc += scene.radiance(black_box(u), v, t)[1];
-        }
-        black_box(acc);
-        let random = points.len() as f64 / start.elapsed().as_secs_f64();
+        let random = points.len() as f64 / replay(&scene, &points);
         let start = Instant::now();
         let film = pool.install(|| image_chain::render_stratified(&scene, spp, r as u64).unwrap());
         let t_strat = start.elapsed().as_secs_f64();
@@ -331,11 +325,7 @@ impl image_chain::ImageFunction for Logged<'_> {
 /// Seconds to trace `points` in order: the ray-tracing part of the render they came from.
 fn replay(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
     let start = Instant::now();
-    let mut acc = 0.0;
-    for &(u, v, t) in points {
-        acc += scene.radiance(black_box(u), v, t)[1];
-    }
-    black_box(acc);
+    black_box(replay_once(scene, points));
     start.elapsed().as_secs_f64()
 }
 
