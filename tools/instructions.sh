@@ -6,6 +6,9 @@
 # ray tracing; last, the chain written by hand (benches/tracer.rs), per step.
 #
 #     bash tools/instructions.sh        (needs valgrind; about two minutes)
+#     bash tools/instructions.sh --cache
+#         also simulates the caches and branch predictor (slower): first-level cache misses
+#         and mispredicted branches per sample, for the Metropolis render and its replay
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! command -v valgrind >/dev/null; then
@@ -24,6 +27,15 @@ count() {
         --toggle-collect="tracer::$2" "$exe" --instructions "$1" 2>&1 |
         sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
 }
+# The simulated first-level data-cache misses and mispredicted branches inside function $2
+# while the binary runs render $1 (callgrind's event order: Ir Dr Dw I1mr D1mr D1mw ILmr
+# DLmr DLmw Bc Bcm Bi Bim)
+misses() {
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null --collect-atstart=no \
+        --cache-sim=yes --branch-sim=yes \
+        --toggle-collect="tracer::$2" "$exe" --instructions "$1" 2>&1 |
+        sed -n 's/.*Collected : //p' | awk '{print $5 + $6, $11 + $13}'
+}
 # The binary's own count of samples and calls for render $1
 sizes() { "$exe" --instructions "$1"; }
 echo "instructions per sample (callgrind), 320 x 240 default scene, one thread:"
@@ -39,3 +51,12 @@ for what in stratified metropolis flat hand; do
             printf "  %-10s render %6.0f (the constant image: no ray tracing)\n", w, r / s
     }'
 done
+if [ "${1:-}" = --cache ]; then
+    read -r _ samples _ calls < <(sizes metropolis)
+    read -r d1r br < <(misses metropolis render_once)
+    read -r d1p bp < <(misses metropolis replay_once)
+    awk -v s="$samples" -v a="$d1r" -v b="$br" -v c="$d1p" -v d="$bp" 'BEGIN {
+        printf "simulated, per sample of the Metropolis render: D1 misses %.2f (its replay %.2f), mispredicted branches %.2f (its replay %.2f)\n",
+            a / s, c / s, b / s, d / s
+    }'
+fi
