@@ -11,23 +11,27 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-/// Runs a chapter 3 or 4 binary on a 32 × 24 image at 1 sample per pixel (a 4-spp
-/// reference, a 1-spp study), quietly into `out`, with `extra` flags.
-fn run_small_image(bin: &str, extra: &[&str], out: &std::path::Path) -> std::process::Output {
+/// Runs a chapter 3 or 4 binary on a 32 × 24 image with the budgets `spp`, reference and
+/// study samples per pixel, quietly into `out`, with `extra` flags.
+fn run_32x24(
+    bin: &str,
+    [spp, reference, study]: [&str; 3],
+    extra: &[&str],
+    out: &std::path::Path,
+) -> std::process::Output {
     Command::new(bin)
-        .args(["--width", "32", "--height", "24", "--spp", "1"])
-        .args([
-            "--reference-spp",
-            "4",
-            "--study-spp",
-            "1",
-            "--quiet",
-            "--out",
-        ])
+        .args(["--width", "32", "--height", "24", "--spp", spp])
+        .args(["--reference-spp", reference, "--study-spp", study])
+        .args(["--quiet", "--out"])
         .arg(out)
         .args(extra)
         .output()
         .unwrap()
+}
+
+/// [`run_32x24`] at 1 sample per pixel (a 4-spp reference, a 1-spp study).
+fn run_small_image(bin: &str, extra: &[&str], out: &std::path::Path) -> std::process::Output {
+    run_32x24(bin, ["1", "4", "1"], extra, out)
 }
 
 fn read_summary(dir: &std::path::Path) -> serde_json::Value {
@@ -218,27 +222,13 @@ fn the_exercise_runner_reports_unfinished_stubs() {
 }
 
 fn run_ch03(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ch03_motion_blur"))
-        .args([
-            "--width",
-            "32",
-            "--height",
-            "24",
-            "--spp",
-            "1,4",
-            "--reference-spp",
-            "16",
-            "--study-spp",
-            "2",
-            "--chains",
-            "4",
-            "--quiet",
-            "--out",
-        ])
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap()
+    let extra: Vec<&str> = ["--chains", "4"].iter().chain(extra).copied().collect();
+    run_32x24(
+        env!("CARGO_BIN_EXE_ch03_motion_blur"),
+        ["1,4", "16", "2"],
+        &extra,
+        out,
+    )
 }
 
 #[test]
