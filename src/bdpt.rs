@@ -51,7 +51,7 @@ use crate::material::Material;
 use crate::path::{Vertex, VertexKind, geometry_term};
 use crate::path_tracer::{ROULETTE_START, Render};
 use crate::ray::{Ray, offset_origin};
-use crate::rng::{self, Rng, uniform};
+use crate::rng::{self, Sampler, uniform};
 use crate::scene::Scene;
 
 /// The density (solid angle) with which the pinhole draws the unit direction `w` through a
@@ -87,14 +87,15 @@ fn material_of<'s>(scene: &'s Scene, v: &Vertex) -> Option<&'s Material> {
 /// throughput `beta` after that choice) by a random walk until it leaves the scene, a
 /// scattering fails, Russian roulette ends it (`max_vertices = None`) or it has
 /// `max_vertices` vertices. Each new vertex gets its `pdf_fwd`; as each next direction is
-/// drawn, the vertex before gets its `pdf_rev`.
+/// drawn, the vertex before gets its `pdf_rev`. Each bounce draws two numbers from
+/// `sampler` for its direction and, once Russian roulette starts, one more for it.
 fn random_walk(
     scene: &Scene,
     mut ray: Ray,
     mut beta: DVec3,
     mut pdf_dir: f64,
     max_vertices: Option<usize>,
-    rng: &mut Rng,
+    sampler: &mut impl Sampler,
     path: &mut Vec<Vertex>,
 ) {
     let mut bounces = 0u32;
@@ -129,8 +130,7 @@ fn random_walk(
         }
         // 2. The next direction from the BSDF; the reverse density goes to the vertex before.
         let wo = -ray.direction;
-        let Some(bs) = bsdf::sample_f(&material.surface, wo, n, [uniform(rng), uniform(rng)])
-        else {
+        let Some(bs) = bsdf::sample_f(&material.surface, wo, n, sampler.next_2d()) else {
             break;
         };
         if bs.pdf <= 0.0 || bs.f == DVec3::ZERO {
@@ -150,7 +150,7 @@ fn random_walk(
         // 3. Russian roulette for unbounded paths.
         if max_vertices.is_none() && bounces >= ROULETTE_START {
             let q = beta.max_element().min(1.0);
-            if uniform(rng) >= q {
+            if sampler.next_1d() >= q {
                 break;
             }
             beta /= q;
@@ -167,7 +167,7 @@ pub fn generate_camera_subpath(
     camera: &Camera,
     (u, v): (f64, f64),
     max_depth: Option<u32>,
-    rng: &mut Rng,
+    sampler: &mut impl Sampler,
     path: &mut Vec<Vertex>,
 ) -> usize {
     path.clear();
@@ -178,7 +178,7 @@ pub fn generate_camera_subpath(
     let ray = camera.generate_ray(u, v);
     path.push(Vertex::camera(camera.origin()));
     let pdf_dir = camera_pdf_dir(camera, ray.direction);
-    random_walk(scene, ray, DVec3::ONE, pdf_dir, max_vertices, rng, path);
+    random_walk(scene, ray, DVec3::ONE, pdf_dir, max_vertices, sampler, path);
     path.len()
 }
 
@@ -189,7 +189,7 @@ pub fn generate_light_subpath(
     scene: &Scene,
     lights: &LightSampler,
     max_depth: Option<u32>,
-    rng: &mut Rng,
+    sampler: &mut impl Sampler,
     path: &mut Vec<Vertex>,
 ) -> usize {
     path.clear();
@@ -198,7 +198,8 @@ pub fn generate_light_subpath(
         path.reserve(m);
     }
     // 1. A point on a light: throughput Le / pdf_A.
-    let ls = lights.sample(scene, [uniform(rng), uniform(rng), uniform(rng)]);
+    let [u0, u1] = sampler.next_2d();
+    let ls = lights.sample(scene, [u0, u1, sampler.next_1d()]);
     let material = scene.bvh.triangles()[ls.triangle as usize].material;
     let y0 = Vertex {
         kind: VertexKind::Light,
@@ -214,7 +215,7 @@ pub fn generate_light_subpath(
     };
     path.push(y0);
     // 2. A cosine-weighted direction on its front side: throughput × cos / pdf = π.
-    let local = bsdf::cosine_hemisphere([uniform(rng), uniform(rng)]);
+    let local = bsdf::cosine_hemisphere(sampler.next_2d());
     let (t, b) = bsdf::orthonormal_basis(ls.n);
     let w = (local.x * t + local.y * b + local.z * ls.n).normalize();
     let pdf_dir = light_pdf_dir(ls.n, w);
@@ -223,7 +224,7 @@ pub fn generate_light_subpath(
     }
     let beta = y0.beta * (w.dot(ls.n) / pdf_dir);
     let ray = Ray::new(offset_origin(ls.p, ls.n, w), w);
-    random_walk(scene, ray, beta, pdf_dir, max_vertices, rng, path);
+    random_walk(scene, ray, beta, pdf_dir, max_vertices, sampler, path);
     path.len()
 }
 
@@ -467,18 +468,28 @@ impl<'a> Bdpt<'a> {
         let pixel = (py * cam.width() as usize + px) as u64;
         let mut rng = rng::stream(self.seed, (pixel << 24) | sample as u64);
         let uv = (px as f64 + uniform(&mut rng), py as f64 + uniform(&mut rng));
-        let nc =
-            generate_camera_subpath(scene, cam, uv, self.max_depth, &mut rng, &mut paths.camera);
-        let nl = generate_light_subpath(
+        generate_camera_subpath(scene, cam, uv, self.max_depth, &mut rng, &mut paths.camera);
+        generate_light_subpath(
             scene,
             &self.lights,
             self.max_depth,
             &mut rng,
             &mut paths.light,
         );
+        self.connect_all(paths, splat)
+    }
+    // ANCHOR_END: sample
+
+    // ANCHOR: connect_all
+    /// Joins the two subpaths of `paths` by every strategy `(s, t)` with `t ≥ 1` (within
+    /// `max_depth`): returns the weighted sum of those with `t ≥ 2` (the estimate for the
+    /// image point the camera subpath went through) and hands each weighted light-tracing
+    /// contribution to `splat` with its image point.
+    pub fn connect_all(&self, paths: &Subpaths, splat: &mut dyn FnMut(f64, f64, DVec3)) -> DVec3 {
+        let (scene, cam) = (self.scene, &self.scene.camera);
         let mut l = DVec3::ZERO;
-        for t in 1..=nc {
-            for s in 0..=nl {
+        for t in 1..=paths.camera.len() {
+            for s in 0..=paths.light.len() {
                 if s + t < 2 || self.max_depth.is_some_and(|d| s + t > d as usize + 2) {
                     continue;
                 }
@@ -495,7 +506,7 @@ impl<'a> Bdpt<'a> {
         }
         l
     }
-    // ANCHOR_END: sample
+    // ANCHOR_END: connect_all
 }
 
 /// The image is cut into this many bands of rows, each with its own splat film (so memory

@@ -4,6 +4,10 @@
 //! seed and a stream index (one stream per chain, per tile, per repetition). A stream depends
 //! only on the pair `(seed, index)`, never on which thread runs it or in what order, so a
 //! figure made with a fixed `--seed` is reproduced exactly with any number of threads.
+//!
+//! A path generator draws its numbers through a [`Sampler`]: a stream is one, and so is a
+//! Markov chain's vector of primary samples (chapter 5), which replays and perturbs the
+//! numbers of an earlier path instead of drawing new ones.
 
 use rand::SeedableRng;
 
@@ -32,6 +36,29 @@ pub fn stream(seed: u64, index: u64) -> Rng {
 #[inline]
 pub fn uniform(rng: &mut Rng) -> f64 {
     rng.random::<f64>()
+}
+
+// ANCHOR: sampler
+/// A source of uniform numbers in [0, 1), consumed one at a time in a fixed order.
+pub trait Sampler {
+    /// The next number.
+    fn next_1d(&mut self) -> f64;
+
+    /// The next two numbers.
+    #[inline]
+    fn next_2d(&mut self) -> [f64; 2] {
+        let u = self.next_1d();
+        [u, self.next_1d()]
+    }
+}
+// ANCHOR_END: sampler
+
+/// A stream is a sampler of fresh independent numbers.
+impl Sampler for Rng {
+    #[inline]
+    fn next_1d(&mut self) -> f64 {
+        uniform(self)
+    }
 }
 
 #[cfg(test)]
