@@ -11,10 +11,10 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use metropolis::bvh::brute_force_intersect;
-use metropolis::ray::{Ray, offset_origin};
+use metropolis::render::geometry::bvh::brute_force_intersect;
+use metropolis::render::geometry::ray::{Ray, offset_origin};
+use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
-use metropolis::scene::Scene;
 
 const REPEATS: usize = 5;
 

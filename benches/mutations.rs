@@ -29,12 +29,12 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use metropolis::chain::{Transition, acceptance};
-use metropolis::histogram::Histogram;
+use metropolis::mcmc::chain::{Transition, acceptance};
+use metropolis::mcmc::recording::Recording;
 use metropolis::one_dim::Strategy;
-use metropolis::recording::Recording;
 use metropolis::rng::{self, Rng};
-use metropolis::sum::BlockedSum;
+use metropolis::stats::histogram::Histogram;
+use metropolis::stats::sum::BlockedSum;
 
 const STEPS: u64 = 20_000_000;
 const REPEATS: usize = 5;

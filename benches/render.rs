@@ -48,8 +48,8 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use metropolis::film::{self, Film};
-use metropolis::path_tracer::render_path_with;
-use metropolis::scene::Scene;
+use metropolis::render::integrators::path_tracer::render_path_with;
+use metropolis::render::scene::Scene;
 
 /// Image side.
 const SIDE: u32 = 128;

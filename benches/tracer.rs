@@ -23,9 +23,9 @@ use std::hint::black_box;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use metropolis::image_chain::{self, Filter, MetropolisConfig, Perturbation};
-use metropolis::motion_scene::Scene;
-use metropolis::recording::Recording;
+use metropolis::mcmc::recording::Recording;
+use metropolis::motion_blur::image_chain::{self, Filter, MetropolisConfig, Perturbation};
+use metropolis::motion_blur::scene::Scene;
 
 const REPEATS: usize = 5;
 const TIMES: usize = 8;

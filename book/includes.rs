@@ -1,7 +1,7 @@
 //! Checks the `{{#include}}` directives before mdBook expands them.
 //!
 //! The book shows code by including it from the crate's sources, for example
-//! `{{#include ../../src/chain.rs:accept}}` takes the lines between `// ANCHOR: accept` and
+//! `{{#include ../../src/mcmc/chain.rs:accept}}` takes the lines between `// ANCHOR: accept` and
 //! `// ANCHOR_END: accept`. mdBook's own `links` preprocessor only logs a file it cannot read
 //! and keeps going, and quietly includes nothing for an anchor the file lacks. This check runs
 //! first and turns both mistakes (and a line range past the end of the file, or a misspelt

@@ -18,7 +18,7 @@
 use std::io::Cursor;
 use std::path::Path;
 
-use crate::output::write_atomic;
+use crate::figures::output::write_atomic;
 
 /// A linear RGB triple (an albedo, an intensity, a radiance or a pixel value).
 pub type Rgb = [f64; 3];

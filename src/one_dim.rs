@@ -8,12 +8,12 @@
 //! where the chain starts; [`run`] runs one chain into a weighted histogram and measures its
 //! error against the exact pdf as it goes.
 
-use crate::autocorr;
-use crate::chain::{Chain, Mutation, MutationStats, Transition};
-use crate::gof;
-use crate::histogram::Histogram;
-use crate::recording::{Recorder, Recording};
+use crate::mcmc::chain::{Chain, Mutation, MutationStats, Transition};
+use crate::mcmc::recording::{Recorder, Recording};
 use crate::rng::{self, Rng};
+use crate::stats::autocorr;
+use crate::stats::gof;
+use crate::stats::histogram::Histogram;
 
 // ANCHOR: target
 /// The target f(x) = (x − 0.5)² on [0, 1], zero elsewhere.
@@ -133,7 +133,7 @@ pub enum Start {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Target;
 
-impl crate::chain::Target<f64> for Target {
+impl crate::mcmc::chain::Target<f64> for Target {
     #[inline]
     fn f(&self, x: &f64) -> f64 {
         f(x)

@@ -10,8 +10,8 @@
 //! closed form: its acceptance table, its transition matrix and hence its integrated
 //! autocorrelation time. The chapter compares the measured numbers with these.
 
-use crate::chain::{self, BoxedMutation, Chain, Mutation, Transition};
-use crate::recording::{Recording, Tally};
+use crate::mcmc::chain::{self, BoxedMutation, Chain, Mutation, Transition};
+use crate::mcmc::recording::{Recording, Tally};
 use crate::rng::{self, Rng};
 
 /// A state of the two-state example.
@@ -329,7 +329,7 @@ pub fn study(
     stream0: u64,
     mut progress: impl FnMut(u64),
 ) -> Study {
-    let checkpoints = crate::cli::log_checkpoints(10.min(steps), steps, 4);
+    let checkpoints = crate::app::cli::log_checkpoints(10.min(steps), steps, 4);
     let mut sq = vec![0.0; checkpoints.len()];
     let mut secs = vec![0.0; checkpoints.len()];
     let mut fraction = 0.0;
@@ -350,7 +350,7 @@ pub fn study(
             secs[i] += s;
         }
         if k == 0 {
-            tau = crate::autocorr::integrated_autocorrelation_time(&r.trace)
+            tau = crate::stats::autocorr::integrated_autocorrelation_time(&r.trace)
                 .map(|iat| iat.tau)
                 .unwrap_or(steps as f64);
         }

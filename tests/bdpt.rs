@@ -5,14 +5,14 @@
 //! give, and the image does not depend on the number of threads.
 
 use glam::DVec3;
-use metropolis::bdpt::{
+use metropolis::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
     render_bdpt,
 };
-use metropolis::light::LightSampler;
-use metropolis::path_tracer::PathTracer;
+use metropolis::render::integrators::path_tracer::PathTracer;
+use metropolis::render::light::LightSampler;
+use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
-use metropolis::scene::Scene;
 use rayon::prelude::*;
 
 mod scenes_for_tests;
@@ -288,7 +288,8 @@ fn shipped(name: &str, size: u32) -> Scene {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenes")
         .join(name);
-    let mut d = metropolis::scene::SceneDescription::from_file(&dir.join("scene.json")).unwrap();
+    let mut d =
+        metropolis::render::scene::SceneDescription::from_file(&dir.join("scene.json")).unwrap();
     d.resolution = [size, size];
     Scene::from_description(&d, &dir, name).unwrap()
 }

@@ -7,17 +7,19 @@
 use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
-use metropolis::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
-use metropolis::bidirectional::Bidirectional;
-use metropolis::chain::{Chain, Transition, acceptance};
 use metropolis::film::luminance;
-use metropolis::gof;
-use metropolis::mlt::{MltConfig, PathMutation, PathTarget, render_mlt};
-use metropolis::path::Vertex;
-use metropolis::path_space::{LightPath, PathSpace};
-use metropolis::recording::Recorder;
+use metropolis::mcmc::chain::{Chain, Transition, acceptance};
+use metropolis::mcmc::recording::Recorder;
+use metropolis::mlt::driver::{MltConfig, PathMutation, PathTarget, render_mlt};
+use metropolis::mlt::mutations::bidirectional::Bidirectional;
+use metropolis::mlt::path_space::{LightPath, PathSpace};
+use metropolis::render::integrators::bdpt::{
+    connect, generate_camera_subpath, generate_light_subpath, mis_weight,
+};
+use metropolis::render::scene::{Scene, SceneDescription};
+use metropolis::render::vertex::Vertex;
 use metropolis::rng::{self, uniform};
-use metropolis::scene::{Scene, SceneDescription};
+use metropolis::stats::gof;
 use rayon::prelude::*;
 
 /// A scene of `scenes/` with its camera at `size` × `size` pixels.
@@ -393,7 +395,7 @@ const SLOTS: usize = 2 * CUTS * CUTS;
 
 /// The cell slot of the point `p` on `tri`: its barycentric coordinates `(b1, b2)` (along
 /// `p1 - p0` and `p2 - p0`) on a `CUTS × CUTS` grid, each square cut along its diagonal.
-fn cell_slot(tri: &metropolis::triangle::Triangle, p: DVec3) -> usize {
+fn cell_slot(tri: &metropolis::render::geometry::triangle::Triangle, p: DVec3) -> usize {
     let (e1, e2, q) = (tri.p[1] - tri.p[0], tri.p[2] - tri.p[0], p - tri.p[0]);
     let (a, b, c) = (e1.dot(e1), e1.dot(e2), e2.dot(e2));
     let (r1, r2) = (q.dot(e1), q.dot(e2));
@@ -680,11 +682,11 @@ fn nearly_coincident_vertices_give_finite_densities() {
         for l in 0..3 {
             for c in l..4 {
                 for mm in c + 1..=4 {
-                    let g = metropolis::path_space::Generation {
+                    let g = metropolis::mlt::path_space::Generation {
                         l,
                         c,
                         m: mm,
-                        lobes: metropolis::path_space::Lobes::Sampled,
+                        lobes: metropolis::mlt::path_space::Lobes::Sampled,
                     };
                     let d = space.density_over_target(&x.vertices, g);
                     assert!(d.is_finite() && d >= 0.0, "gap {gap} {g:?}: {d}");

@@ -6,15 +6,15 @@
 
 mod common;
 
-use metropolis::chain::{Mutation, Transition};
 use metropolis::exponential::ExponentialPerturbation;
-use metropolis::gof;
-use metropolis::image_chain::{
+use metropolis::mcmc::chain::{Mutation, Transition};
+use metropolis::mcmc::recording::Recording;
+use metropolis::motion_blur::image_chain::{
     self, DiagnosticsConfig, Filter, ImageMutation, ImageSample, MetropolisConfig, Perturbation,
     PerturbationKind,
 };
-use metropolis::recording::Recording;
 use metropolis::rng::{self, Rng};
+use metropolis::stats::gof;
 
 use common::{Analytic, COLOUR, one_step_p_values};
 

@@ -4,11 +4,11 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use metropolis::chain::{BoxedMutation, Chain};
-use metropolis::histogram::Histogram;
+use metropolis::mcmc::chain::{BoxedMutation, Chain};
+use metropolis::mcmc::recording::{Discard, Recording, Tally};
 use metropolis::one_dim::{self, Perturbation, Strategy, Uniform};
-use metropolis::recording::{Discard, Recording, Tally};
 use metropolis::rng;
+use metropolis::stats::histogram::Histogram;
 use metropolis::two_state::{self, State};
 
 /// Counts allocations per thread so that a test can assert a chain step makes none, while
@@ -83,7 +83,7 @@ fn f_from_1e_minus_300_to_1e300() {
     assert_eq!(invalid, 0);
     let mean = trace.iter().sum::<f64>() / n as f64;
     let c_rate = 600.0 * std::f64::consts::LN_10;
-    let ess = metropolis::autocorr::effective_sample_size(&trace).unwrap();
+    let ess = metropolis::stats::autocorr::effective_sample_size(&trace).unwrap();
     // sd of the mean of an exponential: (1/c) / sqrt(ESS); 5 sd: false alarm < 1e-6
     let bound = 5.0 / c_rate / ess.sqrt();
     assert!(
@@ -137,17 +137,17 @@ fn the_one_dimensional_target_is_zero_outside_and_finite_on_the_boundary() {
 
 #[test]
 fn an_mlt_step_allocates_nothing() {
-    use metropolis::mlt::{Bootstrap, PathMutation, PathTarget, mutations};
-    use metropolis::path_space::PathSpace;
+    use metropolis::mlt::driver::{Bootstrap, PathMutation, PathTarget, mutations};
+    use metropolis::mlt::path_space::PathSpace;
     // The glass scene, so that every mutation applies to some paths.
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-glass/scene.json");
-    let scene = metropolis::scene::Scene::load(&path).unwrap();
+    let scene = metropolis::render::scene::Scene::load(&path).unwrap();
     let space = PathSpace::new(&scene, None);
     let boot = Bootstrap::run(&space, 2000, 1, 0);
     let mut x0 = boot.draw(&space, [0.3, 0.6]).unwrap();
     x0.vertices.reserve(space.max_vertices);
-    let all = metropolis::mlt::MutationMix {
+    let all = metropolis::mlt::driver::MutationMix {
         multi_chain: 0.1,
         ..Default::default()
     };
@@ -156,7 +156,7 @@ fn an_mlt_step_allocates_nothing() {
     let mut chain = Chain::new(PathTarget { min_edges: 0 }, mix, x0, rng::stream(2, 0)).unwrap();
     chain.set_recording(Recording::ExpectedValues);
     let mut film = metropolis::film::Film::new(128, 128).unwrap();
-    let mut rec = metropolis::mlt::FilmRecorder { film: &mut film };
+    let mut rec = metropolis::mlt::driver::FilmRecorder { film: &mut film };
     chain.run(1000, &mut rec);
     let before = allocations();
     chain.run(100_000, &mut rec);
@@ -168,7 +168,7 @@ fn an_mlt_step_allocates_nothing() {
         .iter()
         .zip(mutations(&space, &Default::default(), 0))
     {
-        use metropolis::chain::Mutation;
+        use metropolis::mcmc::chain::Mutation;
         assert!(
             s.accepted > 0 || m.name() == "caustic perturbation",
             "{}",

@@ -4,16 +4,16 @@
 
 mod common;
 
-use metropolis::chain::Mutation;
 use metropolis::film::{Rgb, luminance};
-use metropolis::gof;
-use metropolis::histogram::Histogram;
-use metropolis::image_chain::{
+use metropolis::mcmc::chain::Mutation;
+use metropolis::mcmc::recording::Recording;
+use metropolis::motion_blur::image_chain::{
     self, Filter, ImageFunction, ImageMutation, ImageSample, ImageTarget, MetropolisConfig,
     Perturbation,
 };
-use metropolis::recording::Recording;
 use metropolis::rng::{self, Rng};
+use metropolis::stats::gof;
+use metropolis::stats::histogram::Histogram;
 
 use common::{Analytic, COLOUR, one_step_p_values};
 
@@ -163,7 +163,7 @@ impl Mutation<ImageSample> for Clamped {
         x: &ImageSample,
         y: &mut ImageSample,
         rng: &mut Rng,
-    ) -> metropolis::chain::Transition {
+    ) -> metropolis::mcmc::chain::Transition {
         let t = ImageMutation::Perturb(self.0).propose(x, y, rng);
         y.u = y.u.clamp(0.0, 64.0);
         y.v = y.v.clamp(0.0, 48.0);
@@ -231,7 +231,7 @@ fn borders_and_black_images() {
             t,
             ..Default::default()
         };
-        let f = metropolis::chain::Target::eval(&target, &mut s);
+        let f = metropolis::mcmc::chain::Target::eval(&target, &mut s);
         assert!(f.is_finite() && f >= 0.0, "{u} {v} {t}: {f}");
     }
     let mut outside = ImageSample {
@@ -240,7 +240,10 @@ fn borders_and_black_images() {
         t: 0.5,
         ..Default::default()
     };
-    assert_eq!(metropolis::chain::Target::eval(&target, &mut outside), 0.0);
+    assert_eq!(
+        metropolis::mcmc::chain::Target::eval(&target, &mut outside),
+        0.0
+    );
     struct Black;
     impl ImageFunction for Black {
         fn width(&self) -> usize {

@@ -3,14 +3,14 @@
 
 use std::sync::atomic::AtomicBool;
 
-use metropolis::bdpt::{
+use metropolis::film::luminance;
+use metropolis::mlt::driver::{MltConfig, render_mlt};
+use metropolis::mlt::path_space::{Generation, LightPath, Lobes, PathSpace};
+use metropolis::render::integrators::bdpt::{
     connect, generate_camera_subpath, generate_light_subpath, mis_weight, render_bdpt,
 };
-use metropolis::film::luminance;
-use metropolis::mlt::{MltConfig, render_mlt};
-use metropolis::path_space::{Generation, LightPath, Lobes, PathSpace};
+use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
-use metropolis::scene::Scene;
 
 fn scene(name: &str, size: u32) -> Scene {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -19,7 +19,7 @@ fn scene(name: &str, size: u32) -> Scene {
         .join("scene.json");
     let mut s = Scene::load(&path).unwrap();
     let c = s.camera;
-    s.camera = metropolis::camera::Camera::look_at(
+    s.camera = metropolis::render::geometry::camera::Camera::look_at(
         c.origin(),
         c.origin() + c.forward(),
         glam::DVec3::Y,
@@ -229,7 +229,7 @@ fn mlt_agrees_with_bdpt_on_the_glass_sphere() {
 /// errors too dark, with the uniform one it agrees (the book quotes this measurement).
 #[test]
 fn stratified_lens_subpaths_bias_the_image() {
-    use metropolis::mlt::MutationMix;
+    use metropolis::mlt::driver::MutationMix;
     let scene = scene("cornell-box", 24);
     let runs = 8;
     let bdpt: Vec<_> = (0..runs)
@@ -307,7 +307,7 @@ fn mlt_images_do_not_depend_on_the_number_of_threads() {
 /// on the plain Cornell box (no caustics), no proposal applies.
 #[test]
 fn chains_that_never_accept_are_reported() {
-    use metropolis::mlt::MutationMix;
+    use metropolis::mlt::driver::MutationMix;
     let scene = scene("cornell-box", 16);
     let cfg = MltConfig {
         bootstrap: 2_000,

@@ -19,11 +19,11 @@
 
 mod path_candidates;
 
-use metropolis::chain::{Transition, acceptance};
-use metropolis::gof::chi_square_p_value;
-use metropolis::multi_chain_perturbation::MultiChainPerturbation;
-use metropolis::path_space::{LightPath, PathSpace};
+use metropolis::mcmc::chain::{Transition, acceptance};
+use metropolis::mlt::mutations::multi_chain::MultiChainPerturbation;
+use metropolis::mlt::path_space::{LightPath, PathSpace};
 use metropolis::rng;
+use metropolis::stats::gof::chi_square_p_value;
 use path_candidates::{
     Propose, bdpt_sample, check_proposals, find_path, image_region, not_applicable, scalar_drift,
     scene, solve_quadratic_form,

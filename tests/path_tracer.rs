@@ -5,9 +5,9 @@
 use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
-use metropolis::experiments::ch05;
-use metropolis::path_tracer::{PathTracer, render_path, render_path_with};
-use metropolis::scene::{Scene, SceneDescription};
+use metropolis::app::experiments::ch05;
+use metropolis::render::integrators::path_tracer::{PathTracer, render_path, render_path_with};
+use metropolis::render::scene::{Scene, SceneDescription};
 
 mod scenes_for_tests;
 use scenes_for_tests::{LE, RHO, furnace, specular_cornell};
@@ -122,8 +122,14 @@ fn a_camera_inside_a_closed_box_sees_a_finite_black_image() {
         &d,
         "inside",
         &[
-            ("cornell-box.obj", metropolis::scene::CORNELL_BOX_OBJ),
-            ("cornell-box.mtl", metropolis::scene::CORNELL_BOX_MTL),
+            (
+                "cornell-box.obj",
+                metropolis::render::scene::CORNELL_BOX_OBJ,
+            ),
+            (
+                "cornell-box.mtl",
+                metropolis::render::scene::CORNELL_BOX_MTL,
+            ),
         ],
     )
     .unwrap();

@@ -15,13 +15,13 @@
 
 mod path_candidates;
 
-use metropolis::caustic_perturbation::CausticPerturbation;
-use metropolis::chain::{Transition, acceptance};
-use metropolis::gof::chi_square_p_value;
-use metropolis::lens_perturbation::LensPerturbation;
-use metropolis::lens_subpath::LensSubpath;
-use metropolis::path_space::{LightPath, Lobes, PathSpace};
+use metropolis::mcmc::chain::{Transition, acceptance};
+use metropolis::mlt::mutations::caustic::CausticPerturbation;
+use metropolis::mlt::mutations::lens::LensPerturbation;
+use metropolis::mlt::mutations::lens_subpath::LensSubpath;
+use metropolis::mlt::path_space::{LightPath, Lobes, PathSpace};
 use metropolis::rng;
+use metropolis::stats::gof::chi_square_p_value;
 use path_candidates::{
     Propose, bdpt_sample, check_proposals, find_path, image_region, not_applicable, scalar_drift,
     scene, solve_quadratic_form,
@@ -225,8 +225,8 @@ fn eye_lobe_probability(space: &PathSpace, x: &LightPath) -> f64 {
         let wo = (xv[i - 1].p - xv[i].p).normalize();
         let wi = (xv[i + 1].p - xv[i].p).normalize();
         let m = &space.scene.materials[xv[i].material.unwrap() as usize];
-        if let metropolis::material::Surface::Dielectric { eta } = m.surface {
-            let r = metropolis::bsdf::fresnel_dielectric(wo.dot(n), eta);
+        if let metropolis::render::material::Surface::Dielectric { eta } = m.surface {
+            let r = metropolis::render::bsdf::fresnel_dielectric(wo.dot(n), eta);
             p *= if wo.dot(n) * wi.dot(n) > 0.0 {
                 r
             } else {

@@ -7,12 +7,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
-use metropolis::bvh::brute_force_intersect;
-use metropolis::camera::Camera;
-use metropolis::material::Surface;
-use metropolis::ray::{Ray, offset_origin};
+use metropolis::render::geometry::bvh::brute_force_intersect;
+use metropolis::render::geometry::camera::Camera;
+use metropolis::render::geometry::ray::{Ray, offset_origin};
+use metropolis::render::material::Surface;
+use metropolis::render::scene::{Scene, SceneDescription};
 use metropolis::rng::{self, RngExt, uniform};
-use metropolis::scene::{Scene, SceneDescription};
 
 // ---------------------------------------------------------------------------------------
 // The generator

@@ -3,11 +3,11 @@
 //! any length (Veach's start-up rule). Both are measured on many 10-step chains of
 //! mutate₂ alone, estimating ∫ x f(x) dx = 1/24 on f(x) = (x − 0.5)².
 
-use metropolis::chain::Chain;
+use metropolis::mcmc::chain::Chain;
+use metropolis::mcmc::recording::{Recorder, Recording};
 use metropolis::one_dim::{self, Mutation1D, Perturbation, Target};
-use metropolis::recording::{Recorder, Recording};
 use metropolis::rng;
-use metropolis::sum::Sum;
+use metropolis::stats::sum::Sum;
 
 const CHAINS: u64 = 200_000;
 const STEPS: u64 = 10;

@@ -6,12 +6,12 @@
 //! The same test must catch a wrong acceptance: an independence sampler whose transition
 //! densities are left out of the ratio (as if it were symmetric) fails it.
 
-use metropolis::chain::{BoxedMutation, Chain, Mutation, Transition};
-use metropolis::gof;
-use metropolis::histogram::Histogram;
+use metropolis::mcmc::chain::{BoxedMutation, Chain, Mutation, Transition};
+use metropolis::mcmc::recording::{Discard, Recording};
 use metropolis::one_dim::{self, Perturbation, Uniform};
-use metropolis::recording::{Discard, Recording};
 use metropolis::rng::{self, Rng};
+use metropolis::stats::gof;
+use metropolis::stats::histogram::Histogram;
 
 const SAMPLES: usize = 200_000;
 const BINS: usize = 50;

@@ -1,8 +1,8 @@
 //! Chapter 1's chain measured against its closed forms.
 
-use metropolis::autocorr;
-use metropolis::recording::{Recording, Tally};
+use metropolis::mcmc::recording::{Recording, Tally};
 use metropolis::rng;
+use metropolis::stats::autocorr;
 use metropolis::two_state::{self, State};
 
 #[test]

@@ -4,8 +4,8 @@
 //!     cargo run --release --bin ch01_two_state -- --help
 
 use clap::Parser;
-use metropolis::cli::{CommonArgs, parse_count};
-use metropolis::experiments::ch01;
+use metropolis::app::cli::{CommonArgs, parse_count};
+use metropolis::app::experiments::ch01;
 
 /// Chapter 1: Metropolis sampling on two states, f(a) = 9, f(b) = 1.
 #[derive(Parser)]

@@ -4,8 +4,8 @@
 //!     cargo run --release --bin ch02_one_dimension -- --help
 
 use clap::Parser;
-use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_probability};
-use metropolis::experiments::ch02;
+use metropolis::app::cli::{CommonArgs, parse_count, parse_positive, parse_probability};
+use metropolis::app::experiments::ch02;
 
 /// Chapter 2: Metropolis sampling of f(x) = (x - 0.5)^2 in one dimension.
 #[derive(Parser)]

@@ -5,10 +5,10 @@
 //!     cargo run --release --bin ch03_motion_blur -- --help
 
 use clap::{Parser, ValueEnum};
-use metropolis::cli::{CommonArgs, parse_positive, parse_probability, parse_size, parse_spp};
-use metropolis::experiments::ch03;
-use metropolis::image_chain::Filter;
-use metropolis::recording::Recording;
+use metropolis::app::cli::{CommonArgs, parse_positive, parse_probability, parse_size, parse_spp};
+use metropolis::app::experiments::ch03;
+use metropolis::mcmc::recording::Recording;
+use metropolis::motion_blur::image_chain::Filter;
 
 /// The pixel reconstruction filter of the Metropolis images.
 #[derive(Clone, Copy, ValueEnum)]

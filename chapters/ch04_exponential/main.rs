@@ -6,8 +6,8 @@
 //!     cargo run --release --bin ch04_exponential -- --help
 
 use clap::Parser;
-use metropolis::cli::{CommonArgs, parse_probability, parse_size, parse_spp};
-use metropolis::experiments::ch04;
+use metropolis::app::cli::{CommonArgs, parse_probability, parse_size, parse_spp};
+use metropolis::app::experiments::ch04;
 
 /// Chapter 4: exponentially distributed perturbation sizes, and what they buy.
 #[derive(Parser)]
@@ -52,7 +52,7 @@ fn main() {
     spp_list.dedup();
     let defaults = ch04::Config::new(args.common.seed, args.width, args.height);
     let cfg = ch04::Config {
-        base: metropolis::experiments::ch03::Config {
+        base: metropolis::app::experiments::ch03::Config {
             spp_list,
             reference_spp: args.reference_spp,
             study_spp: args.study_spp,

@@ -8,10 +8,10 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, ValueEnum};
-use metropolis::cli::{CommonArgs, parse_count, parse_positive, parse_size, parse_spp};
-use metropolis::experiments::ch05::{self, Integrator};
-use metropolis::experiments::ch05_compare::{self, CompareConfig};
-use metropolis::mlt::MutationMix;
+use metropolis::app::cli::{CommonArgs, parse_count, parse_positive, parse_size, parse_spp};
+use metropolis::app::experiments::ch05::{self, Integrator};
+use metropolis::app::experiments::ch05_compare::{self, CompareConfig};
+use metropolis::mlt::driver::MutationMix;
 
 /// A number of chains: 1 to 1,000,000.
 fn parse_chains(s: &str) -> Result<usize, String> {

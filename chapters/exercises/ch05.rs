@@ -8,11 +8,11 @@
 //! The checker tells you which case is wrong, what you returned and what it expected.
 #![allow(unused_variables, unused_imports)]
 
-use metropolis::bdpt::{camera_pdf_dir, light_pdf_dir};
-use metropolis::bidirectional::{addition_probability, deletion_probability};
 use metropolis::film::luminance;
-use metropolis::path::Vertex;
-use metropolis::path_space::PathSpace;
+use metropolis::mlt::mutations::bidirectional::{addition_probability, deletion_probability};
+use metropolis::mlt::path_space::PathSpace;
+use metropolis::render::integrators::bdpt::{camera_pdf_dir, light_pdf_dir};
+use metropolis::render::vertex::Vertex;
 
 /// A linear RGB colour.
 type Rgb = [f64; 3];

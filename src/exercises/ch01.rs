@@ -124,10 +124,10 @@ pub mod solution {
 
     /// The chain's own acceptance.
     pub fn accept(fx: f64, fy: f64, t_xy: f64, t_yx: f64) -> f64 {
-        crate::chain::acceptance(
+        crate::mcmc::chain::acceptance(
             fx,
             fy,
-            crate::chain::Transition::Densities {
+            crate::mcmc::chain::Transition::Densities {
                 forward: t_xy,
                 reverse: t_yx,
             },
@@ -195,7 +195,7 @@ pub fn exercises(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::recording::{Recording, Tally};
+    use crate::mcmc::recording::{Recording, Tally};
     use crate::rng;
 
     #[test]

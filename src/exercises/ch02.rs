@@ -4,11 +4,11 @@
 //! reference answers the tests check the checkers against.
 
 use super::{Verdict, close};
-use crate::gof;
-use crate::histogram::Histogram;
+use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, Perturbation, Strategy};
-use crate::recording::Recording;
 use crate::rng;
+use crate::stats::gof;
+use crate::stats::histogram::Histogram;
 
 /// Exercise 2.1: the transition density T₂(x → y) of mutate₂ with step width `width`.
 pub fn check_mutate2_density(answer: fn(f64, f64, f64) -> f64) -> Verdict {

@@ -6,13 +6,13 @@
 
 use super::{Verdict, close};
 use crate::film::Rgb;
-use crate::gof;
-use crate::image_chain::{
+use crate::mcmc::recording::Recording;
+use crate::motion_blur::image_chain::{
     self, Filter, ImageFunction, ImageSample, MetropolisConfig, Perturbation,
 };
-use crate::motion_scene::Scene;
-use crate::recording::Recording;
+use crate::motion_blur::scene::Scene;
 use crate::rng;
+use crate::stats::gof;
 
 /// The names of the three channels, for messages.
 const CHANNELS: [&str; 3] = ["R", "G", "B"];

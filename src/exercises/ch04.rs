@@ -11,9 +11,9 @@ use std::f64::consts::PI;
 
 use super::Verdict;
 use crate::exponential::ExponentialPerturbation;
-use crate::gof;
 use crate::rng;
-use crate::sum::Sum;
+use crate::stats::gof;
+use crate::stats::sum::Sum;
 
 /// Checks that `got` is within `tol` of `want` relative to |want| alone (the densities and
 /// radii here are far from 1, so [`super::close`]'s floor of 1 would be too loose); a `want`

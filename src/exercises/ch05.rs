@@ -5,8 +5,8 @@
 //! pieces of an MLT renderer one can get subtly wrong: the geometry term of an edge, the
 //! colour one recorded sample adds to its pixel, the bidirectional mutation's transition
 //! density summed over its splits, and the lens perturbation's offset with its density.
-//! Each is checked against the library's own computation ([`crate::path::geometry_term`],
-//! [`crate::mlt::FilmRecorder`] with the film's `b P / N` scale,
+//! Each is checked against the library's own computation ([`crate::render::vertex::geometry_term`],
+//! [`crate::mlt::driver::FilmRecorder`] with the film's `b P / N` scale,
 //! [`Bidirectional::densities`], [`ExponentialPerturbation`]) or a closed form, and a wrong
 //! answer is told which ingredient it most likely lacks.
 
@@ -15,19 +15,21 @@ use std::f64::consts::PI;
 use glam::DVec3;
 
 use super::Verdict;
-use crate::bdpt::{camera_pdf_dir, light_pdf_dir};
-use crate::bidirectional::{Bidirectional, addition_probability, deletion_probability};
-use crate::chain::Transition;
 use crate::exponential::ExponentialPerturbation;
 use crate::film::{Film, luminance};
-use crate::gof;
-use crate::mlt::FilmRecorder;
-use crate::path::{Vertex, VertexKind, geometry_term};
-use crate::path_space::{LightPath, PathSpace};
-use crate::recording::Recorder;
+use crate::mcmc::chain::Transition;
+use crate::mcmc::recording::Recorder;
+use crate::mlt::driver::FilmRecorder;
+use crate::mlt::mutations::bidirectional::{
+    Bidirectional, addition_probability, deletion_probability,
+};
+use crate::mlt::path_space::{LightPath, PathSpace};
+use crate::render::integrators::bdpt::{camera_pdf_dir, light_pdf_dir};
+use crate::render::scene::Scene;
+use crate::render::vertex::{Vertex, VertexKind, geometry_term};
 use crate::rng::{self, Rng, uniform};
-use crate::scene::Scene;
-use crate::sum::Sum;
+use crate::stats::gof;
+use crate::stats::sum::Sum;
 
 /// A linear RGB colour.
 pub type Rgb = [f64; 3];
@@ -183,7 +185,7 @@ fn geometry_hint(a: &Vertex, b: &Vertex, got: f64, want: f64) -> String {
 /// vertices, with a cosine only at vertices on a surface (not at the pinhole).
 ///
 /// Checks every configuration of [`geometry_cases`] against
-/// [`crate::path::geometry_term`], to a relative [`G_TOL`] plus [`G_TOL_ABS`] / |a - b|².
+/// [`crate::render::vertex::geometry_term`], to a relative [`G_TOL`] plus [`G_TOL_ABS`] / |a - b|².
 /// (The library's rule that vertices closer than 10⁻⁹ give G = 0 is not tested: no case
 /// comes that close.)
 pub fn check_geometry_term(answer: fn(&Vertex, &Vertex) -> f64) -> Verdict {
@@ -232,7 +234,7 @@ const SPLAT_TOL: f64 = 1e-12;
 
 /// What the library adds to the pixel for one recorded path of colour `f` with weight `w`:
 /// a [`FilmRecorder`] splats `f / lum(f)` with weight `w` into a `width × height` film, which
-/// is then scaled by `b P / N` as [`crate::mlt::render_mlt`] scales its image.
+/// is then scaled by `b P / N` as [`crate::mlt::driver::render_mlt`] scales its image.
 pub fn library_splat(b: f64, width: usize, height: usize, n: u64, f: Rgb, w: f64) -> Rgb {
     let Ok(mut film) = Film::new(width, height) else {
         return [f64::NAN; 3];
@@ -399,7 +401,7 @@ fn split_parts(space: &PathSpace, y: &[Vertex]) -> SplitParts {
     SplitParts {
         p_delete: deletion_probability(2, 2),
         p_add: addition_probability(2, 2, false, 2, space.max_vertices),
-        p_add_unlimited: addition_probability(2, 2, false, 2, crate::path_space::MAX_VERTICES),
+        p_add_unlimited: addition_probability(2, 2, false, 2, crate::mlt::path_space::MAX_VERTICES),
         camera: y[0].convert_density(camera_solid_angle, &y[1]),
         light: y[2].convert_density(light_solid_angle, &y[1]),
         camera_solid_angle,
@@ -811,11 +813,11 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
 pub mod solution {
     use std::f64::consts::PI;
 
-    use crate::bdpt::{camera_pdf_dir, light_pdf_dir};
-    use crate::bidirectional::{addition_probability, deletion_probability};
     use crate::film::luminance;
-    use crate::path::Vertex;
-    use crate::path_space::PathSpace;
+    use crate::mlt::mutations::bidirectional::{addition_probability, deletion_probability};
+    use crate::mlt::path_space::PathSpace;
+    use crate::render::integrators::bdpt::{camera_pdf_dir, light_pdf_dir};
+    use crate::render::vertex::Vertex;
 
     // ANCHOR: solution_geometry_term
     /// |cos θ_a| |cos θ_b| / |a - b|², a cosine only at an end on a surface.

@@ -5,13 +5,13 @@
 
 use std::f64::consts::PI;
 
-use metropolis::chain::{Chain, Mutation};
 use metropolis::film::Rgb;
-use metropolis::gof;
-use metropolis::histogram::Histogram;
-use metropolis::image_chain::{ImageFunction, ImageSample, ImageTarget};
-use metropolis::recording::{Discard, Recording};
+use metropolis::mcmc::chain::{Chain, Mutation};
+use metropolis::mcmc::recording::{Discard, Recording};
+use metropolis::motion_blur::image_chain::{ImageFunction, ImageSample, ImageTarget};
 use metropolis::rng::{self, Rng};
+use metropolis::stats::gof;
+use metropolis::stats::histogram::Histogram;
 
 /// The colour of the analytic image.
 pub const COLOUR: Rgb = [1.0, 0.6, 0.2];

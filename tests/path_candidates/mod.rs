@@ -4,15 +4,17 @@
 // Each test crate includes this module and uses only part of it.
 #![allow(dead_code)]
 
-use metropolis::bdpt::{connect, generate_camera_subpath, generate_light_subpath, mis_weight};
-use metropolis::chain::{Transition, acceptance};
 use metropolis::film::luminance;
-use metropolis::gof::chi_square_p_value;
-use metropolis::path::Vertex;
-use metropolis::path_space::{LightPath, PathSpace};
+use metropolis::mcmc::chain::{Transition, acceptance};
+use metropolis::mlt::path_space::{LightPath, PathSpace};
+use metropolis::render::integrators::bdpt::{
+    connect, generate_camera_subpath, generate_light_subpath, mis_weight,
+};
+use metropolis::render::scene::Scene;
+use metropolis::render::vertex::Vertex;
 use metropolis::rng::Rng;
 use metropolis::rng::{self, uniform};
-use metropolis::scene::Scene;
+use metropolis::stats::gof::chi_square_p_value;
 
 /// A shipped scene (`scenes/<name>`) rendered at `size × size` pixels.
 pub fn scene(name: &str, size: u32) -> Scene {
@@ -22,7 +24,7 @@ pub fn scene(name: &str, size: u32) -> Scene {
         .join("scene.json");
     let mut s = Scene::load(&path).unwrap();
     let c = s.camera;
-    s.camera = metropolis::camera::Camera::look_at(
+    s.camera = metropolis::render::geometry::camera::Camera::look_at(
         c.origin(),
         c.origin() + c.forward(),
         glam::DVec3::Y,

@@ -3,7 +3,7 @@
 //! everywhere) and the Cornell box with a mirror and a glass box (delta vertices).
 
 use glam::DVec3;
-use metropolis::scene::Scene;
+use metropolis::render::scene::Scene;
 
 pub const LE: [f64; 3] = [1.0, 2.0, 0.5];
 pub const RHO: [f64; 3] = [0.5, 0.3, 0.8];
@@ -71,7 +71,7 @@ pub fn specular_cornell(size: u32) -> Scene {
     d.resolution = [size, size];
     let mut obj = String::new();
     let mut object = "";
-    for line in metropolis::scene::CORNELL_BOX_OBJ.lines() {
+    for line in metropolis::render::scene::CORNELL_BOX_OBJ.lines() {
         if let Some(name) = line.strip_prefix("o ") {
             object = name.trim();
         }
@@ -85,7 +85,7 @@ pub fn specular_cornell(size: u32) -> Scene {
     }
     let mtl = format!(
         "{}newmtl mirror\nKs 0.9 0.9 0.9\nillum 3\nnewmtl glass\nNi 1.5\nillum 7\n",
-        metropolis::scene::CORNELL_BOX_MTL
+        metropolis::render::scene::CORNELL_BOX_MTL
     );
     let scene = Scene::from_memory(
         &d,

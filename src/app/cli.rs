@@ -1,0 +1,206 @@
+//! What every chapter binary shares: the common flags, the output folder, progress bars and
+//! checks of flag values.
+//!
+//! Each chapter's `main.rs` flattens [`CommonArgs`] into its own clap parser, so every binary
+//! has `--seed` (fixed by default, so outputs are reproducible) and `--out` (by default
+//! `out/<binary name>/`).
+
+use std::path::PathBuf;
+
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// The default seed of every chapter: outputs are reproducible unless `--seed` changes it.
+pub const DEFAULT_SEED: u64 = 2026;
+
+/// Flags every chapter binary has.
+#[derive(clap::Args, Clone, Debug)]
+pub struct CommonArgs {
+    /// Seed of all random streams; the same seed gives the same outputs.
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    pub seed: u64,
+
+    /// Output folder [default: out/<binary name>/]
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+
+    /// Do not draw progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl CommonArgs {
+    /// The output folder, created if needed.
+    pub fn out_dir(&self, binary: &str) -> Result<PathBuf, crate::figures::output::OutputError> {
+        let dir = self
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("out").join(binary));
+        crate::figures::output::create_dir(&dir)?;
+        Ok(dir)
+    }
+
+    /// A progress bar of `len` units with a message; hidden with `--quiet` (indicatif also
+    /// hides it when stderr is not a terminal).
+    pub fn progress(&self, len: u64, message: &str) -> ProgressBar {
+        if self.quiet {
+            return ProgressBar::hidden();
+        }
+        let bar = ProgressBar::new(len);
+        bar.set_style(
+            ProgressStyle::with_template("{msg:<28} [{bar:36}] {percent:>3}% {elapsed}/{eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(message.to_string());
+        bar
+    }
+}
+
+/// An error of a chapter run, with a message saying what and where.
+pub type Error = Box<dyn std::error::Error + Send + Sync>;
+
+impl CommonArgs {
+    // ANCHOR: run_chapter
+    /// Runs a chapter's work the way every binary does: makes the output folder
+    /// (`out/<binary>/` by default), shows a progress bar of `work` units, calls `job` with
+    /// the folder and a progress callback, prints the report it returns and where
+    /// `summary.json` went. On any error it prints the message and exits with status 1.
+    pub fn run_chapter(
+        &self,
+        binary: &str,
+        work: u64,
+        job: impl FnOnce(&std::path::Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
+    ) {
+        let result = (|| -> Result<(), Error> {
+            let out = self.out_dir(binary)?;
+            let bar = self.progress(work, binary);
+            let report = job(&out, &|n| bar.inc(n))?;
+            bar.finish_and_clear();
+            // A closed stdout (`| head`) is not an error of the chapter: its outputs are written.
+            use std::io::Write;
+            let mut stdout = std::io::stdout().lock();
+            let _ = write!(stdout, "{report}");
+            let _ = writeln!(stdout, "wrote {}", out.join("summary.json").display());
+            Ok(())
+        })();
+        if let Err(e) = result {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+    }
+    // ANCHOR_END: run_chapter
+}
+
+/// Parses a count such as `10000`, `1e7` or `300_000` (a clap value parser), rejecting zero,
+/// fractions, negative and non-finite values with a message.
+pub fn parse_count(s: &str) -> Result<u64, String> {
+    let t = s.trim().replace('_', "");
+    if let Ok(n) = t.parse::<u64>() {
+        return if n == 0 {
+            Err("must be at least 1".into())
+        } else {
+            Ok(n)
+        };
+    }
+    let x: f64 = t
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number of steps (e.g. 10000 or 1e7)"))?;
+    if !x.is_finite() || x < 1.0 || x.fract() != 0.0 || x > 1e15 {
+        return Err(format!("'{s}' must be a whole number between 1 and 1e15"));
+    }
+    Ok(x as u64)
+}
+
+/// Parses an image side in pixels: 1 to 16,384.
+pub fn parse_size(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 16_384 {
+        return Err(format!("{n} pixels is more than the largest size, 16384"));
+    }
+    Ok(n as usize)
+}
+
+/// Parses a samples-per-pixel count: 1 to 1,048,576.
+pub fn parse_spp(s: &str) -> Result<usize, String> {
+    let n = parse_count(s)?;
+    if n > 1 << 20 {
+        return Err(format!("{n} samples per pixel is more than 1048576"));
+    }
+    Ok(n as usize)
+}
+
+/// Parses a probability in [0, 1] (a clap value parser).
+pub fn parse_probability(s: &str) -> Result<f64, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if !(0.0..=1.0).contains(&x) {
+        return Err(format!("{x} is not a probability in [0, 1]"));
+    }
+    Ok(x)
+}
+
+/// Parses a finite, strictly positive number (a clap value parser).
+pub fn parse_positive(s: &str) -> Result<f64, String> {
+    let x: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if !(x.is_finite() && x > 0.0) {
+        return Err(format!("{x} must be a finite number greater than 0"));
+    }
+    Ok(x)
+}
+
+/// Log-spaced step counts from `lo` to `hi` with `per_decade` points per decade (both
+/// ends included, duplicates removed).
+pub fn log_checkpoints(lo: u64, hi: u64, per_decade: u32) -> Vec<u64> {
+    let mut out = Vec::new();
+    if lo == 0 || hi < lo {
+        return out;
+    }
+    let (a, b) = ((lo as f64).log10(), (hi as f64).log10());
+    let n = ((b - a) * per_decade as f64).ceil().max(0.0) as u32;
+    for i in 0..=n {
+        let v = 10f64.powf(a + (b - a) * i as f64 / n.max(1) as f64).round() as u64;
+        let v = v.clamp(lo, hi);
+        if out.last() != Some(&v) {
+            out.push(v);
+        }
+    }
+    if out.last() != Some(&hi) {
+        out.push(hi);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_parse_and_bad_ones_are_explained() {
+        assert_eq!(parse_count("10000"), Ok(10000));
+        assert_eq!(parse_count("1e7"), Ok(10_000_000));
+        assert_eq!(parse_count("300_000"), Ok(300_000));
+        for bad in ["0", "-5", "1.5", "abc", "nan", "inf", "1e30"] {
+            assert!(parse_count(bad).is_err(), "{bad}");
+        }
+        assert!(parse_probability("1.1").is_err());
+        assert!(parse_probability("NaN").is_err());
+        assert_eq!(parse_probability("0.1"), Ok(0.1));
+        assert!(parse_positive("0").is_err());
+        assert!(parse_positive("inf").is_err());
+    }
+
+    #[test]
+    fn checkpoints_are_log_spaced_and_span_the_range() {
+        let c = log_checkpoints(100, 10_000_000, 2);
+        assert_eq!(c.first(), Some(&100));
+        assert_eq!(c.last(), Some(&10_000_000));
+        assert_eq!(c.len(), 11);
+        assert!(c.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(log_checkpoints(5, 5, 3), vec![5]);
+    }
+}

@@ -1,0 +1,197 @@
+//! Chapter 1's experiment: the acceptance tables of the three two-state mutations, a
+//! detailed-balance check, and chains measured against the exact fraction 0.9 in a.
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+pub use super::{Error, Progress};
+use crate::figures::output::{self, number};
+use crate::figures::plot::{BarChart, BarGroup, LineChart, Series};
+use crate::mcmc::recording::Recording;
+use crate::two_state::{self, Study};
+
+/// Settings of chapter 1.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Steps per chain.
+    pub steps: u64,
+    /// Independent chains per mutation and recording mode.
+    pub chains: usize,
+}
+
+/// What the chapter prints and writes.
+pub struct Outcome {
+    /// The text report (acceptance tables, detailed balance, measurements).
+    pub report: String,
+    /// The content of `summary.json`.
+    pub summary: Value,
+}
+
+/// Units of progress `run` reports in total.
+pub fn work(cfg: &Config) -> u64 {
+    2 * 3 * cfg.chains as u64 * cfg.steps
+}
+
+/// Runs the chapter and writes `summary.json` and its figures into `out`.
+pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+    let start = std::time::Instant::now();
+    let mut report = String::new();
+    let mut entries = Vec::new();
+    let mut studies: Vec<Study> = Vec::new();
+    for (k, m) in two_state::deck_mutations().iter().enumerate() {
+        // The acceptance table and detailed balance
+        let table = two_state::acceptance_table(m);
+        let balance = two_state::detailed_balance_error(m, |x, y| two_state::acceptance(m, x, y));
+        report.push_str(&format!(
+            "mutation {} (P(propose a) = {:.4})\n",
+            m.name, m.p_a
+        ));
+        for (key, a) in &table {
+            report.push_str(&format!("  a({key}) = {a:.6}\n"));
+        }
+        report.push_str(&format!(
+            "  detailed balance: largest relative violation {balance:.1e}\n"
+        ));
+        // Chains with both recording modes
+        let mut per_mode = Vec::new();
+        for (r, recording) in [Recording::Plain, Recording::ExpectedValues]
+            .into_iter()
+            .enumerate()
+        {
+            let stream0 = ((k * 2 + r) * cfg.chains) as u64;
+            let s = two_state::study(
+                m, recording, cfg.steps, cfg.chains, cfg.seed, stream0, progress,
+            );
+            report.push_str(&format!(
+                "  {:<15} fraction in a {:.5} (error {:.1e}), acceptance rate {:.4}, tau {:.3} (exact {:.3}), ESS {:.0} per chain\n",
+                recording.name(),
+                s.fraction_a,
+                s.error,
+                s.acceptance_rate,
+                s.tau,
+                s.tau_exact,
+                s.ess
+            ));
+            per_mode.push(s.clone());
+            studies.push(s);
+        }
+        let [plain, ev] = [&per_mode[0], &per_mode[1]];
+        let acceptance: serde_json::Map<String, Value> = table
+            .iter()
+            .map(|(key, a)| (key.clone(), number(*a)))
+            .collect();
+        entries.push(json!({
+            "name": m.name,
+            "p_a": m.p_a,
+            "steps": cfg.steps,
+            "chains": cfg.chains,
+            "acceptance": acceptance,
+            "detailed_balance_error": number(balance),
+            "acceptance_rate": number(ev.acceptance_rate),
+            "ess": number(ev.ess),
+            "tau": number(ev.tau),
+            "tau_exact": number(ev.tau_exact),
+            "fraction_a": number(ev.fraction_a),
+            "error": number(ev.error),
+            "fraction_a_plain": number(plain.fraction_a),
+            "error_plain": number(plain.error),
+            "seconds": number(plain.seconds + ev.seconds),
+            "error_curve": curve_json(ev),
+            "error_curve_plain": curve_json(plain),
+        }));
+    }
+    write_figures(&studies, out)?;
+    let summary = json!({
+        "chapter": "ch01_two_state",
+        "seed": cfg.seed,
+        "seconds": number(start.elapsed().as_secs_f64()),
+        "exact_fraction_a": two_state::FRACTION_A,
+        "mutations": entries,
+    });
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(Outcome { report, summary })
+}
+
+fn curve_json(s: &Study) -> Value {
+    Value::Array(
+        s.error_curve
+            .iter()
+            .map(|(n, secs, e)| json!({"steps": n, "seconds": number(*secs), "rms_error": number(*e)}))
+            .collect(),
+    )
+}
+
+/// Figure 1.1 (fraction in a per mutation), 1.2 (error against steps), 1.3 (against seconds).
+fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
+    let names: Vec<String> = two_state::deck_mutations()
+        .iter()
+        .map(|m| m.name.clone())
+        .collect();
+    let groups: Vec<BarGroup> = [Recording::Plain, Recording::ExpectedValues]
+        .iter()
+        .map(|&rec| BarGroup {
+            name: rec.name().to_string(),
+            values: studies
+                .iter()
+                .filter(|s| s.recording == rec)
+                .map(|s| s.fraction_a)
+                .collect(),
+            errors: None,
+        })
+        .collect();
+    let bars = BarChart {
+        title: "Fraction of time in state a",
+        y_label: "fraction in a",
+        categories: &names,
+        groups: &groups,
+        reference: Some(("exact 0.9", two_state::FRACTION_A)),
+        y_range: Some((0.0, 1.05)),
+        ..Default::default()
+    };
+    bars.write_svg_and_png(out, "fraction_a")?;
+    let series = |secs: bool| -> Vec<Series> {
+        studies
+            .iter()
+            .map(|s| {
+                Series::new(
+                    format!("{} ({})", s.name, s.recording.name()),
+                    s.error_curve
+                        .iter()
+                        .map(|(n, t, e)| (if secs { *t } else { *n as f64 }, *e))
+                        .collect(),
+                )
+            })
+            .collect()
+    };
+    let by_steps = series(false);
+    let by_secs = series(true);
+    for (file, title, x_label, data) in [
+        (
+            "error_vs_steps",
+            "Error of the fraction in a against steps",
+            "steps",
+            &by_steps,
+        ),
+        (
+            "error_vs_seconds",
+            "Error of the fraction in a against time",
+            "seconds",
+            &by_secs,
+        ),
+    ] {
+        let chart = LineChart {
+            title,
+            x_label,
+            y_label: "RMS error of the fraction in a",
+            series: data,
+            log_x: true,
+            log_y: true,
+            ..Default::default()
+        };
+        chart.write_svg_and_png(out, file)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,301 @@
+//! Chapter 2's experiment: pdf histograms of f(x) = (x − 0.5)² for mutate₁ alone, the
+//! 10%/90% mix and mutate₂ alone (the ergodicity lesson), with and without expected values,
+//! and the histogram error against mutations and against seconds for each strategy.
+
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+pub use super::{Error, Progress};
+use crate::app::cli::log_checkpoints;
+use crate::figures::output::{self, number};
+use crate::figures::plot::{HistogramChart, LineChart, Series};
+use crate::mcmc::recording::Recording;
+use crate::one_dim::{self, RunConfig, RunResult, Strategy};
+use crate::rng;
+
+/// Settings of chapter 2.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Mutations of the histogram runs (the deck's 10,000).
+    pub mutations: u64,
+    /// Mutations of the long mutate₂-only run (300,000).
+    pub long: u64,
+    /// Histogram bins (the deck's 50).
+    pub bins: usize,
+    /// The mix's probability of mutate₁ (0.1).
+    pub p1: f64,
+    /// mutate₂'s width (0.1).
+    pub width: f64,
+    /// The largest number of mutations of the error curves (1e7).
+    pub max_steps: u64,
+    /// Independent chains averaged per error curve.
+    pub repeats: usize,
+}
+
+/// What the chapter prints and writes.
+pub struct Outcome {
+    /// The text report.
+    pub report: String,
+    /// The content of `summary.json`.
+    pub summary: Value,
+}
+
+/// The three strategies of the chapter.
+pub fn strategies(cfg: &Config) -> [Strategy; 3] {
+    [
+        Strategy::mutate1(),
+        Strategy::mix(cfg.p1, cfg.width),
+        Strategy::mutate2_from_below(cfg.width),
+    ]
+}
+
+/// The histogram runs: (strategy, mutations).
+fn histogram_runs(cfg: &Config) -> Vec<(Strategy, u64)> {
+    let [m1, mix, m2] = strategies(cfg);
+    vec![
+        (m1, cfg.mutations),
+        (mix, cfg.mutations),
+        (m2.clone(), cfg.mutations),
+        (m2, cfg.long),
+    ]
+}
+
+/// Units of progress `run` reports in total.
+pub fn work(cfg: &Config) -> u64 {
+    let hist: u64 = histogram_runs(cfg).iter().map(|(_, n)| 2 * n).sum();
+    hist + 3 * cfg.repeats as u64 * cfg.max_steps
+}
+
+fn mode_slug(r: Recording) -> &'static str {
+    match r {
+        Recording::Plain => "plain",
+        Recording::ExpectedValues => "ev",
+    }
+}
+
+/// The summary entry of one run.
+fn entry(strategy: &Strategy, recording: Recording, steps: u64, r: &RunResult) -> Value {
+    let per_mutation: Vec<Value> = r
+        .stats
+        .iter()
+        .map(|s| json!({"name": s.name, "proposals": s.proposals, "acceptance_rate": number(s.acceptance_rate())}))
+        .collect();
+    json!({
+        "name": strategy.name,
+        "recording": recording.name(),
+        "steps": steps,
+        "acceptance_rate": number(r.acceptance_rate()),
+        "mutations": per_mutation,
+        "tau": number(r.tau),
+        "ess": number(r.ess),
+        "tv_distance": number(r.tv),
+        "chi_square_p": r.chi_square.map(|c| number(c.p_value)).unwrap_or(Value::Null),
+        "chi_square": r.chi_square.map(|c| number(c.statistic)).unwrap_or(Value::Null),
+        "fraction_above_half": number(r.fraction_above_half),
+        "seconds": number(r.seconds),
+    })
+}
+
+/// Runs the chapter and writes `summary.json`, one CSV per histogram and the figures into `out`.
+pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+    let start = std::time::Instant::now();
+    let mut report = String::new();
+    let mut entries = Vec::new();
+    let mut stream = 0u64;
+    // The pdf histograms
+    for (strategy, steps) in histogram_runs(cfg) {
+        for recording in [Recording::Plain, Recording::ExpectedValues] {
+            let rc = RunConfig {
+                steps,
+                bins: cfg.bins,
+                recording,
+                checkpoints: vec![],
+                trace_len: 1_000_000,
+            };
+            let r = one_dim::run(&strategy, &rc, rng::stream(cfg.seed, stream))?;
+            stream += 1;
+            progress(steps);
+            let name = format!(
+                "hist_{}_{}_{}",
+                strategy.slug(),
+                steps,
+                mode_slug(recording)
+            );
+            write_histogram(out, &name, &strategy, steps, recording, &r)?;
+            report.push_str(&format!(
+                "{:<14} {:>8} mutations, {:<15}: TV {:.4}, chi-square p {}, acceptance {:.3}, ESS {:.0}, weight above 0.5: {:.3}\n",
+                strategy.name,
+                steps,
+                recording.name(),
+                r.tv,
+                r.chi_square.map(|c| format!("{:.2e}", c.p_value)).unwrap_or_else(|| "n/a".into()),
+                r.acceptance_rate(),
+                r.ess,
+                r.fraction_above_half
+            ));
+            entries.push(entry(&strategy, recording, steps, &r));
+        }
+    }
+    // The error curves
+    let checkpoints = log_checkpoints(100.min(cfg.max_steps), cfg.max_steps, 4);
+    let mut curves = Vec::new();
+    for strategy in strategies(cfg) {
+        let mut tv = vec![0.0; checkpoints.len()];
+        let mut chi = vec![0.0; checkpoints.len()];
+        let mut secs = vec![0.0; checkpoints.len()];
+        for _ in 0..cfg.repeats {
+            let rc = RunConfig {
+                steps: cfg.max_steps,
+                bins: cfg.bins,
+                recording: Recording::ExpectedValues,
+                checkpoints: checkpoints.clone(),
+                trace_len: 0,
+            };
+            let r = one_dim::run(&strategy, &rc, rng::stream(cfg.seed, stream))?;
+            stream += 1;
+            progress(cfg.max_steps);
+            for (i, c) in r.checkpoints.iter().enumerate() {
+                tv[i] += c.tv / cfg.repeats as f64;
+                chi[i] += c.chi_square_divergence / cfg.repeats as f64;
+                secs[i] += c.seconds / cfg.repeats as f64;
+            }
+        }
+        report.push_str(&format!(
+            "{:<14} error curve: TV {:.4} at {} mutations ({:.2} s), mean of {} chains\n",
+            strategy.name,
+            tv.last().copied().unwrap_or(f64::NAN),
+            cfg.max_steps,
+            secs.last().copied().unwrap_or(f64::NAN),
+            cfg.repeats
+        ));
+        curves.push((strategy.name.clone(), checkpoints.clone(), secs, tv, chi));
+    }
+    write_error_figures(out, &curves)?;
+    let curve_json: Vec<Value> = curves
+        .iter()
+        .map(|(name, n, s, tv, chi)| {
+            json!({
+                "name": name,
+                "recording": "expected values",
+                "chains": cfg.repeats,
+                "points": n.iter().enumerate().map(|(i, n)| json!({
+                    "steps": n, "seconds": number(s[i]), "tv_distance": number(tv[i]),
+                    "chi_square_divergence": number(chi[i])
+                })).collect::<Vec<_>>()
+            })
+        })
+        .collect();
+    let summary = json!({
+        "chapter": "ch02_one_dimension",
+        "seed": cfg.seed,
+        "seconds": number(start.elapsed().as_secs_f64()),
+        "bins": cfg.bins,
+        "p_mutate1": cfg.p1,
+        "width": cfg.width,
+        "strategies": entries,
+        "error_curves": curve_json,
+    });
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(Outcome { report, summary })
+}
+
+/// One histogram: its CSV (bin_lo, bin_hi, density) and its figure with the exact pdf.
+fn write_histogram(
+    out: &Path,
+    name: &str,
+    strategy: &Strategy,
+    steps: u64,
+    recording: Recording,
+    r: &RunResult,
+) -> Result<(), Error> {
+    let h = &r.histogram;
+    let density = h.density();
+    let rows: Vec<Vec<f64>> = (0..h.bins())
+        .map(|i| {
+            let (lo, hi) = h.bin_edges(i);
+            vec![lo, hi, density[i]]
+        })
+        .collect();
+    output::write_csv(
+        &out.join(format!("{name}.csv")),
+        &["bin_lo", "bin_hi", "density"],
+        &rows,
+    )?;
+    let title = format!(
+        "{}, {} mutations, {}",
+        strategy.name,
+        steps,
+        recording.name()
+    );
+    let exact = |x: f64| one_dim::pdf(x);
+    HistogramChart {
+        title: &title,
+        x_label: "x",
+        bin_edges: &h.edges(),
+        density: &density,
+        exact_pdf: Some(&exact),
+        exact_name: "exact pdf 12 (x - 0.5)^2",
+        ..Default::default()
+    }
+    .write(&out.join(format!("{name}.svg")))?;
+    Ok(())
+}
+
+type Curve = (String, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>);
+
+/// Figures 2.x: TV against mutations and against seconds, chi-square divergence against mutations.
+fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
+    let make =
+        |x: &dyn Fn(&Curve, usize) -> f64, y: &dyn Fn(&Curve, usize) -> f64| -> Vec<Series> {
+            curves
+                .iter()
+                .map(|c| {
+                    Series::new(
+                        c.0.clone(),
+                        (0..c.1.len()).map(|i| (x(c, i), y(c, i))).collect(),
+                    )
+                })
+                .collect()
+        };
+    let tv_steps = make(&|c, i| c.1[i] as f64, &|c, i| c.3[i]);
+    let tv_secs = make(&|c, i| c.2[i], &|c, i| c.3[i]);
+    let chi_steps = make(&|c, i| c.1[i] as f64, &|c, i| c.4[i]);
+    for (file, title, x_label, y_label, series) in [
+        (
+            "tv_vs_mutations",
+            "Histogram error against mutations",
+            "mutations",
+            "total variation distance",
+            &tv_steps,
+        ),
+        (
+            "tv_vs_seconds",
+            "Histogram error against time",
+            "seconds",
+            "total variation distance",
+            &tv_secs,
+        ),
+        (
+            "chi2_vs_mutations",
+            "Chi-square divergence against mutations",
+            "mutations",
+            "chi-square divergence",
+            &chi_steps,
+        ),
+    ] {
+        let chart = LineChart {
+            title,
+            x_label,
+            y_label,
+            series,
+            log_x: true,
+            log_y: true,
+            ..Default::default()
+        };
+        chart.write_svg_and_png(out, file)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,497 @@
+//! Chapter 3's experiment: motion blur rendered two ways at the same budget. Stratified
+//! distribution ray tracing spends `spp` samples of L(u, v, t) on every pixel; Metropolis
+//! sampling spends the same total number of samples on a few chains wandering over the
+//! whole (u, v, t) domain, after a bootstrap that estimates the image's brightness b. Both
+//! are compared with a long stratified reference image by their RMSE, against samples and
+//! against seconds, and a parameter study shows what too large and too small perturbations
+//! do to the acceptance rate and to the image.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde_json::{Map, Value, json};
+
+pub use super::{Error, Progress};
+use crate::figures::output::{self, file_label, number};
+use crate::figures::plot::{LineChart, Series};
+use crate::film::{self, Film};
+use crate::mcmc::recording::Recording;
+use crate::motion_blur::image_chain::{
+    self, DiagnosticsConfig, Filter, MetropolisConfig, MetropolisImage, Perturbation,
+    PerturbationKind, render_metropolis_with, render_stratified,
+};
+use crate::motion_blur::scene::Scene;
+
+/// Settings of chapter 3.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// Image width in pixels.
+    pub width: usize,
+    /// Image height in pixels.
+    pub height: usize,
+    /// The budgets, in samples per pixel (each estimator gets `spp · width · height` samples).
+    pub spp_list: Vec<usize>,
+    /// Samples per pixel of the stratified reference image.
+    pub reference_spp: usize,
+    /// Metropolis chains per render.
+    pub chains: usize,
+    /// Probability of the new-sample mutation.
+    pub p_new: f64,
+    /// Largest perturbation of u and v, in pixels.
+    pub du: f64,
+    /// Largest perturbation of t.
+    pub dt: f64,
+    /// Expected values (the default) or plain recording.
+    pub recording: Recording,
+    /// The Metropolis reconstruction filter.
+    pub filter: Filter,
+    /// The budget (samples per pixel) of the perturbation-size study.
+    pub study_spp: usize,
+}
+
+impl Config {
+    /// The chapter's defaults at `width × height`: budgets 1, 2, 4, …, 256 spp, a 4096 spp
+    /// reference (16 times the largest budget, so its own noise stays below the errors measured), 64 chains, P(new sample) = 0.1, perturbations of ±8 pixels and ±0.01 in time,
+    /// expected values, box filter, the study at 16 spp.
+    pub fn new(seed: u64, width: usize, height: usize) -> Config {
+        Config {
+            seed,
+            width,
+            height,
+            spp_list: (0..=8).map(|k| 1 << k).collect(),
+            reference_spp: 4096,
+            chains: 64,
+            p_new: 0.1,
+            du: 8.0,
+            dt: 0.01,
+            recording: Recording::ExpectedValues,
+            filter: Filter::Box,
+            study_spp: 16,
+        }
+    }
+}
+
+/// What the chapter prints and writes.
+pub struct Outcome {
+    /// The text report.
+    pub report: String,
+    /// The content of `summary.json`.
+    pub summary: Value,
+}
+
+// ANCHOR: split_budget
+/// Splits a budget of `total` samples into a bootstrap (a tenth, at least 1024, but never
+/// more than half the budget and at least 2) and `chains` chains of equal length (at least
+/// one mutation each). Returns (bootstrap samples, mutations per chain).
+pub fn split_budget(total: u64, chains: usize) -> (usize, u64) {
+    let bootstrap = (total / 10).max(1024).min(total / 2).max(2);
+    let mutations = ((total.saturating_sub(bootstrap)) / chains.max(1) as u64).max(1);
+    (bootstrap as usize, mutations)
+}
+// ANCHOR_END: split_budget
+
+/// Checks that every budget (the sweep's and the study's) leaves each of the `--chains`
+/// chains at least one mutation, so that no render takes more samples than its budget.
+pub fn check_budgets(cfg: &Config) -> Result<(), Error> {
+    if cfg.spp_list.is_empty() || cfg.spp_list.contains(&0) || cfg.study_spp == 0 {
+        return Err("the budgets (--spp, --study-spp) must be counts of at least 1".into());
+    }
+    let px = (cfg.width * cfg.height) as u64;
+    let smallest = cfg
+        .spp_list
+        .iter()
+        .copied()
+        .chain([cfg.study_spp])
+        .min()
+        .unwrap_or(1);
+    let total = smallest as u64 * px;
+    let (bootstrap, _) = split_budget(total, cfg.chains);
+    let room = total - bootstrap as u64;
+    if (cfg.chains as u64) > room {
+        return Err(format!(
+            "--chains {} is more than the {room} mutations left at {smallest} spp \
+             ({total} samples, {bootstrap} of them for b): use at most {room} chains, or larger budgets",
+            cfg.chains
+        )
+        .into());
+    }
+    Ok(())
+}
+
+/// The perturbation sizes of the study: the deck's too large, the default, and too small.
+fn study_sizes(cfg: &Config) -> [(f64, f64); 3] {
+    [(80.0, 0.5), (cfg.du, cfg.dt), (0.5, 0.001)]
+}
+
+/// Units of progress `run` reports in total (samples of L).
+pub fn work(cfg: &Config) -> u64 {
+    let px = (cfg.width * cfg.height) as u64;
+    let sweep: u64 = cfg.spp_list.iter().map(|&s| 2 * s as u64 * px).sum();
+    cfg.reference_spp as u64 * px + sweep + 3 * cfg.study_spp as u64 * px
+}
+
+/// The cached reference image's path in `out`.
+pub fn reference_path(cfg: &Config, out: &Path) -> PathBuf {
+    out.join(format!(
+        "reference_{}x{}_{}_seed{}.exr",
+        cfg.width, cfg.height, cfg.reference_spp, cfg.seed
+    ))
+}
+
+/// A seed for render `k`, so that no two renders (and not the reference) share streams.
+pub fn render_seed(seed: u64, k: u64) -> u64 {
+    seed ^ (k + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+}
+
+/// One estimator's measurements.
+pub struct Measured {
+    /// The estimator's name in reports.
+    pub name: String,
+    /// Its budget in samples per pixel.
+    pub spp: usize,
+    /// Samples of L it spent.
+    pub samples: u64,
+    /// Seconds it took.
+    pub seconds: f64,
+    /// RMSE of its image against the reference.
+    pub rmse: f64,
+    /// The Metropolis render, for a Metropolis estimator.
+    pub metropolis: Option<MetropolisImage>,
+}
+
+impl Measured {
+    /// Its entry in `summary.json`.
+    pub fn entry(&self) -> Value {
+        let mut e = json!({
+            "name": self.name,
+            "spp": self.spp,
+            "samples": self.samples,
+            "seconds": number(self.seconds),
+            "rmse": number(self.rmse),
+        });
+        if let Some(m) = &self.metropolis {
+            let rates: Map<String, Value> = m
+                .stats
+                .iter()
+                .map(|s| (s.name.clone(), number(s.acceptance_rate())))
+                .collect();
+            e["acceptance_rate"] = Value::Object(rates);
+            e["b"] = number(m.b);
+            e["b_std_error"] = number(m.b_std_error);
+        }
+        e
+    }
+
+    /// Its line in the text report.
+    pub fn line(&self) -> String {
+        let mut s = format!(
+            "{:<28} {:>5} spp {:>11} samples {:>9.3} s  RMSE {:.5}",
+            self.name, self.spp, self.samples, self.seconds, self.rmse
+        );
+        if let Some(m) = &self.metropolis {
+            for st in &m.stats {
+                s.push_str(&format!("  accept {} {:.3}", st.name, st.acceptance_rate()));
+            }
+        }
+        s.push('\n');
+        s
+    }
+
+    /// The Metropolis image, if it is one.
+    pub fn film(&self) -> Option<&Film> {
+        self.metropolis.as_ref().map(|m| &m.film)
+    }
+}
+
+/// Writes `film` as `<stem>.png` (exposure 0) and `<stem>.exr`.
+pub fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
+    film.write_png(&out.join(format!("{stem}.png")), 0.0)?;
+    film.write_exr(&out.join(format!("{stem}.exr")))?;
+    Ok(())
+}
+
+/// The reference image: read from the cache in `out` if there, else rendered and cached.
+/// A cache file that cannot be read (corrupt, wrong size) is an error naming it.
+pub fn reference(
+    cfg: &Config,
+    scene: &Scene,
+    out: &Path,
+    progress: Progress,
+) -> Result<(Film, bool), Error> {
+    let path = reference_path(cfg, out);
+    let units = (cfg.reference_spp * cfg.width * cfg.height) as u64;
+    if path.exists() {
+        let film = Film::read_exr(&path, cfg.width, cfg.height).map_err(|e| {
+            format!("{e} (the cached reference image; delete it to render it again)")
+        })?;
+        progress(units);
+        return Ok((film, true));
+    }
+    let film = render_stratified(scene, cfg.reference_spp, render_seed(cfg.seed, 0))?;
+    film.write_exr(&path)?;
+    progress(units);
+    Ok((film, false))
+}
+
+/// What every render of the chapter shares.
+pub struct Setup<'a> {
+    /// The chapter's settings (size, chains, P(new sample), recording, filter).
+    pub cfg: &'a Config,
+    /// The scene.
+    pub scene: &'a Scene,
+    /// The reference image.
+    pub reference: &'a Film,
+    /// Where progress goes.
+    pub progress: Progress<'a>,
+}
+
+/// Renders one Metropolis image with the budget of `spp` samples per pixel and
+/// perturbations of ±`du` pixels, ±`dt` in time.
+fn metropolis(
+    setup: &Setup,
+    spp: usize,
+    (du, dt): (f64, f64),
+    name: String,
+    seed: u64,
+) -> Result<Measured, Error> {
+    let p = PerturbationKind::Uniform(Perturbation::new(du, dt)?);
+    metropolis_with(setup, spp, p, None, name, seed)
+}
+
+/// Renders one stratified image with the budget of `spp` samples per pixel.
+pub fn stratified_render(setup: &Setup, spp: usize, seed: u64) -> Result<(Measured, Film), Error> {
+    let (cfg, scene) = (setup.cfg, setup.scene);
+    let t0 = Instant::now();
+    let film = render_stratified(scene, spp, seed)?;
+    let seconds = t0.elapsed().as_secs_f64();
+    (setup.progress)((spp * cfg.width * cfg.height) as u64);
+    let s = Measured {
+        name: "stratified".into(),
+        spp,
+        samples: (spp * cfg.width * cfg.height) as u64,
+        seconds,
+        rmse: film::rmse(&film, setup.reference, None)?,
+        metropolis: None,
+    };
+    Ok((s, film))
+}
+
+/// Renders one Metropolis image with the budget of `spp` samples per pixel, the given
+/// perturbation and optional chain diagnostics.
+pub fn metropolis_with(
+    setup: &Setup,
+    spp: usize,
+    perturbation: PerturbationKind,
+    diagnostics: Option<DiagnosticsConfig>,
+    name: String,
+    seed: u64,
+) -> Result<Measured, Error> {
+    let Setup {
+        cfg,
+        scene,
+        reference,
+        progress,
+    } = *setup;
+    let total = (spp * cfg.width * cfg.height) as u64;
+    let (bootstrap, mutations) = split_budget(total, cfg.chains);
+    let mc = MetropolisConfig {
+        bootstrap,
+        chains: cfg.chains,
+        mutations,
+        p_new: cfg.p_new,
+        // Not used: `perturbation` takes its place (this is its bounding box)
+        perturbation: match perturbation {
+            PerturbationKind::Uniform(p) => p,
+            PerturbationKind::Exponential(e) => Perturbation {
+                du: e.r_max,
+                dt: e.t_max,
+            },
+        },
+        recording: cfg.recording,
+        filter: cfg.filter,
+        seed,
+    };
+    let start = Instant::now();
+    let m = render_metropolis_with(scene, &mc, perturbation, diagnostics.as_ref(), progress)?;
+    let seconds = start.elapsed().as_secs_f64();
+    progress(bootstrap as u64);
+    Ok(Measured {
+        name,
+        spp,
+        samples: m.samples,
+        seconds,
+        rmse: film::rmse(&m.film, reference, None)?,
+        metropolis: Some(m),
+    })
+}
+
+/// Runs the chapter and writes the images, the figures and `summary.json` into `out`.
+pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+    let start = Instant::now();
+    check_budgets(cfg)?;
+    let scene = Scene::default_scene(cfg.width, cfg.height)?;
+    let mut report = String::new();
+    // The reference image
+    let (reference, cached) = reference(cfg, &scene, out, progress)?;
+    report.push_str(&format!(
+        "reference: {} spp stratified, {} ({})\n",
+        cfg.reference_spp,
+        reference_path(cfg, out).display(),
+        if cached { "cached" } else { "rendered" }
+    ));
+    reference.write_png(&out.join("reference.png"), 0.0)?;
+    // The budget sweep: stratified and Metropolis at the same number of samples
+    let setup = Setup {
+        cfg,
+        scene: &scene,
+        reference: &reference,
+        progress,
+    };
+    let mut stratified = Vec::new();
+    let mut metro = Vec::new();
+    let mut seed_index = 1;
+    for &spp in &cfg.spp_list {
+        let (s, film) = stratified_render(&setup, spp, render_seed(cfg.seed, seed_index))?;
+        let m = metropolis(
+            &setup,
+            spp,
+            (cfg.du, cfg.dt),
+            "metropolis".into(),
+            render_seed(cfg.seed, seed_index + 1),
+        )?;
+        seed_index += 2;
+        // Images at the largest budget
+        if Some(&spp) == cfg.spp_list.iter().max() {
+            write_images(out, &format!("stratified_{spp}spp"), &film)?;
+            if let Some(f) = m.film() {
+                write_images(out, &format!("metropolis_{spp}spp"), f)?;
+            }
+        }
+        report.push_str(&s.line());
+        report.push_str(&m.line());
+        stratified.push(s);
+        metro.push(m);
+    }
+    // The perturbation-size study at one budget
+    let mut study = Vec::new();
+    for (du, dt) in study_sizes(cfg) {
+        let m = metropolis(
+            &setup,
+            cfg.study_spp,
+            (du, dt),
+            format!("metropolis ±{}px ±{}", file_label(du), file_label(dt)),
+            render_seed(cfg.seed, seed_index),
+        )?;
+        seed_index += 1;
+        if let Some(f) = m.film() {
+            let stem = format!("metropolis_{}spp_{}px", cfg.study_spp, file_label(du));
+            write_images(out, &stem, f)?;
+        }
+        report.push_str(&m.line());
+        study.push(m);
+    }
+    write_figures(out, &stratified, &metro)?;
+    let entries: Vec<Value> = stratified
+        .iter()
+        .zip(&metro)
+        .flat_map(|(s, m)| [s.entry(), m.entry()])
+        .chain(study.iter().map(|m| {
+            let mut e = m.entry();
+            e["study"] = json!(true);
+            e
+        }))
+        .collect();
+    let mut summary = summary_settings(cfg, start.elapsed().as_secs_f64(), cached);
+    summary["chapter"] = json!("ch03_motion_blur");
+    summary["estimators"] = Value::Array(entries);
+    output::write_json(&out.join("summary.json"), &summary)?;
+    Ok(Outcome { report, summary })
+}
+
+/// The settings part of `summary.json`, shared with the chapters that build on this one.
+pub fn summary_settings(cfg: &Config, seconds: f64, reference_cached: bool) -> Value {
+    json!({
+        "seed": cfg.seed,
+        "seconds": number(seconds),
+        "width": cfg.width,
+        "height": cfg.height,
+        "reference_spp": cfg.reference_spp,
+        "reference_cached": reference_cached,
+        "chains": cfg.chains,
+        "p_new": number(cfg.p_new),
+        "du": number(cfg.du),
+        "dt": number(cfg.dt),
+        "recording": match cfg.recording {
+            Recording::Plain => "plain",
+            Recording::ExpectedValues => "expected values",
+        },
+        "filter": match cfg.filter {
+            image_chain::Filter::Box => "box",
+            image_chain::Filter::Tent => "tent",
+        },
+        "study_spp": cfg.study_spp,
+    })
+}
+
+/// Figures 3.x: RMSE against samples and against seconds, stratified against Metropolis.
+fn write_figures(out: &Path, stratified: &[Measured], metro: &[Measured]) -> Result<(), Error> {
+    let curve = |ms: &[Measured], x: &dyn Fn(&Measured) -> f64| -> Series {
+        let name = ms.first().map(|m| m.name.clone()).unwrap_or_default();
+        Series::new(name, ms.iter().map(|m| (x(m), m.rmse)).collect())
+    };
+    let by_samples = [
+        curve(stratified, &|m| m.samples as f64),
+        curve(metro, &|m| m.samples as f64),
+    ];
+    let by_seconds = [
+        curve(stratified, &|m| m.seconds),
+        curve(metro, &|m| m.seconds),
+    ];
+    for (file, title, x_label, series) in [
+        (
+            "rmse_vs_samples",
+            "Image error against samples",
+            "samples of L(u, v, t)",
+            &by_samples,
+        ),
+        (
+            "rmse_vs_seconds",
+            "Image error against time",
+            "seconds",
+            &by_seconds,
+        ),
+    ] {
+        let chart = LineChart {
+            title,
+            x_label,
+            y_label: "RMSE against the reference",
+            series,
+            log_x: true,
+            log_y: true,
+            ..Default::default()
+        };
+        chart.write_svg_and_png(out, file)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_budget_split_spends_the_budget() {
+        // Large budgets: a tenth to the bootstrap, the rest to the chains (less the remainder)
+        let (b, m) = split_budget(1_000_000, 64);
+        assert_eq!(b, 100_000);
+        assert_eq!(m, 900_000 / 64);
+        assert!(b as u64 + 64 * m <= 1_000_000 && 1_000_000 - (b as u64 + 64 * m) < 64);
+        // Small budgets: at least 1024 bootstrap samples, never more than half
+        assert_eq!(split_budget(5000, 4), (1024, (5000 - 1024) / 4));
+        assert_eq!(split_budget(768, 4), (384, 96));
+        // Tiny ones still give a usable split
+        assert_eq!(split_budget(3, 8), (2, 1));
+    }
+}

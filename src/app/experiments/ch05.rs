@@ -1,0 +1,348 @@
+//! Chapter 5's experiment: render an OBJ scene (by default the embedded Cornell box) with a
+//! path-space integrator and write the image (PNG for viewing, EXR with linear radiance for
+//! comparisons) and `summary.json`. The integrators: Metropolis light transport
+//! ([`crate::mlt::driver`], the default), and the two references it is measured against,
+//! unidirectional path tracing with next-event estimation ([`crate::render::integrators::path_tracer`]) and
+//! bidirectional path tracing ([`crate::render::integrators::bdpt`]).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use serde_json::{Value, json};
+
+pub use super::{Error, Progress};
+use crate::figures::output::{self, number};
+use crate::mcmc::recording::Recording;
+use crate::mlt::driver::{MltConfig, MutationMix, render_mlt};
+use crate::render::integrators::bdpt::render_bdpt_with;
+use crate::render::integrators::path_tracer::{Render, render_path_with};
+use crate::render::scene::{Scene, SceneDescription};
+
+/// The integrators of chapter 5.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Integrator {
+    /// Unidirectional path tracing with next-event estimation and MIS.
+    Path,
+    /// Bidirectional path tracing with MIS over all strategies.
+    Bdpt,
+    /// Metropolis light transport.
+    Mlt,
+}
+
+impl Integrator {
+    /// The name used on the command line and in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Path => "path",
+            Integrator::Bdpt => "bdpt",
+            Integrator::Mlt => "mlt",
+        }
+    }
+}
+
+/// Settings of chapter 5.
+#[derive(Clone, Debug)]
+pub struct Config {
+    /// Seed of every random stream.
+    pub seed: u64,
+    /// A scene description file or a folder holding `scene.json`; `None`: the embedded
+    /// Cornell box.
+    pub scene: Option<PathBuf>,
+    /// Image width override (the scene's resolution otherwise).
+    pub width: Option<u32>,
+    /// Image height override.
+    pub height: Option<u32>,
+    /// Samples per pixel.
+    pub spp: usize,
+    /// Largest number of bounces; `None`: unbounded (Russian roulette).
+    pub max_depth: Option<u32>,
+    /// The integrator.
+    pub integrator: Integrator,
+    /// MLT: mutations per pixel (all chains together make this times the pixel count).
+    pub mutations_per_pixel: f64,
+    /// MLT: the number of chains.
+    pub chains: usize,
+    /// MLT: BDPT samples of the bootstrap.
+    pub bootstrap: usize,
+    /// MLT: render direct lighting separately with this many BDPT samples per pixel.
+    pub direct_spp: Option<usize>,
+    /// MLT: the mutations' selection probabilities.
+    pub mix: MutationMix,
+    /// MLT: expected-values recording (true) or plain recording.
+    pub expected_values: bool,
+}
+
+impl Config {
+    /// The defaults: the embedded Cornell box at its own resolution, unbounded paths, MLT
+    /// with 256 mutations per pixel in 1024 chains from 100,000 bootstrap samples (64 spp for
+    /// the other integrators).
+    pub fn new(seed: u64) -> Config {
+        Config {
+            seed,
+            scene: None,
+            width: None,
+            height: None,
+            spp: 64,
+            max_depth: None,
+            integrator: Integrator::Mlt,
+            mutations_per_pixel: 256.0,
+            chains: 1024,
+            bootstrap: 100_000,
+            direct_spp: None,
+            mix: MutationMix::default(),
+            expected_values: true,
+        }
+    }
+
+    /// The total number of MLT mutations for `scene`.
+    pub fn mutations(&self, scene: &Scene) -> u64 {
+        let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
+        (self.mutations_per_pixel * pixels).round() as u64
+    }
+}
+
+/// What the chapter prints and writes.
+pub struct Outcome {
+    /// The text report.
+    pub report: String,
+    /// The content of `summary.json`.
+    pub summary: Value,
+    /// The render.
+    pub render: Render,
+}
+
+/// The largest image side chapter 5 renders (the `--width`/`--height` limit).
+pub const MAX_SIDE: u32 = 16_384;
+
+/// Loads the configured scene with the resolution overrides applied; errors if it cannot be
+/// loaded or its image is larger than [`MAX_SIDE`] on a side.
+pub fn load_scene(cfg: &Config) -> Result<Scene, Error> {
+    let apply = |d: &mut SceneDescription| {
+        if let Some(w) = cfg.width {
+            d.resolution[0] = w;
+        }
+        if let Some(h) = cfg.height {
+            d.resolution[1] = h;
+        }
+    };
+    let scene = match &cfg.scene {
+        None => {
+            let mut d = Scene::cornell_box_description();
+            apply(&mut d);
+            Scene::cornell_box(d.resolution)?
+        }
+        Some(path) => {
+            let file = if path.is_dir() {
+                path.join("scene.json")
+            } else {
+                path.clone()
+            };
+            let mut d = SceneDescription::from_file(&file)?;
+            apply(&mut d);
+            let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+            Scene::from_description(&d, &dir, &file.display().to_string())?
+        }
+    };
+    let (w, h) = (scene.camera.width(), scene.camera.height());
+    if w > MAX_SIDE || h > MAX_SIDE {
+        return Err(format!(
+            "{}: resolution {w} x {h} is larger than {MAX_SIDE} pixels on a side",
+            scene.name
+        )
+        .into());
+    }
+    Ok(scene)
+}
+
+/// Units of progress `run` reports for `scene` (samples, or mutations for MLT).
+pub fn work(scene: &Scene, cfg: &Config) -> u64 {
+    match cfg.integrator {
+        Integrator::Mlt => cfg.mutations(scene),
+        _ => scene.camera.width() as u64 * scene.camera.height() as u64 * cfg.spp as u64,
+    }
+}
+
+// ANCHOR: run
+/// Renders `scene` as `cfg` says and writes `image.png`, `image.exr` and `summary.json` to
+/// `out`. If `cancel` is set during (or before) the render, the image it has so far is
+/// written (each row the mean of the samples it got) and the summary says `interrupted`.
+pub fn run(
+    cfg: &Config,
+    scene: &Scene,
+    out: &Path,
+    progress: Progress,
+    cancel: &AtomicBool,
+) -> Result<Outcome, Error> {
+    let start = Instant::now();
+    let mut mlt_summary = None;
+    let render = match cfg.integrator {
+        Integrator::Path => {
+            render_path_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+        }
+        Integrator::Bdpt => {
+            render_bdpt_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+        }
+        Integrator::Mlt => {
+            let mlt = MltConfig {
+                chains: cfg.chains,
+                bootstrap: cfg.bootstrap,
+                max_depth: cfg.max_depth,
+                mix: cfg.mix,
+                recording: if cfg.expected_values {
+                    Recording::ExpectedValues
+                } else {
+                    Recording::Plain
+                },
+                direct_spp: cfg.direct_spp,
+                ..MltConfig::new(cfg.mutations(scene), cfg.seed)
+            };
+            let r = render_mlt(scene, &mlt, progress, cancel).map_err(|e| e.to_string())?;
+            let acceptance: serde_json::Map<String, Value> = r
+                .stats
+                .iter()
+                .map(|(name, s)| (name.clone(), number(s.acceptance_rate())))
+                .collect();
+            let per_mutation: Vec<Value> = r
+                .stats
+                .iter()
+                .map(|(name, s)| {
+                    json!({
+                        "name": name,
+                        "proposals": s.proposals,
+                        "accepted": s.accepted,
+                        "not_applicable": s.impossible,
+                        "acceptance_rate": number(s.acceptance_rate()),
+                    })
+                })
+                .collect();
+            mlt_summary = Some((
+                r.mutations,
+                json!({
+                    "mutations": r.mutations,
+                    "mutations_per_pixel": cfg.mutations_per_pixel,
+                    "chains": cfg.chains,
+                    "bootstrap": cfg.bootstrap,
+                    "b": number(r.b),
+                    "b_std_error": number(r.b_std_error),
+                    "acceptance_rate": acceptance,
+                    "per_mutation": per_mutation,
+                    "stuck_chains": r.stuck_chains,
+                    "diagnostics": r.diagnostics.iter().map(|d| match d {
+                        Some(iat) => json!({
+                            "statistic": "lands in the top half",
+                            "tau": number(iat.tau),
+                            "ess": number(iat.ess()),
+                            "steps": iat.n,
+                            "reliable": iat.reliable(),
+                        }),
+                        None => Value::Null,
+                    }).collect::<Vec<_>>(),
+                    "separate_direct": cfg.direct_spp,
+                    "expected_values": cfg.expected_values,
+                }),
+            ));
+            Render {
+                film: r.film,
+                rays: r.rays,
+                samples: r.mutations,
+                complete: r.complete,
+            }
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    render.film.check_finite()?;
+    render.film.write_png(&out.join("image.png"), 1.0)?;
+    render.film.write_exr(&out.join("image.exr"))?;
+    let rays_per_second = render.rays as f64 / seconds.max(1e-9);
+    let mean = render.film.mean();
+    let mut summary = json!({
+        "chapter": "ch05_mlt",
+        "scene": scene.name,
+        "integrator": cfg.integrator.name(),
+        "seed": cfg.seed,
+        "width": scene.camera.width(),
+        "height": scene.camera.height(),
+        "spp": cfg.spp,
+        "max_depth": cfg.max_depth,
+        "samples": render.samples,
+        "interrupted": !render.complete,
+        "rays": render.rays,
+        "seconds": number(seconds),
+        "rays_per_second": number(rays_per_second),
+        "mean_radiance": mean.iter().map(|&m| number(m)).collect::<Vec<_>>(),
+        "warnings": scene.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
+    });
+    let mut report = String::new();
+    let effort = match &mlt_summary {
+        Some((n, extra)) => {
+            if let (Value::Object(m), Value::Object(e)) = (&mut summary, extra) {
+                m.remove("spp");
+                m.remove("samples");
+                m.extend(e.clone());
+                m.insert(
+                    "mutations_per_second".into(),
+                    number(*n as f64 / seconds.max(1e-9)),
+                );
+            }
+            format!(
+                "{} mutations, b = {:.5} ± {:.5}",
+                n,
+                extra["b"].as_f64().unwrap_or(0.0),
+                extra["b_std_error"].as_f64().unwrap_or(0.0)
+            )
+        }
+        None => format!("{} spp", cfg.spp),
+    };
+    output::write_json(&out.join("summary.json"), &summary)?;
+    report.push_str(&format!(
+        "{}: {} x {} at {} ({}), {:.2} s, {:.3} Mrays/s, mean radiance [{:.4}, {:.4}, {:.4}]\n",
+        scene.name,
+        scene.camera.width(),
+        scene.camera.height(),
+        effort,
+        cfg.integrator.name(),
+        seconds,
+        rays_per_second * 1e-6,
+        mean[0],
+        mean[1],
+        mean[2],
+    ));
+    if let Some((_, extra)) = &mlt_summary {
+        let taus: Vec<String> = extra["diagnostics"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .map(|d| match d["tau"].as_f64() {
+                Some(t) => format!("{t:.1}"),
+                None => "-".into(),
+            })
+            .collect();
+        report.push_str(&format!(
+            "  integrated autocorrelation time of \"lands in the top half\" in the first chains: {} steps\n",
+            taus.join(", ")
+        ));
+        for m in extra["per_mutation"].as_array().into_iter().flatten() {
+            report.push_str(&format!(
+                "  {}: {} proposals, acceptance rate {:.3}, {} not applicable\n",
+                m["name"].as_str().unwrap_or("?"),
+                m["proposals"],
+                m["acceptance_rate"].as_f64().unwrap_or(0.0),
+                m["not_applicable"],
+            ));
+        }
+    }
+    if !render.complete {
+        report.push_str(&format!(
+            "interrupted: wrote the image of the {} samples taken\n",
+            render.samples
+        ));
+    }
+    report.push_str(&format!("wrote {}\n", out.join("image.png").display()));
+    Ok(Outcome {
+        report,
+        summary,
+        render,
+    })
+}
+// ANCHOR_END: run

@@ -1,0 +1,5 @@
+//! What the chapter binaries write: the book's charts and the output files (folders,
+//! `summary.json`, CSV tables).
+
+pub mod output;
+pub mod plot;

@@ -1,0 +1,5 @@
+//! The Metropolis–Hastings chain every chapter runs, generic over its state, and the ways it
+//! records its samples (book chapters 1 and 2).
+
+pub mod chain;
+pub mod recording;

@@ -1,0 +1,546 @@
+//! Path space as Metropolis light transport walks it: a whole light path as one state, its
+//! measurement contribution `f(x)`, and the ratio `f / p` for every way a part of it can be
+//! regenerated.
+//!
+//! **The state.** A [`LightPath`] is a full path `x0 x1 … xk` listed from the camera to the
+//! light, as [`crate::render::vertex`] lists camera subpaths: `x0` is the pinhole, `xk` a point on an
+//! emitter, and the image point the path lands on is where the segment `x0 → x1` crosses the
+//! image. Its contribution `f(x)` (RGB) is the product of the camera importance `We`, the
+//! BSDFs `fs` at the inner vertices, the geometry terms `G` of its edges and the emitted
+//! radiance `Le` (visibility holds by construction: every edge was traced or tested). The
+//! chain's scalar target is the luminance of `f`.
+//!
+//! **Specular vertices.** A mirror or glass vertex scatters by a delta function. We keep
+//! such paths in the state space by the usual convention: the delta is left out of `f` and
+//! of every density alike, and the edge whose direction the delta fixes loses its geometry
+//! term (the delta "consumes" it, together with the freedom of the vertex at its far end).
+//! In `f` as this module computes it ([`PathSpace::contribution`]) a specular vertex
+//! consumes the edge towards the light. A subpath generated *from the light* through a
+//! specular vertex fixes the edge towards the camera instead, so its density lives in a
+//! different measure; the two measures differ by a Jacobian that is the same for `f` and
+//! for the density. Every mutation therefore works with the ratio
+//! `C = f / p` (a measure-free quantity) of the way it regenerated the path, computed in
+//! that way's own convention by [`PathSpace::ratio`]; the transition densities it hands to
+//! the chain are `T = lum(f) · p / lum(f)` with `p / lum(f) = 1 / lum(C)`, which is exact in
+//! the camera convention whatever convention `C` was computed in.
+//!
+//! **Generations.** A [`Generation`] names which vertices of a path were kept and which were
+//! sampled, from which side: vertices `0..=l` kept on the camera side, `m..=k` kept on the
+//! light side (`m = k + 1`: none, a new light point was drawn), `l+1..=c` sampled by a walk
+//! from the camera side and `c+1..m` by a walk from the light side, the two ends joined by
+//! the edge `(c, c+1)` (none if `c = k`: the camera walk hit the light). Bidirectional path
+//! tracing's strategy `(s, t)` is the generation `l = 0, c = t - 1, m = k + 1`.
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+use crate::film::luminance;
+use crate::render::bsdf::{self, fresnel_dielectric};
+use crate::render::geometry::ray::{Ray, offset_origin};
+use crate::render::integrators::bdpt::{camera_pdf_dir, light_pdf_dir};
+use crate::render::light::{LightSampler, emitted};
+use crate::render::material::Surface;
+use crate::render::scene::Scene;
+use crate::render::vertex::{Vertex, VertexKind, geometry_term};
+use crate::rng::{Rng, uniform};
+
+/// The largest number of vertices a path may have when no `max_depth` is given: 62
+/// bounces. Paths longer than this carry less than 1e-9 of the Cornell box's light.
+pub const MAX_VERTICES: usize = 64;
+
+/// A full light path, the state of an MLT chain. Cloning keeps the vertex buffer's capacity,
+/// so a chain's proposal buffer (a clone of its start) never grows once the start reserved
+/// room for the longest path.
+#[derive(Debug, Default, PartialEq)]
+pub struct LightPath {
+    /// The vertices `x0` (the pinhole) to `xk` (on a light).
+    pub vertices: Vec<Vertex>,
+    /// The image point `(u, v)` in pixels where `x0 → x1` crosses the image.
+    pub image: (f64, f64),
+    /// The measurement contribution `f(x)` (camera convention; zero if the path carries
+    /// no light).
+    pub f: DVec3,
+    /// `lum(f)`, the chain's target.
+    pub lum: f64,
+}
+
+impl Clone for LightPath {
+    fn clone(&self) -> Self {
+        let mut vertices = Vec::with_capacity(self.vertices.capacity());
+        vertices.extend_from_slice(&self.vertices);
+        LightPath {
+            vertices,
+            image: self.image,
+            f: self.f,
+            lum: self.lum,
+        }
+    }
+}
+
+impl LightPath {
+    /// The number of edges `k`.
+    pub fn edges(&self) -> usize {
+        self.vertices.len().saturating_sub(1)
+    }
+
+    /// Marks the path as carrying no light (a failed proposal).
+    pub fn set_zero(&mut self) {
+        self.f = DVec3::ZERO;
+        self.lum = 0.0;
+    }
+}
+
+/// How each specular vertex's lobe enters a weight.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Lobes {
+    /// The lobe was chosen at random as [`bsdf::sample_f`] chooses it: the weight is the
+    /// lobe's value over its probability.
+    Sampled,
+    /// The lobe was fixed in advance (a perturbation follows the old path's lobes): the
+    /// weight is the lobe's value.
+    Forced,
+}
+
+/// Which vertices of a path were kept and which were regenerated from which side (see the
+/// module documentation).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Generation {
+    /// Last vertex kept on the camera side.
+    pub l: usize,
+    /// Last vertex sampled from the camera side (`l ≤ c`).
+    pub c: usize,
+    /// First vertex kept on the light side (`c < m ≤ k + 1`).
+    pub m: usize,
+    /// How specular lobes were chosen.
+    pub lobes: Lobes,
+}
+
+/// The scene and the samplers every path-space computation needs.
+#[derive(Clone, Debug)]
+pub struct PathSpace<'a> {
+    /// The scene (its camera included).
+    pub scene: &'a Scene,
+    /// Points on the lights.
+    pub lights: LightSampler,
+    /// The largest number of vertices of a path.
+    pub max_vertices: usize,
+}
+
+/// The lobe of a specular vertex that sends `wo` to `wi`: reflection if both are on one side.
+fn reflects(wo: DVec3, wi: DVec3, n: DVec3) -> bool {
+    wo.dot(n) * wi.dot(n) > 0.0
+}
+
+/// A specular vertex's lobe value `D` for the pair `(wo, wi)` (the delta left out) and the
+/// probability with which [`bsdf::sample_f`] picks that lobe when sampling from `wo`.
+fn specular_lobe(surface: &Surface, wo: DVec3, wi: DVec3, n: DVec3) -> (DVec3, f64) {
+    let reflect = reflects(wo, wi, n);
+    match surface {
+        Surface::Mirror { reflectance } if reflect => (DVec3::from(*reflectance), 1.0),
+        Surface::Dielectric { eta } => {
+            let r = fresnel_dielectric(wo.dot(n), *eta);
+            if reflect {
+                (DVec3::splat(r), r)
+            } else {
+                (DVec3::splat(1.0 - r), 1.0 - r)
+            }
+        }
+        _ => (DVec3::ZERO, 0.0),
+    }
+}
+
+impl<'a> PathSpace<'a> {
+    /// The path space of `scene` with paths of at most `max_depth` bounces (`None`:
+    /// [`MAX_VERTICES`] vertices).
+    pub fn new(scene: &'a Scene, max_depth: Option<u32>) -> PathSpace<'a> {
+        PathSpace {
+            scene,
+            lights: LightSampler::new(scene),
+            max_vertices: max_depth.map_or(MAX_VERTICES, |d| (d as usize + 2).min(MAX_VERTICES)),
+        }
+    }
+
+    fn surface(&self, v: &Vertex) -> Option<&'a Surface> {
+        v.material
+            .map(|m| &self.scene.materials[m as usize].surface)
+    }
+
+    /// `Le` leaving the light vertex `x[k]` towards `x[k-1]`; zero if `x[k]` does not emit.
+    fn le(&self, x: &[Vertex]) -> DVec3 {
+        let k = x.len() - 1;
+        match x[k].material {
+            Some(m) => emitted(
+                &self.scene.materials[m as usize],
+                x[k].n_geo,
+                dir(&x[k], &x[k - 1]),
+            ),
+            None => DVec3::ZERO,
+        }
+    }
+
+    /// The factor of vertex `j` in `f`: `We` at the camera, `Le` at the light, the BSDF (or,
+    /// at a specular vertex, its lobe value) elsewhere.
+    fn vertex_factor(&self, x: &[Vertex], j: usize) -> DVec3 {
+        let k = x.len() - 1;
+        if j == 0 {
+            return DVec3::splat(camera_pdf_dir(&self.scene.camera, dir(&x[0], &x[1])));
+        }
+        if j == k {
+            return self.le(x);
+        }
+        let Some(s) = self.surface(&x[j]) else {
+            return DVec3::ZERO;
+        };
+        let (wo, wi) = (dir(&x[j], &x[j - 1]), dir(&x[j], &x[j + 1]));
+        if x[j].delta {
+            specular_lobe(s, wo, wi, x[j].n_geo).0
+        } else {
+            bsdf::f(s, wo, wi, x[j].n_geo)
+        }
+    }
+
+    // ANCHOR: contribution
+    /// The measurement contribution `f(x) = We G fs G … fs G Le` of the path `x` (camera
+    /// convention: a specular vertex consumes the geometry term of the edge towards the
+    /// light). Visibility is not tested. Zero for paths of fewer than two vertices.
+    pub fn contribution(&self, x: &[Vertex]) -> DVec3 {
+        if x.len() < 2 {
+            return DVec3::ZERO;
+        }
+        let k = x.len() - 1;
+        let mut f = self.vertex_factor(x, k);
+        for j in 0..k {
+            f *= self.vertex_factor(x, j);
+            if !x[j].delta {
+                f *= geometry_term(&x[j], &x[j + 1]);
+            }
+        }
+        f
+    }
+    // ANCHOR_END: contribution
+
+    /// The weight `fs |cos| / pdf` of sampling `x[j+1]` from `x[j]` by a walk from the
+    /// camera (the camera draws a uniform image point: weight one). `None` if that sampling
+    /// could not have produced `x[j+1]`.
+    fn eye_step(&self, x: &[Vertex], j: usize, lobes: Lobes) -> Option<DVec3> {
+        let wi = dir(&x[j], &x[j + 1]);
+        if j == 0 {
+            return (camera_pdf_dir(&self.scene.camera, wi) > 0.0).then_some(DVec3::ONE);
+        }
+        let s = self.surface(&x[j])?;
+        let n = x[j].n_geo;
+        let wo = dir(&x[j], &x[j - 1]);
+        step_weight(s, x[j].delta, wo, wi, n, lobes, wi)
+    }
+
+    /// The weight of sampling `x[j-1]` from `x[j]` by a walk from the light (`x[k]` emits
+    /// cosine-weighted: weight `π Le`). `None` if that sampling could not have produced it.
+    fn light_step(&self, x: &[Vertex], j: usize, lobes: Lobes) -> Option<DVec3> {
+        let k = x.len() - 1;
+        let w = dir(&x[j], &x[j - 1]);
+        if j == k {
+            let le = self.le(x);
+            return (light_pdf_dir(x[k].n_geo, w) > 0.0 && le != DVec3::ZERO).then_some(PI * le);
+        }
+        let s = self.surface(&x[j])?;
+        let n = x[j].n_geo;
+        let from = dir(&x[j], &x[j + 1]);
+        // The BSDF in the camera convention (wo towards the camera), sampled from the light side.
+        let (f, pdf) = if x[j].delta {
+            let (d, p) = specular_lobe(s, from, w, n);
+            (d, p)
+        } else {
+            (bsdf::f(s, w, from, n), bsdf::pdf(s, from, w, n))
+        };
+        lobe_weight(x[j].delta, f, pdf, w.dot(n).abs(), lobes)
+    }
+
+    /// The factor of the connecting edge `(c, c+1)`: both vertex factors and `G`. `None` if
+    /// either end is specular (a delta cannot be hit by a connection).
+    fn connection(&self, x: &[Vertex], c: usize) -> Option<DVec3> {
+        if x[c].delta || x[c + 1].delta {
+            return None;
+        }
+        let g = geometry_term(&x[c], &x[c + 1]);
+        Some(self.vertex_factor(x, c) * g * self.vertex_factor(x, c + 1))
+    }
+
+    // ANCHOR: ratio
+    /// The ratio `C = f(x) / p(x)` of the path `x` regenerated as `g` says: `p` is the density
+    /// (in `g`'s own convention) of sampling the regenerated vertices given the kept ones,
+    /// and `f` the contribution in the same convention. `None` if `g` could not have
+    /// produced `x` (density zero: a connection at a specular vertex, a sample on the wrong
+    /// side of a surface, a light that does not emit).
+    pub fn ratio(&self, x: &[Vertex], g: Generation) -> Option<DVec3> {
+        let k = x.len() - 1;
+        let Generation { l, c, m, lobes } = g;
+        debug_assert!(l <= c && c < m && m <= k + 1 && l < k);
+        // 1. The kept camera side: its factors and geometry terms (camera convention).
+        let mut r = DVec3::ONE;
+        for j in 0..l {
+            r *= self.vertex_factor(x, j);
+            if !x[j].delta {
+                r *= geometry_term(&x[j], &x[j + 1]);
+            }
+        }
+        // 2. The vertices sampled from the camera side.
+        for j in l..c {
+            r *= self.eye_step(x, j, lobes)?;
+        }
+        // 3. The join: a connecting edge, or the camera walk ended on the light.
+        if c == k {
+            if x[k].kind != VertexKind::Light {
+                return None;
+            }
+            r *= self.le(x);
+        } else {
+            r *= self.connection(x, c)?;
+        }
+        // 4. The vertices sampled from the light side; a new light point has density 1/A.
+        for j in (c + 2..=m).rev() {
+            if j == k + 1 {
+                if x[k].kind != VertexKind::Light {
+                    return None;
+                }
+                r /= self.lights.pdf_area();
+            } else {
+                r *= self.light_step(x, j, lobes)?;
+            }
+        }
+        // 5. The kept light side (light convention: a specular vertex consumes the edge
+        //    towards the camera).
+        for j in m + 1..=k {
+            r *= self.vertex_factor(x, j);
+            if !x[j].delta {
+                r *= geometry_term(&x[j - 1], &x[j]);
+            }
+        }
+        Some(r)
+    }
+    // ANCHOR_END: ratio
+
+    /// `1 / lum(C)` for the generation `g` of `x`, or zero if `g` could not have produced it:
+    /// the density of `g` over the target, the term a transition density is made of.
+    pub fn density_over_target(&self, x: &[Vertex], g: Generation) -> f64 {
+        match self.ratio(x, g) {
+            Some(c) => {
+                let l = luminance(c.to_array());
+                if l > 0.0 && l.is_finite() {
+                    1.0 / l
+                } else {
+                    0.0
+                }
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Sets `path.image`, `path.f` and `path.lum` from its vertices (zero if it has no
+    /// image point or fewer than two vertices).
+    pub fn evaluate(&self, path: &mut LightPath) {
+        path.set_zero();
+        let x = &path.vertices;
+        if x.len() < 2 || x.len() > self.max_vertices || x[x.len() - 1].kind != VertexKind::Light {
+            return;
+        }
+        let Some(uv) = self.scene.camera.image_point(x[1].p - x[0].p) else {
+            return;
+        };
+        path.image = uv;
+        let f = self.contribution(x);
+        let lum = luminance(f.to_array());
+        if lum > 0.0 && lum.is_finite() && f.is_finite() {
+            path.f = f;
+            path.lum = lum;
+        }
+    }
+
+    /// The first vertex along `w` from `from` (a surface vertex; `None` if the ray leaves).
+    pub fn trace(&self, from: &Vertex, w: DVec3) -> Option<Vertex> {
+        let origin = if from.is_on_surface() {
+            offset_origin(from.p, from.n_geo, w)
+        } else {
+            from.p
+        };
+        let ray = Ray::new(origin, w);
+        let hit = self.scene.intersect(&ray, f64::INFINITY)?;
+        let triangle = self.scene.triangle(&hit);
+        let material = self.scene.material(triangle);
+        let n = triangle.normal();
+        Some(Vertex {
+            kind: VertexKind::Surface,
+            p: ray.at(hit.t),
+            n_geo: n,
+            n_shading: n,
+            triangle: Some(hit.triangle),
+            material: Some(triangle.material),
+            delta: bsdf::is_specular(&material.surface),
+            pdf_fwd: 0.0,
+            pdf_rev: 0.0,
+            beta: DVec3::ONE,
+        })
+    }
+
+    /// True if the segment between `a` and `b` is unblocked.
+    pub fn visible(&self, a: &Vertex, b: &Vertex) -> bool {
+        let w = dir(a, b);
+        let origin = if a.is_on_surface() {
+            offset_origin(a.p, a.n_geo, w)
+        } else {
+            a.p
+        };
+        let target = if b.is_on_surface() {
+            offset_origin(b.p, b.n_geo, -w)
+        } else {
+            b.p
+        };
+        !self
+            .scene
+            .occluded(&Ray::new(origin, target - origin), 1.0 - 1e-6)
+    }
+
+    /// Makes the last vertex of `x` a light vertex if it lies on an emitter; false if not.
+    pub fn end_on_light(&self, x: &mut [Vertex]) -> bool {
+        let Some(v) = x.last_mut() else {
+            return false;
+        };
+        let emits = v
+            .material
+            .is_some_and(|m| self.scene.materials[m as usize].is_emitter());
+        if emits {
+            v.kind = VertexKind::Light;
+            v.delta = false;
+        }
+        emits
+    }
+
+    // ANCHOR: extend
+    /// Appends `n` vertices to `x` by a walk from the camera side: from the pinhole a uniform
+    /// image point, from a surface vertex a BSDF sample for the direction back to its
+    /// predecessor. False if the walk left the scene or a sample failed.
+    pub fn extend_from_camera(&self, x: &mut Vec<Vertex>, n: usize, rng: &mut Rng) -> bool {
+        for _ in 0..n {
+            let j = x.len() - 1;
+            let w = if j == 0 {
+                let cam = &self.scene.camera;
+                let u = uniform(rng) * cam.width() as f64;
+                let v = uniform(rng) * cam.height() as f64;
+                cam.generate_ray(u, v).direction
+            } else {
+                let (u0, u1) = (uniform(rng), uniform(rng));
+                let Some(s) = self.surface(&x[j]) else {
+                    return false;
+                };
+                let wo = dir(&x[j], &x[j - 1]);
+                match bsdf::sample_f(s, wo, x[j].n_geo, [u0, u1]) {
+                    Some(bs) if bs.pdf > 0.0 => bs.wi,
+                    _ => return false,
+                }
+            };
+            match self.trace(&x[j], w) {
+                Some(v) => x.push(v),
+                None => return false,
+            }
+        }
+        true
+    }
+
+    /// Appends `n` vertices to `x[start..]`, a light-side subpath stored *from the light*
+    /// (`x[start]` its light end), by a walk from the light side: if `x[start..]` is empty
+    /// the first is a new point on a light, then a cosine-weighted emission, then BSDF
+    /// samples. `beyond` is the vertex on the light side of `x[start]` if that is a kept
+    /// inner vertex (the walk continues away from it), `None` if `x[start]` is on the light.
+    /// False if the walk failed.
+    pub fn extend_from_light(
+        &self,
+        x: &mut Vec<Vertex>,
+        start: usize,
+        beyond: Option<&Vertex>,
+        n: usize,
+        rng: &mut Rng,
+    ) -> bool {
+        for _ in 0..n {
+            let (u0, u1, u2) = (uniform(rng), uniform(rng), uniform(rng));
+            if x.len() == start {
+                let ls = self.lights.sample(self.scene, [u0, u1, u2]);
+                let material = self.scene.bvh.triangles()[ls.triangle as usize].material;
+                x.push(Vertex {
+                    kind: VertexKind::Light,
+                    p: ls.p,
+                    n_geo: ls.n,
+                    n_shading: ls.n,
+                    triangle: Some(ls.triangle),
+                    material: Some(material),
+                    delta: false,
+                    pdf_fwd: 0.0,
+                    pdf_rev: 0.0,
+                    beta: DVec3::ONE,
+                });
+                continue;
+            }
+            let j = x.len() - 1;
+            let prev = if j == start { beyond } else { Some(&x[j - 1]) };
+            let w = match prev {
+                // Emission from the light point: cosine-weighted on its front side.
+                None => {
+                    let local = bsdf::cosine_hemisphere([u0, u1]);
+                    let n = x[j].n_geo;
+                    let (t, b) = bsdf::orthonormal_basis(n);
+                    (local.x * t + local.y * b + local.z * n).normalize()
+                }
+                Some(p) => {
+                    let Some(s) = self.surface(&x[j]) else {
+                        return false;
+                    };
+                    let wo = dir(&x[j], p);
+                    match bsdf::sample_f(s, wo, x[j].n_geo, [u0, u1]) {
+                        Some(bs) if bs.pdf > 0.0 => bs.wi,
+                        _ => return false,
+                    }
+                }
+            };
+            match self.trace(&x[j], w) {
+                Some(v) => x.push(v),
+                None => return false,
+            }
+        }
+        true
+    }
+    // ANCHOR_END: extend
+}
+
+/// The weight of a walk's step at a vertex with surface `s` from `wo` to `w_next`.
+fn step_weight(
+    s: &Surface,
+    delta: bool,
+    wo: DVec3,
+    wi: DVec3,
+    n: DVec3,
+    lobes: Lobes,
+    w_next: DVec3,
+) -> Option<DVec3> {
+    let (f, pdf) = if delta {
+        specular_lobe(s, wo, wi, n)
+    } else {
+        (bsdf::f(s, wo, wi, n), bsdf::pdf(s, wo, wi, n))
+    };
+    lobe_weight(delta, f, pdf, w_next.dot(n).abs(), lobes)
+}
+
+/// `f |cos| / pdf` for a diffuse step, `D / P` (sampled) or `D` (forced) for a specular one.
+fn lobe_weight(delta: bool, f: DVec3, pdf: f64, cos: f64, lobes: Lobes) -> Option<DVec3> {
+    if pdf.is_nan() || pdf <= 0.0 {
+        return None;
+    }
+    Some(match (delta, lobes) {
+        (true, Lobes::Forced) => f,
+        (true, Lobes::Sampled) => f / pdf,
+        (false, _) => f * (cos / pdf),
+    })
+}
+
+/// The unit direction from `a` to `b`.
+pub fn dir(a: &Vertex, b: &Vertex) -> DVec3 {
+    (b.p - a.p).normalize_or_zero()
+}

@@ -1,0 +1,1127 @@
+//! Chapter 3's scene: the radiance L(u, v, t) of a few moving spheres, by ray tracing.
+//!
+//! Motion blur is an integral over the shutter interval. The camera looks at the scene
+//! through the image point `(u, v)` (in pixels, u right, v down, over `[0, width] ×
+//! [0, height]`) at the time `t ∈ [0, 1]`; what it sees there is the radiance `L(u, v, t)`,
+//! and a pixel's value is the integral of `L` over the pixel's square and over `t`. The
+//! Metropolis chain of the chapter samples points `x = (u, v, t)` of
+//! `Ω = [0, width] × [0, height] × [0, 1]` in proportion to the luminance of `L`, so `L` must
+//! be a plain deterministic function of `x`: this module traces exactly one camera ray and
+//! one shadow ray per light, with no random numbers anywhere.
+//!
+//! The world is as small as the chapter needs: spheres whose centres move linearly from
+//! `c0` at `t = 0` to `c1` at `t = 1`, an optional horizontal ground plane, a pinhole
+//! camera, point lights with hard shadows (the shadow ray is traced at the same time `t`, so
+//! shadows move with their spheres), and Lambertian surfaces whose albedo is a colour or a
+//! checker (so that blur shows). Direct light only:
+//!
+//! ```text
+//! L = Σ_lights (albedo / π) · I · cos θ / r² · V
+//! ```
+//!
+//! with `I` the light's intensity, `θ` the angle between the surface normal and the
+//! direction to the light, `r` the distance to it and `V ∈ {0, 1}` its visibility. There is
+//! no sky and no ambient term: where no light arrives (the background, the shadows) `L` is
+//! exactly 0, the regions where the chain's target `f` vanishes. `L = 0` outside `Ω` too.
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+
+pub use crate::film::{Rgb, luminance};
+
+/// An error in a scene's description, saying what and where.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SceneError {
+    /// What is wrong.
+    pub message: String,
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn error(message: impl Into<String>) -> Result<(), SceneError> {
+    Err(SceneError {
+        message: message.into(),
+    })
+}
+
+/// A ray `o + s d` (s > 0) at the instant `time` of the shutter interval.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ray {
+    /// The origin.
+    pub o: DVec3,
+    /// The direction (not necessarily unit length: distances are in units of `|d|`).
+    pub d: DVec3,
+    /// The time in [0, 1] at which the ray looks at the scene.
+    pub time: f64,
+}
+
+impl Ray {
+    /// The point at parameter `s` along the ray.
+    #[inline]
+    pub fn at(&self, s: f64) -> DVec3 {
+        self.o + s * self.d
+    }
+}
+
+/// A surface's Lambertian albedo, as a function of its 2D surface coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Texture {
+    /// The same albedo everywhere.
+    Solid(Rgb),
+    /// A checkerboard of albedos `a` and `b` with `frequency[k]` squares per unit of
+    /// surface coordinate `k`.
+    Checker {
+        /// The albedo of the squares where `⌊s f₀⌋ + ⌊t f₁⌋` is even.
+        a: Rgb,
+        /// The albedo of the other squares.
+        b: Rgb,
+        /// Squares per unit of each surface coordinate.
+        frequency: [f64; 2],
+    },
+}
+
+impl Texture {
+    /// The albedo at surface coordinates `st`.
+    #[inline]
+    pub fn albedo(&self, st: [f64; 2]) -> Rgb {
+        match *self {
+            Texture::Solid(c) => c,
+            Texture::Checker { a, b, frequency } => {
+                let k = (st[0] * frequency[0]).floor() + (st[1] * frequency[1]).floor();
+                if k.rem_euclid(2.0) == 0.0 { a } else { b }
+            }
+        }
+    }
+
+    fn check(&self, what: &str) -> Result<(), SceneError> {
+        let albedo_ok = |c: Rgb| c.iter().all(|x| (0.0..=1.0).contains(x));
+        match *self {
+            Texture::Solid(c) if !albedo_ok(c) => {
+                error(format!("{what}: albedo must be in [0, 1], got {c:?}"))
+            }
+            Texture::Checker { a, b, .. } if !albedo_ok(a) || !albedo_ok(b) => error(format!(
+                "{what}: checker albedos must be in [0, 1], got {a:?} and {b:?}"
+            )),
+            Texture::Checker { frequency, .. }
+                if !frequency.iter().all(|f| f.is_finite() && *f > 0.0) =>
+            {
+                error(format!(
+                    "{what}: checker frequencies must be positive and finite, got {frequency:?}"
+                ))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// A sphere whose centre moves linearly from `center0` at `t = 0` to `center1` at `t = 1`.
+/// Its surface coordinates are longitude and latitude around its own centre, in `[0, 1]`,
+/// so a checker on it paints a beach ball that travels with it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MovingSphere {
+    /// The centre at t = 0.
+    pub center0: DVec3,
+    /// The centre at t = 1.
+    pub center1: DVec3,
+    /// The radius, > 0.
+    pub radius: f64,
+    /// The albedo.
+    pub texture: Texture,
+}
+
+impl MovingSphere {
+    /// The centre at time `t`: `c0 + t (c1 − c0)`.
+    #[inline]
+    pub fn center(&self, t: f64) -> DVec3 {
+        self.center0 + t * (self.center1 - self.center0)
+    }
+
+    // ANCHOR: sphere_intersect
+    /// The smallest ray parameter `s` in `(0, s_max)` where the ray meets the sphere at the
+    /// ray's time, or `None`.
+    ///
+    /// `|o + s d − c|² = r²` is the quadratic `a s² + 2 b s + c' = 0` with `a = d·d`,
+    /// `b = (o − c)·d`, `c' = |o − c|² − r²`. Its discriminant `b² − a c'` is computed as
+    /// `a (r² − |f|²)` with `f = (o − c) − (b / a) d`, the offset from the centre to the
+    /// closest point of the line: this does not cancel when the sphere is small and far.
+    /// The roots come from `q = −b − sign(b) √disc` as `q / a` and `c' / q`, so neither is a
+    /// difference of nearly equal numbers. A tangent ray has `disc = 0` and one root.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, s_max: f64) -> Option<f64> {
+        let oc = ray.o - self.center(ray.time);
+        let a = ray.d.length_squared();
+        let b = oc.dot(ray.d);
+        let c = oc.length_squared() - self.radius * self.radius;
+        let f = oc - (b / a) * ray.d;
+        let disc = a * (self.radius * self.radius - f.length_squared());
+        // A negative discriminant is a miss, and so is NaN (a zero direction).
+        if disc.is_nan() || disc < 0.0 {
+            return None;
+        }
+        let q = -b - disc.sqrt().copysign(b);
+        if q == 0.0 {
+            // b = 0 and disc = 0: the double root s = 0.
+            return None;
+        }
+        let (r0, r1) = (q / a, c / q);
+        let (near, far) = if r0 <= r1 { (r0, r1) } else { (r1, r0) };
+        if near > 0.0 && near < s_max {
+            Some(near)
+        } else if far > 0.0 && far < s_max {
+            Some(far)
+        } else {
+            None
+        }
+    }
+    // ANCHOR_END: sphere_intersect
+
+    /// Longitude and latitude of the point `p` on the sphere at time `t`, both in [0, 1].
+    fn surface_coordinates(&self, p: DVec3, t: f64) -> [f64; 2] {
+        let l = (p - self.center(t)) / self.radius;
+        let longitude = 0.5 + l.z.atan2(l.x) / (2.0 * PI);
+        let latitude = l.y.clamp(-1.0, 1.0).acos() / PI;
+        [longitude, latitude]
+    }
+}
+
+/// The horizontal plane `y = height`, seen from either side, with surface coordinates
+/// `(x, z)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ground {
+    /// The plane's height.
+    pub height: f64,
+    /// The albedo.
+    pub texture: Texture,
+}
+
+impl Ground {
+    /// The ray parameter in `(0, s_max)` where the ray crosses the plane, or `None` (a ray
+    /// parallel to the plane never crosses it).
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, s_max: f64) -> Option<f64> {
+        let s = (self.height - ray.o.y) / ray.d.y;
+        (s > 0.0 && s < s_max && s.is_finite()).then_some(s)
+    }
+}
+
+/// A point light of radiant intensity `intensity` (per channel, W/sr): at distance `r`,
+/// facing it, the irradiance is `intensity / r²`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PointLight {
+    /// Where the light is.
+    pub position: DVec3,
+    /// Its intensity, ≥ 0 per channel.
+    pub intensity: Rgb,
+}
+
+/// A pinhole camera mapping image points `(u, v)` in pixels to rays.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    eye: DVec3,
+    forward: DVec3,
+    right: DVec3,
+    up: DVec3,
+    tan_half_fov: f64,
+    width: f64,
+    height: f64,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `look_at`, with `up` giving the image's upward
+    /// direction, a vertical field of view of `vfov_degrees` and an image of
+    /// `width × height` pixels.
+    pub fn new(
+        eye: DVec3,
+        look_at: DVec3,
+        up: DVec3,
+        vfov_degrees: f64,
+        width: usize,
+        height: usize,
+    ) -> Result<Camera, SceneError> {
+        if !(eye.is_finite() && look_at.is_finite() && up.is_finite()) {
+            error(format!(
+                "camera: eye {eye}, look_at {look_at} and up {up} must be finite"
+            ))?;
+        }
+        if width == 0 || height == 0 {
+            error(format!(
+                "camera: the image needs at least one pixel each way, got {width} × {height}"
+            ))?;
+        }
+        if !(vfov_degrees > 0.0 && vfov_degrees < 180.0) {
+            error(format!(
+                "camera: the field of view must be in (0, 180) degrees, got {vfov_degrees}"
+            ))?;
+        }
+        let forward = (look_at - eye).normalize_or_zero();
+        let right = forward.cross(up).normalize_or_zero();
+        if forward == DVec3::ZERO || right == DVec3::ZERO {
+            error(format!(
+                "camera: eye {eye} and look_at {look_at} must differ and up {up} must not be \
+                 parallel to the view direction"
+            ))?;
+        }
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up: right.cross(forward),
+            tan_half_fov: (0.5 * vfov_degrees.to_radians()).tan(),
+            width: width as f64,
+            height: height as f64,
+        })
+    }
+
+    /// The image width in pixels (`u_max`).
+    pub fn width(&self) -> usize {
+        self.width as usize
+    }
+
+    /// The image height in pixels (`v_max`).
+    pub fn height(&self) -> usize {
+        self.height as usize
+    }
+
+    /// Where the camera is.
+    pub fn eye(&self) -> DVec3 {
+        self.eye
+    }
+
+    // ANCHOR: camera_ray
+    /// The ray through image point `(u, v)` at time `t`, with a unit direction. The image
+    /// centre looks along the view direction; `v` grows downwards.
+    #[inline]
+    pub fn ray(&self, u: f64, v: f64, t: f64) -> Ray {
+        let x = (2.0 * u / self.width - 1.0) * self.tan_half_fov * (self.width / self.height);
+        let y = (1.0 - 2.0 * v / self.height) * self.tan_half_fov;
+        Ray {
+            o: self.eye,
+            d: (self.forward + x * self.right + y * self.up).normalize(),
+            time: t,
+        }
+    }
+    // ANCHOR_END: camera_ray
+}
+
+/// What a ray hits first: where, the surface normal facing the ray, and the albedo there.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// The ray parameter of the hit.
+    pub distance: f64,
+    /// The hit point.
+    pub point: DVec3,
+    /// The unit normal, turned to face the incoming ray.
+    pub normal: DVec3,
+    /// The Lambertian albedo at the hit point.
+    pub albedo: Rgb,
+}
+
+/// A small moving world seen through a camera: the function `L(u, v, t)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    camera: Camera,
+    spheres: Vec<MovingSphere>,
+    ground: Option<Ground>,
+    lights: Vec<PointLight>,
+    /// The size of the scene, for the shadow rays' offset.
+    extent: f64,
+}
+
+/// Shadow rays start this far (relative to the scene's size) off the surface, so that
+/// rounding errors in the hit point do not make a surface shadow itself.
+const RELATIVE_EPSILON: f64 = 1e-9;
+
+impl Scene {
+    /// A scene from its parts. Every number must be finite, radii positive, albedos in
+    /// [0, 1] and intensities non-negative. A scene without light is accepted here (it is a
+    /// valid function, zero everywhere) but refused by [`Scene::validate`].
+    pub fn new(
+        camera: Camera,
+        spheres: Vec<MovingSphere>,
+        ground: Option<Ground>,
+        lights: Vec<PointLight>,
+    ) -> Result<Scene, SceneError> {
+        for (i, s) in spheres.iter().enumerate() {
+            if !(s.center0.is_finite() && s.center1.is_finite()) {
+                error(format!(
+                    "sphere {i}: centres {} and {} must be finite",
+                    s.center0, s.center1
+                ))?;
+            }
+            if !(s.radius.is_finite() && s.radius > 0.0) {
+                error(format!(
+                    "sphere {i}: the radius must be positive and finite, got {}",
+                    s.radius
+                ))?;
+            }
+            s.texture.check(&format!("sphere {i}"))?;
+        }
+        if let Some(g) = &ground {
+            if !g.height.is_finite() {
+                error(format!(
+                    "ground: the height must be finite, got {}",
+                    g.height
+                ))?;
+            }
+            g.texture.check("ground")?;
+        }
+        for (i, l) in lights.iter().enumerate() {
+            if !l.position.is_finite() {
+                error(format!(
+                    "light {i}: the position must be finite, got {}",
+                    l.position
+                ))?;
+            }
+            if !l.intensity.iter().all(|x| x.is_finite() && *x >= 0.0) {
+                error(format!(
+                    "light {i}: the intensity must be finite and non-negative, got {:?}",
+                    l.intensity
+                ))?;
+            }
+        }
+        // The size of the scene: the largest coordinate of anything in it.
+        let mut extent = camera.eye.abs().max_element();
+        for s in &spheres {
+            extent = extent
+                .max(s.center0.abs().max_element() + s.radius)
+                .max(s.center1.abs().max_element() + s.radius);
+        }
+        for l in &lights {
+            extent = extent.max(l.position.abs().max_element());
+        }
+        if let Some(g) = &ground {
+            extent = extent.max(g.height.abs());
+        }
+        Ok(Scene {
+            camera,
+            spheres,
+            ground,
+            lights,
+            extent: extent.max(1.0),
+        })
+    }
+
+    /// Checks that some light can reach the camera: without a light (or with only black
+    /// lights) every pixel is black, `b = ∫ f = 0`, and there is nothing to sample.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if self.lights.is_empty() {
+            error("the scene has no light: every pixel is black, b = 0")?;
+        }
+        if self.lights.iter().all(|l| l.intensity == [0.0; 3]) {
+            error("every light of the scene has zero intensity: every pixel is black, b = 0")?;
+        }
+        if self.spheres.is_empty() && self.ground.is_none() {
+            error("the scene has no surface: every pixel is black, b = 0")?;
+        }
+        Ok(())
+    }
+
+    // ANCHOR: default_scene
+    /// The chapter's scene for an image of `width × height` pixels (320 × 240 by default):
+    /// four beach balls over a checkered floor under two point lights. From left to right:
+    /// a red ball rolling fast to the right, a blue ball rising, a green ball at rest (sharp,
+    /// for comparison) and, in front, a small yellow ball racing towards the camera. The
+    /// sky and the deepest shadows are black.
+    pub fn default_scene(width: usize, height: usize) -> Result<Scene, SceneError> {
+        let camera = Camera::new(
+            DVec3::new(0.0, 2.2, -6.5),
+            DVec3::new(0.0, 0.7, 1.0),
+            DVec3::Y,
+            40.0,
+            width,
+            height,
+        )?;
+        let ball = |a: Rgb| Texture::Checker {
+            a,
+            b: [0.9, 0.9, 0.85],
+            frequency: [8.0, 4.0],
+        };
+        let spheres = vec![
+            MovingSphere {
+                center0: DVec3::new(2.3, 0.6, 1.0),
+                center1: DVec3::new(1.3, 0.6, 1.0),
+                radius: 0.6,
+                texture: ball([0.8, 0.1, 0.08]),
+            },
+            MovingSphere {
+                center0: DVec3::new(-0.1, 0.5, 0.2),
+                center1: DVec3::new(-0.1, 1.3, 0.2),
+                radius: 0.5,
+                texture: ball([0.1, 0.2, 0.8]),
+            },
+            MovingSphere {
+                center0: DVec3::new(-1.9, 0.8, 2.2),
+                center1: DVec3::new(-1.9, 0.8, 2.2),
+                radius: 0.8,
+                texture: ball([0.1, 0.6, 0.15]),
+            },
+            MovingSphere {
+                center0: DVec3::new(-1.4, 0.3, 0.2),
+                center1: DVec3::new(-0.7, 0.3, -1.6),
+                radius: 0.3,
+                texture: ball([0.85, 0.7, 0.05]),
+            },
+        ];
+        let ground = Ground {
+            height: 0.0,
+            texture: Texture::Checker {
+                a: [0.75, 0.75, 0.75],
+                b: [0.2, 0.2, 0.2],
+                frequency: [1.0, 1.0],
+            },
+        };
+        let lights = vec![
+            PointLight {
+                position: DVec3::new(2.5, 6.0, -3.0),
+                intensity: [130.0, 124.0, 112.0],
+            },
+            PointLight {
+                position: DVec3::new(-5.0, 3.0, -1.0),
+                intensity: [8.0, 9.0, 11.0],
+            },
+        ];
+        Scene::new(camera, spheres, Some(ground), lights)
+    }
+    // ANCHOR_END: default_scene
+
+    /// The default scene with its lights removed: a valid function that is zero everywhere,
+    /// refused by [`Scene::validate`].
+    pub fn no_light(width: usize, height: usize) -> Result<Scene, SceneError> {
+        let mut s = Scene::default_scene(width, height)?;
+        s.lights.clear();
+        Ok(s)
+    }
+
+    /// The camera.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The image width in pixels, `u_max`.
+    pub fn width(&self) -> usize {
+        self.camera.width()
+    }
+
+    /// The image height in pixels, `v_max`.
+    pub fn height(&self) -> usize {
+        self.camera.height()
+    }
+
+    /// The moving spheres.
+    pub fn spheres(&self) -> &[MovingSphere] {
+        &self.spheres
+    }
+
+    /// The ground plane, if any.
+    pub fn ground(&self) -> Option<&Ground> {
+        self.ground.as_ref()
+    }
+
+    /// The lights.
+    pub fn lights(&self) -> &[PointLight] {
+        &self.lights
+    }
+
+    /// The first surface the ray meets, at the ray's time.
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        // Step 1: the nearest of all surfaces.
+        let mut nearest = f64::INFINITY;
+        let mut which = None;
+        for (i, s) in self.spheres.iter().enumerate() {
+            if let Some(d) = s.intersect(ray, nearest) {
+                nearest = d;
+                which = Some(i);
+            }
+        }
+        let ground = self.ground.and_then(|g| g.intersect(ray, nearest));
+        // Step 2: its point, normal and albedo.
+        let (distance, point, normal, albedo) = match (ground, which) {
+            (Some(d), _) => {
+                let g = self.ground.as_ref()?;
+                let p = ray.at(d);
+                (d, p, DVec3::Y, g.texture.albedo([p.x, p.z]))
+            }
+            (None, Some(i)) => {
+                let s = &self.spheres[i];
+                let p = ray.at(nearest);
+                let n = (p - s.center(ray.time)) / s.radius;
+                let st = s.surface_coordinates(p, ray.time);
+                (nearest, p, n, s.texture.albedo(st))
+            }
+            (None, None) => return None,
+        };
+        let normal = if normal.dot(ray.d) > 0.0 {
+            -normal
+        } else {
+            normal
+        };
+        Some(Hit {
+            distance,
+            point,
+            normal,
+            albedo,
+        })
+    }
+
+    /// Whether any surface lies on the ray strictly between `s = 0` and `s_max`.
+    pub fn occluded(&self, ray: &Ray, s_max: f64) -> bool {
+        self.spheres
+            .iter()
+            .any(|s| s.intersect(ray, s_max).is_some())
+            || self
+                .ground
+                .is_some_and(|g| g.intersect(ray, s_max).is_some())
+    }
+
+    // ANCHOR: radiance
+    /// The radiance `L(u, v, t)` reaching the camera through image point `(u, v)` at time
+    /// `t`: 0 outside `[0, width] × [0, height] × [0, 1]` (and for NaN), deterministic.
+    #[inline]
+    pub fn radiance(&self, u: f64, v: f64, t: f64) -> Rgb {
+        self.radiance_and_rays(u, v, t).0
+    }
+
+    /// [`Scene::radiance`] and the number of rays it traced (camera and shadow rays).
+    pub fn radiance_and_rays(&self, u: f64, v: f64, t: f64) -> (Rgb, u32) {
+        let inside = (0.0..=self.camera.width).contains(&u)
+            && (0.0..=self.camera.height).contains(&v)
+            && (0.0..=1.0).contains(&t);
+        if !inside {
+            return ([0.0; 3], 0);
+        }
+        // Step 1: the camera ray and the first surface it meets (none: the black sky).
+        let ray = self.camera.ray(u, v, t);
+        let mut rays = 1;
+        let Some(hit) = self.intersect(&ray) else {
+            return ([0.0; 3], rays);
+        };
+        // Step 2: shadow rays start a little off the surface, on the side facing the camera.
+        let offset = RELATIVE_EPSILON * (self.extent + hit.point.abs().max_element());
+        let origin = hit.point + offset * hit.normal;
+        // Step 3: each light that faces the surface and is visible from it, at time t.
+        let mut l = DVec3::ZERO;
+        for light in &self.lights {
+            let to_light = light.position - hit.point;
+            let r2 = to_light.length_squared();
+            let cos = hit.normal.dot(to_light) / r2.sqrt();
+            // Facing away, or NaN for a light exactly on the surface.
+            if cos.is_nan() || cos <= 0.0 {
+                continue;
+            }
+            let shadow = Ray {
+                o: origin,
+                d: light.position - origin,
+                time: t,
+            };
+            rays += 1;
+            // The shadow ray's direction reaches the light at s = 1.
+            if self.occluded(&shadow, 1.0) {
+                continue;
+            }
+            l += DVec3::from_array(light.intensity) * (cos / r2);
+        }
+        let albedo = DVec3::from_array(hit.albedo) / PI;
+        ((albedo * l).to_array(), rays)
+    }
+    // ANCHOR_END: radiance
+
+    /// The luminance of [`Scene::radiance`]: the chain's scalar target `f(u, v, t)`.
+    #[inline]
+    pub fn luminance(&self, u: f64, v: f64, t: f64) -> f64 {
+        luminance(self.radiance(u, v, t))
+    }
+}
+
+/// The scene is the image function chapter 3's chain samples.
+impl crate::motion_blur::image_chain::ImageFunction for Scene {
+    fn width(&self) -> usize {
+        Scene::width(self)
+    }
+    fn height(&self) -> usize {
+        Scene::height(self)
+    }
+    fn radiance(&self, u: f64, v: f64, t: f64) -> Rgb {
+        Scene::radiance(self, u, v, t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solid(c: f64) -> Texture {
+        Texture::Solid([c; 3])
+    }
+
+    /// A camera at the origin looking along +z, 64 × 48 pixels.
+    fn camera_z() -> Camera {
+        Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 64, 48).unwrap()
+    }
+
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn moving_sphere_distance_at_t_0_half_1_matches_closed_form() {
+        // Crossing the ray sideways: centre x(t) = −1 + 2t at z = 5, radius 1.5; the ray
+        // along +z meets it at 5 − sqrt(r² − x²).
+        let across = MovingSphere {
+            center0: DVec3::new(-1.0, 0.0, 5.0),
+            center1: DVec3::new(1.0, 0.0, 5.0),
+            radius: 1.5,
+            texture: solid(0.5),
+        };
+        // Receding along the ray: centre z(t) = 5 + 4t, radius 1: 4 + 4t.
+        let receding = MovingSphere {
+            center0: DVec3::new(0.0, 0.0, 5.0),
+            center1: DVec3::new(0.0, 0.0, 9.0),
+            radius: 1.0,
+            texture: solid(0.5),
+        };
+        // Leaving the ray: centre x(t) = 3t, radius 1: hit while x < 1, missed at t ≥ 1/3.
+        let leaving = MovingSphere {
+            center0: DVec3::new(0.0, 0.0, 5.0),
+            center1: DVec3::new(3.0, 0.0, 5.0),
+            radius: 1.0,
+            texture: solid(0.5),
+        };
+        for t in [0.0, 0.5, 1.0] {
+            let ray = Ray {
+                o: DVec3::ZERO,
+                d: DVec3::Z,
+                time: t,
+            };
+            let x: f64 = -1.0 + 2.0 * t;
+            let d = across.intersect(&ray, f64::INFINITY).unwrap();
+            assert!(close(d, 5.0 - (2.25 - x * x).sqrt(), 1e-14), "t = {t}: {d}");
+            let d = receding.intersect(&ray, f64::INFINITY).unwrap();
+            assert!(close(d, 4.0 + 4.0 * t, 1e-14), "t = {t}: {d}");
+            let hit = leaving.intersect(&ray, f64::INFINITY);
+            if t == 0.0 {
+                assert!(close(hit.unwrap(), 4.0, 1e-14));
+            } else {
+                assert_eq!(hit, None, "t = {t}");
+            }
+            // Through the scene and camera: the centre pixel looks along +z.
+            let scene = Scene::new(camera_z(), vec![across], None, vec![]).unwrap();
+            let cam_ray = scene.camera().ray(32.0, 24.0, t);
+            let hit = scene.intersect(&cam_ray).unwrap();
+            assert!(close(hit.distance, 5.0 - (2.25 - x * x).sqrt(), 1e-14));
+            // The normal points from the centre to the hit point, towards the camera.
+            let expect = (hit.point - across.center(t)) / 1.5;
+            assert!((hit.normal - expect).length() < 1e-14 && hit.normal.z < 0.0);
+        }
+    }
+
+    #[test]
+    fn camera_maps_image_points_to_the_closed_form_directions() {
+        // Looking along +z with y up (right-handed), the image's right is −x. The ray
+        // through (u, v) points along (−(2u/w − 1) a τ, (1 − 2v/h) τ, 1) with a = w / h and
+        // τ = tan(fov / 2).
+        let c = camera_z();
+        let tau = 30f64.to_radians().tan();
+        for (u, v) in [
+            (0.0, 0.0),
+            (64.0, 0.0),
+            (0.0, 48.0),
+            (64.0, 48.0),
+            (16.0, 36.0),
+        ] {
+            let d = c.ray(u, v, 0.25).d;
+            let e = DVec3::new(
+                -(2.0 * u / 64.0 - 1.0) * (64.0 / 48.0) * tau,
+                (1.0 - 2.0 * v / 48.0) * tau,
+                1.0,
+            )
+            .normalize();
+            assert!((d - e).length() < 1e-15, "({u}, {v}): {d} vs {e}");
+        }
+        let r = c.ray(10.0, 10.0, 0.25);
+        assert_eq!((r.o, r.time), (DVec3::ZERO, 0.25));
+    }
+
+    #[test]
+    fn an_unoccluded_ground_has_no_shadow_acne() {
+        // Only a ground plane and a light above it: every pixel that sees the ground is
+        // lit. Without the offset of the shadow ray's origin, rounding puts about half the
+        // hit points just below the plane, and they shadow themselves.
+        let camera = Camera::new(
+            DVec3::new(0.3, 1.7, -4.1),
+            DVec3::new(0.2, 0.0, 3.0),
+            DVec3::Y,
+            50.0,
+            64,
+            48,
+        )
+        .unwrap();
+        let ground = Some(Ground {
+            height: 0.37,
+            texture: solid(0.5),
+        });
+        let light = PointLight {
+            position: DVec3::new(1.3, 4.1, 2.9),
+            intensity: [1.0; 3],
+        };
+        let scene = Scene::new(camera, vec![], ground, vec![light]).unwrap();
+        let (mut seen, mut dark) = (0, 0);
+        for py in 0..48 {
+            for px in 0..64 {
+                let (u, v) = (px as f64 + 0.37, py as f64 + 0.61);
+                if scene.intersect(&scene.camera().ray(u, v, 0.5)).is_some() {
+                    seen += 1;
+                    dark += (scene.radiance(u, v, 0.5)[0] == 0.0) as usize;
+                }
+            }
+        }
+        assert!(seen > 1000, "the ground is seen by only {seen} pixels");
+        assert_eq!(dark, 0, "{dark} of {seen} ground pixels shadow themselves");
+    }
+
+    #[test]
+    fn intersection_respects_s_max_and_inside_origin() {
+        let s = MovingSphere {
+            center0: DVec3::new(0.0, 0.0, 5.0),
+            center1: DVec3::new(0.0, 0.0, 5.0),
+            radius: 1.0,
+            texture: solid(0.5),
+        };
+        let ray = Ray {
+            o: DVec3::ZERO,
+            d: DVec3::Z,
+            time: 0.0,
+        };
+        assert_eq!(s.intersect(&ray, 4.0), None);
+        assert_eq!(s.intersect(&ray, 4.0 + 1e-12), Some(4.0));
+        // From inside, the far root; from behind, nothing.
+        let inside = Ray {
+            o: DVec3::new(0.0, 0.0, 5.5),
+            ..ray
+        };
+        assert!(close(
+            s.intersect(&inside, f64::INFINITY).unwrap(),
+            0.5,
+            1e-14
+        ));
+        let behind = Ray {
+            o: DVec3::new(0.0, 0.0, 7.0),
+            ..ray
+        };
+        assert_eq!(s.intersect(&behind, f64::INFINITY), None);
+        // A direction of length 2 halves the distance.
+        let long = Ray {
+            d: 2.0 * DVec3::Z,
+            ..ray
+        };
+        assert!(close(
+            s.intersect(&long, f64::INFINITY).unwrap(),
+            2.0,
+            1e-14
+        ));
+    }
+
+    #[test]
+    fn small_far_sphere_does_not_cancel() {
+        // Distance 1e8, radius 1: the textbook b² − c loses every digit here (b² = 1e16
+        // leaves an ulp of 2), giving 1e8 or 1e8 − 1.41 instead of 1e8 − 1 (or 1e8 − 0.8
+        // for the off-axis ray through x = 0.6).
+        for (x, expect) in [(0.0, 1e8 - 1.0), (0.6, 1e8 - 0.8)] {
+            let s = MovingSphere {
+                center0: DVec3::new(x, 0.0, 1e8),
+                center1: DVec3::new(x, 0.0, 1e8),
+                radius: 1.0,
+                texture: solid(0.5),
+            };
+            let ray = Ray {
+                o: DVec3::ZERO,
+                d: DVec3::Z,
+                time: 0.3,
+            };
+            let d = s.intersect(&ray, f64::INFINITY).unwrap();
+            assert!((d - expect).abs() < 1e-6, "x = {x}: {d} vs {expect}");
+        }
+    }
+
+    #[test]
+    fn grazing_rays_are_finite() {
+        // Exactly tangent: disc = 0, one hit at the tangent point.
+        let s = MovingSphere {
+            center0: DVec3::new(1.0, 0.0, 5.0),
+            center1: DVec3::new(3.0, 0.0, 5.0),
+            radius: 1.0,
+            texture: solid(0.5),
+        };
+        let ray = Ray {
+            o: DVec3::ZERO,
+            d: DVec3::Z,
+            time: 0.0,
+        };
+        assert_eq!(s.intersect(&ray, f64::INFINITY), Some(5.0));
+        // Just outside: a miss, not NaN.
+        let s2 = MovingSphere {
+            center0: DVec3::new(1.0 + 1e-15, 0.0, 5.0),
+            ..s
+        };
+        assert_eq!(s2.intersect(&ray, f64::INFINITY), None);
+        // A ray from the tangent point along the tangent: the double root 0, no hit.
+        let on = Ray {
+            o: DVec3::new(0.0, 0.0, 5.0),
+            ..ray
+        };
+        assert_eq!(s.intersect(&on, f64::INFINITY), None);
+        // Through the camera: sweep u finely across a sphere's silhouette and the ground's
+        // horizon, and across a light at the ground's own height (cos = 0): all finite.
+        let scene = Scene::new(
+            camera_z(),
+            vec![MovingSphere {
+                center0: DVec3::new(0.0, 0.0, 5.0),
+                center1: DVec3::new(0.0, 0.0, 5.0),
+                radius: 1.0,
+                texture: solid(0.5),
+            }],
+            Some(Ground {
+                height: -1.0,
+                texture: solid(0.5),
+            }),
+            vec![
+                PointLight {
+                    position: DVec3::new(0.0, 3.0, 0.0),
+                    intensity: [1.0; 3],
+                },
+                PointLight {
+                    position: DVec3::new(3.0, -1.0, 5.0),
+                    intensity: [1.0; 3],
+                },
+            ],
+        )
+        .unwrap();
+        let mut lit = 0;
+        for i in 0..=20_000 {
+            let u = 32.0 + 8.0 * i as f64 / 20_000.0;
+            for v in [24.0, 24.0 + 1e-9, 33.0] {
+                let l = scene.radiance(u, v, 0.5);
+                assert!(
+                    l.iter().all(|c| c.is_finite() && *c >= 0.0),
+                    "({u}, {v}): {l:?}"
+                );
+                lit += (l[0] > 0.0) as usize;
+            }
+        }
+        assert!(lit > 1000, "the sweep saw the lit sphere only {lit} times");
+    }
+
+    #[test]
+    fn radiance_at_a_lit_point_matches_hand_value() {
+        // Camera at (0, 2, −2) looking at the origin on the ground y = 0 (albedo 0.6);
+        // light at (1, 2, 0): r² = 5, cos θ = 2 / √5, L = 0.6/π · I · (2/√5) / 5.
+        let camera = Camera::new(
+            DVec3::new(0.0, 2.0, -2.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            50.0,
+            40,
+            30,
+        )
+        .unwrap();
+        let ground = Some(Ground {
+            height: 0.0,
+            texture: solid(0.6),
+        });
+        let light = PointLight {
+            position: DVec3::new(1.0, 2.0, 0.0),
+            intensity: [3.0, 2.0, 1.0],
+        };
+        let scene = Scene::new(camera, vec![], ground, vec![light]).unwrap();
+        let l = scene.radiance(20.0, 15.0, 0.7);
+        for (c, (&got, &i)) in l.iter().zip(&light.intensity).enumerate() {
+            let expect = 0.6 / PI * i * (2.0 / 5f64.sqrt()) / 5.0;
+            assert!(close(got, expect, 1e-12), "channel {c}: {got} vs {expect}");
+        }
+        assert!(close(scene.luminance(20.0, 15.0, 0.7), luminance(l), 1e-15));
+        // A second identical light doubles it; the hit counts 1 camera + 2 shadow rays.
+        let two = Scene::new(camera, vec![], ground, vec![light, light]).unwrap();
+        let (l2, rays) = two.radiance_and_rays(20.0, 15.0, 0.7);
+        assert!(close(l2[1], 2.0 * l[1], 1e-14));
+        assert_eq!(rays, 3);
+    }
+
+    #[test]
+    fn shadowed_point_is_black_and_shadows_move_at_time_t() {
+        let camera = Camera::new(
+            DVec3::new(0.0, 2.0, -2.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            50.0,
+            40,
+            30,
+        )
+        .unwrap();
+        let ground = Some(Ground {
+            height: 0.0,
+            texture: solid(0.6),
+        });
+        let light = PointLight {
+            position: DVec3::new(1.0, 2.0, 0.0),
+            intensity: [1.0; 3],
+        };
+        // An occluder on the segment from the origin to the light at t = 0, gone at t = 1.
+        let occluder = MovingSphere {
+            center0: DVec3::new(0.5, 1.0, 0.0),
+            center1: DVec3::new(0.5, 1.0, 3.0),
+            radius: 0.2,
+            texture: solid(0.5),
+        };
+        let scene = Scene::new(camera, vec![occluder], ground, vec![light]).unwrap();
+        assert_eq!(scene.radiance(20.0, 15.0, 0.0), [0.0; 3]);
+        let free = scene.radiance(20.0, 15.0, 1.0);
+        assert!(free.iter().all(|c| *c > 0.0), "{free:?}");
+        // A light below the ground does not light its top side.
+        let below = PointLight {
+            position: DVec3::new(0.0, -1.0, 0.0),
+            intensity: [1.0; 3],
+        };
+        let scene = Scene::new(camera, vec![], ground, vec![below]).unwrap();
+        assert_eq!(scene.radiance(20.0, 15.0, 0.5), [0.0; 3]);
+    }
+
+    #[test]
+    fn outside_the_domain_is_zero_and_borders_are_finite() {
+        let scene = Scene::default_scene(320, 240).unwrap();
+        scene.validate().unwrap();
+        for (u, v, t) in [
+            (-1e-9, 100.0, 0.5),
+            (320.0 + 1e-9, 100.0, 0.5),
+            (100.0, -1e-9, 0.5),
+            (100.0, 240.0 + 1e-9, 0.5),
+            (100.0, 200.0, -1e-12),
+            (100.0, 200.0, 1.0 + 1e-12),
+            (f64::NAN, 200.0, 0.5),
+            (100.0, f64::INFINITY, 0.5),
+            (100.0, 200.0, f64::NAN),
+        ] {
+            assert_eq!(
+                scene.radiance_and_rays(u, v, t),
+                ([0.0; 3], 0),
+                "{u} {v} {t}"
+            );
+        }
+        // The ground fills the bottom row, so the borders there are lit and finite.
+        let mut lit = 0;
+        for u in [0.0, 160.0, 320.0] {
+            for v in [0.0, 120.0, 240.0] {
+                for t in [0.0, 1.0] {
+                    let l = scene.radiance(u, v, t);
+                    assert!(l.iter().all(|c| c.is_finite() && *c >= 0.0), "{u} {v} {t}");
+                    lit += (luminance(l) > 0.0) as usize;
+                }
+            }
+        }
+        assert!(lit >= 6, "only {lit} border points lit");
+    }
+
+    #[test]
+    fn default_scene_has_black_and_lit_regions_and_moves() {
+        let scene = Scene::default_scene(320, 240).unwrap();
+        let (mut black, mut total, mut changed) = (0, 0, 0);
+        for j in 0..60 {
+            for i in 0..80 {
+                let (u, v) = (4.0 * i as f64 + 2.0, 4.0 * j as f64 + 2.0);
+                let l0 = scene.radiance(u, v, 0.0);
+                let l1 = scene.radiance(u, v, 1.0);
+                total += 1;
+                black += (luminance(l0) == 0.0) as usize;
+                changed += (l0 != l1) as usize;
+            }
+        }
+        let black = black as f64 / total as f64;
+        assert!((0.1..0.6).contains(&black), "black fraction {black}");
+        assert!(
+            changed > total / 20,
+            "only {changed} of {total} points change"
+        );
+        // Deterministic: the same point twice gives the same bits.
+        assert_eq!(
+            scene.radiance(123.4, 156.7, 0.37),
+            scene.radiance(123.4, 156.7, 0.37)
+        );
+    }
+
+    #[test]
+    fn scene_without_light_is_a_clear_error() {
+        let scene = Scene::no_light(320, 240).unwrap();
+        let e = scene.validate().unwrap_err();
+        assert_eq!(
+            e.message,
+            "the scene has no light: every pixel is black, b = 0"
+        );
+        // Its radiance is zero, not NaN.
+        for (u, v) in [(0.0, 0.0), (160.0, 200.0), (320.0, 240.0)] {
+            assert_eq!(scene.radiance(u, v, 0.5), [0.0; 3]);
+        }
+        let dark = Scene::new(
+            camera_z(),
+            vec![],
+            Some(Ground {
+                height: -1.0,
+                texture: solid(0.5),
+            }),
+            vec![PointLight {
+                position: DVec3::Y,
+                intensity: [0.0; 3],
+            }],
+        )
+        .unwrap();
+        assert!(
+            dark.validate()
+                .unwrap_err()
+                .message
+                .contains("zero intensity")
+        );
+    }
+
+    #[test]
+    fn bad_descriptions_are_clear_errors() {
+        let c = camera_z();
+        let sphere = |r: f64, a: f64| MovingSphere {
+            center0: DVec3::Z,
+            center1: DVec3::Z,
+            radius: r,
+            texture: solid(a),
+        };
+        let e = Scene::new(c, vec![sphere(1.0, 0.5), sphere(-1.0, 0.5)], None, vec![]);
+        assert!(e.unwrap_err().message.starts_with("sphere 1: the radius"));
+        let e = Scene::new(c, vec![sphere(1.0, 1.5)], None, vec![]);
+        assert!(e.unwrap_err().message.contains("albedo must be in [0, 1]"));
+        let nan_light = PointLight {
+            position: DVec3::new(f64::NAN, 0.0, 0.0),
+            intensity: [1.0; 3],
+        };
+        let e = Scene::new(c, vec![], None, vec![nan_light]);
+        assert!(e.unwrap_err().message.starts_with("light 0: the position"));
+        assert!(Camera::new(DVec3::ZERO, DVec3::ZERO, DVec3::Y, 60.0, 4, 3).is_err());
+        assert!(Camera::new(DVec3::ZERO, DVec3::Y, DVec3::Y, 60.0, 4, 3).is_err());
+        assert!(Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 180.0, 4, 3).is_err());
+        assert!(Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 0, 3).is_err());
+        assert!(Scene::default_scene(0, 240).is_err());
+    }
+
+    #[test]
+    fn checker_alternates() {
+        let t = Texture::Checker {
+            a: [1.0; 3],
+            b: [0.0; 3],
+            frequency: [2.0, 1.0],
+        };
+        assert_eq!(t.albedo([0.1, 0.1]), [1.0; 3]);
+        assert_eq!(t.albedo([0.6, 0.1]), [0.0; 3]);
+        assert_eq!(t.albedo([-0.1, 0.1]), [0.0; 3]);
+        assert_eq!(t.albedo([0.6, 1.1]), [1.0; 3]);
+    }
+}

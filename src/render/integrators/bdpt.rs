@@ -1,0 +1,852 @@
+//! Bidirectional path tracing (BDPT): paths built from both ends and joined, every way of
+//! building them weighted by multiple importance sampling.
+//!
+//! One sample draws a *camera subpath* `z0 z1 … ` (a random walk from the pinhole through a
+//! point of the image) and a *light subpath* `y0 y1 …` (a random walk from a point on a
+//! light), with [`generate_camera_subpath`] and [`generate_light_subpath`]. Joining the first
+//! `t` camera vertices to the first `s` light vertices by one more segment gives a full path
+//! of `s + t` vertices: the *strategy* `(s, t)`. Each strategy alone is an unbiased estimator
+//! of the image ([`connect`] gives its unweighted contribution):
+//!
+//! * `s = 0`: the camera subpath itself ends on a light (what a path tracer without
+//!   next-event estimation sees);
+//! * `s = 1`: a camera vertex is joined to the light subpath's first point (next-event
+//!   estimation, here with the light subpath's own point rather than a fresh one);
+//! * `t = 1`: a light vertex is joined to the pinhole (*light tracing*); its contribution
+//!   lands on whatever image point the joining segment passes through, not on the pixel
+//!   the sample was taken for, so it is *splatted* onto the film;
+//! * the others join two scattering vertices.
+//!
+//! A path of `k + 1` vertices can be made by all `k + 1` strategies with `t ≥ 1` (a pinhole
+//! cannot be hit, so `t = 0` is impossible). They are combined with the power heuristic:
+//! strategy `(s, t)` is weighted `p_{s,t}² / Σ p_{s',t'}²`, the `p` being the densities (area
+//! measure, a product over the vertices) with which each strategy would have made this very
+//! path. Only the ratios of neighbouring strategies' densities are needed, and each is the
+//! ratio `pdf_rev / pdf_fwd` at one vertex ([`mis_weight`], pbrt-v4's ratio walk). A delta
+//! (specular) vertex cannot be an end of a connecting segment, so strategies joining at one
+//! get weight zero; the densities through a delta vertex are stored as 0 and count as 1 in
+//! the ratios, since the delta's factor is the same whichever side generated it.
+//!
+//! **Conventions.** Vertices follow [`crate::render::vertex`]. The camera's importance is normalised
+//! so that a camera path has throughput one: a pinhole with an image of area `A` on the
+//! plane at distance 1 draws directions with density `1 / (A cos³θ)` (solid angle) and has
+//! importance `We = 1 / (A cos³θ)` (our [`geometry_term`] has no cosine at the pinhole). A
+//! light emits its radiance from the front of its triangle; its points are drawn by
+//! [`LightSampler`] (density `1 / A_light`) and directions cosine-weighted (density
+//! `cos / π`). Russian roulette (for unbounded paths) divides the throughput by the survival
+//! probability but is left out of the densities used in the weights: any weights that sum to
+//! one over the strategies keep the estimator unbiased.
+
+use std::f64::consts::PI;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::film::Film;
+use crate::render::bsdf;
+use crate::render::geometry::camera::Camera;
+use crate::render::geometry::ray::{Ray, offset_origin};
+use crate::render::integrators::path_tracer::{ROULETTE_START, Render};
+use crate::render::light::{LightSampler, emitted};
+use crate::render::material::Material;
+use crate::render::scene::Scene;
+use crate::render::vertex::{Vertex, VertexKind, geometry_term};
+use crate::rng::{self, Sampler, uniform};
+
+/// The density (solid angle) with which the pinhole draws the unit direction `w` through a
+/// uniform point of its whole image, and equally its importance `We(w)`: `1 / (A cos³θ)`;
+/// zero for directions that miss the image.
+pub fn camera_pdf_dir(camera: &Camera, w: DVec3) -> f64 {
+    let cos = w.dot(camera.forward());
+    if cos <= 0.0 || camera.image_point(w).is_none() {
+        return 0.0;
+    }
+    1.0 / (camera.image_plane_area() * cos * cos * cos)
+}
+
+/// The density (solid angle) with which a light at a point with front normal `n` emits
+/// towards the unit direction `w`: cosine-weighted on the front side.
+pub fn light_pdf_dir(n: DVec3, w: DVec3) -> f64 {
+    let cos = n.dot(w);
+    if cos > 0.0 { cos / PI } else { 0.0 }
+}
+
+/// The unit direction from `a` to `b` (zero if they coincide).
+fn direction(a: &Vertex, b: &Vertex) -> DVec3 {
+    (b.p - a.p).normalize_or_zero()
+}
+
+/// The material of a vertex's triangle (surface and light vertices have one).
+fn material_of<'s>(scene: &'s Scene, v: &Vertex) -> Option<&'s Material> {
+    v.material.map(|m| &scene.materials[m as usize])
+}
+
+// ANCHOR: random_walk
+/// Extends `path` (whose last vertex sent `ray` with solid-angle density `pdf_dir` and has
+/// throughput `beta` after that choice) by a random walk until it leaves the scene, a
+/// scattering fails, Russian roulette ends it (`max_vertices = None`) or it has
+/// `max_vertices` vertices. Each new vertex gets its `pdf_fwd`; as each next direction is
+/// drawn, the vertex before gets its `pdf_rev`. Each bounce draws two numbers from
+/// `sampler` for its direction and, once Russian roulette starts, one more for it.
+fn random_walk(
+    scene: &Scene,
+    mut ray: Ray,
+    mut beta: DVec3,
+    mut pdf_dir: f64,
+    max_vertices: Option<usize>,
+    sampler: &mut impl Sampler,
+    path: &mut Vec<Vertex>,
+) {
+    let mut bounces = 0u32;
+    loop {
+        if max_vertices.is_some_and(|m| path.len() >= m) {
+            break;
+        }
+        // 1. The next vertex, its forward density converted to area.
+        let Some(hit) = scene.intersect(&ray, f64::INFINITY) else {
+            break;
+        };
+        let triangle = scene.triangle(&hit);
+        let material = scene.material(triangle);
+        let n = triangle.normal();
+        let mut v = Vertex {
+            kind: VertexKind::Surface,
+            p: ray.at(hit.t),
+            n_geo: n,
+            n_shading: n,
+            triangle: Some(hit.triangle),
+            material: Some(triangle.material),
+            delta: bsdf::is_specular(&material.surface),
+            pdf_fwd: 0.0,
+            pdf_rev: 0.0,
+            beta,
+        };
+        let prev = path[path.len() - 1];
+        v.pdf_fwd = prev.convert_density(pdf_dir, &v);
+        path.push(v);
+        if max_vertices.is_some_and(|m| path.len() >= m) {
+            break;
+        }
+        // 2. The next direction from the BSDF; the reverse density goes to the vertex before.
+        let wo = -ray.direction;
+        let Some(bs) = bsdf::sample_f(&material.surface, wo, n, sampler.next_2d()) else {
+            break;
+        };
+        if bs.pdf <= 0.0 || bs.f == DVec3::ZERO {
+            break;
+        }
+        beta *= bs.f * (bs.wi.dot(n).abs() / bs.pdf);
+        let (fwd, rev) = if bs.specular {
+            (0.0, 0.0)
+        } else {
+            (bs.pdf, bsdf::pdf(&material.surface, bs.wi, wo, n))
+        };
+        let k = path.len();
+        path[k - 2].pdf_rev = v.convert_density(rev, &prev);
+        pdf_dir = fwd;
+        ray = Ray::new(offset_origin(v.p, n, bs.wi), bs.wi);
+        bounces += 1;
+        // 3. Russian roulette for unbounded paths.
+        if max_vertices.is_none() && bounces >= ROULETTE_START {
+            let q = beta.max_element().min(1.0);
+            if sampler.next_1d() >= q {
+                break;
+            }
+            beta /= q;
+        }
+    }
+}
+// ANCHOR_END: random_walk
+
+/// Fills `path` (cleared first; its allocation is reused) with a camera subpath through the
+/// image point `(u, v)`: the pinhole, then at most `max_depth + 1` scene vertices
+/// (`None`: unbounded, Russian roulette). Returns its length.
+pub fn generate_camera_subpath(
+    scene: &Scene,
+    camera: &Camera,
+    (u, v): (f64, f64),
+    max_depth: Option<u32>,
+    sampler: &mut impl Sampler,
+    path: &mut Vec<Vertex>,
+) -> usize {
+    path.clear();
+    let max_vertices = max_depth.map(|d| d as usize + 2);
+    if let Some(m) = max_vertices {
+        path.reserve(m);
+    }
+    let ray = camera.generate_ray(u, v);
+    path.push(Vertex::camera(camera.origin()));
+    let pdf_dir = camera_pdf_dir(camera, ray.direction);
+    random_walk(scene, ray, DVec3::ONE, pdf_dir, max_vertices, sampler, path);
+    path.len()
+}
+
+/// Fills `path` (cleared first; its allocation is reused) with a light subpath: a point on
+/// a light, then at most `max_depth` scene vertices (`None`: unbounded, Russian roulette).
+/// Returns its length.
+pub fn generate_light_subpath(
+    scene: &Scene,
+    lights: &LightSampler,
+    max_depth: Option<u32>,
+    sampler: &mut impl Sampler,
+    path: &mut Vec<Vertex>,
+) -> usize {
+    path.clear();
+    let max_vertices = max_depth.map(|d| d as usize + 1);
+    if let Some(m) = max_vertices {
+        path.reserve(m);
+    }
+    // 1. A point on a light: throughput Le / pdf_A.
+    let [u0, u1] = sampler.next_2d();
+    let ls = lights.sample(scene, [u0, u1, sampler.next_1d()]);
+    let material = scene.bvh.triangles()[ls.triangle as usize].material;
+    let y0 = Vertex {
+        kind: VertexKind::Light,
+        p: ls.p,
+        n_geo: ls.n,
+        n_shading: ls.n,
+        triangle: Some(ls.triangle),
+        material: Some(material),
+        delta: false,
+        pdf_fwd: ls.pdf_area,
+        pdf_rev: 0.0,
+        beta: ls.le / ls.pdf_area,
+    };
+    path.push(y0);
+    // 2. A cosine-weighted direction on its front side: throughput × cos / pdf = π.
+    let local = bsdf::cosine_hemisphere(sampler.next_2d());
+    let (t, b) = bsdf::orthonormal_basis(ls.n);
+    let w = (local.x * t + local.y * b + local.z * ls.n).normalize();
+    let pdf_dir = light_pdf_dir(ls.n, w);
+    if pdf_dir <= 0.0 {
+        return path.len();
+    }
+    let beta = y0.beta * (w.dot(ls.n) / pdf_dir);
+    let ray = Ray::new(offset_origin(ls.p, ls.n, w), w);
+    random_walk(scene, ray, beta, pdf_dir, max_vertices, sampler, path);
+    path.len()
+}
+
+/// The scattering factor at `v` for light passing between directions `to_a` and `to_b`
+/// (unit, away from `v`): the BSDF at a surface, the one-sided emission profile at a light
+/// vertex (1 in front, 0 behind: its radiance is in its throughput), 1 at the camera (its
+/// importance is applied by the caller).
+fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, to_b: DVec3) -> DVec3 {
+    match v.kind {
+        VertexKind::Camera => DVec3::ONE,
+        VertexKind::Light => {
+            if v.n_geo.dot(to_b) > 0.0 {
+                DVec3::ONE
+            } else {
+                DVec3::ZERO
+            }
+        }
+        VertexKind::Surface => match material_of(scene, v) {
+            Some(m) => bsdf::f(&m.surface, to_a, to_b, v.n_geo),
+            None => DVec3::ZERO,
+        },
+    }
+}
+
+/// The solid-angle density with which `v` would send a walk towards `to_next`, having been
+/// reached from `to_prev` (unit directions away from `v`; `None` if `v` starts its subpath).
+fn pdf_dir_at(
+    camera: &Camera,
+    scene: &Scene,
+    v: &Vertex,
+    to_prev: Option<DVec3>,
+    to_next: DVec3,
+) -> f64 {
+    match (v.kind, to_prev) {
+        (VertexKind::Camera, _) => camera_pdf_dir(camera, to_next),
+        (VertexKind::Light, None) => light_pdf_dir(v.n_geo, to_next),
+        (_, None) => 0.0,
+        (_, Some(wo)) => match material_of(scene, v) {
+            Some(m) if !v.delta => bsdf::pdf(&m.surface, wo, to_next, v.n_geo),
+            _ => 0.0,
+        },
+    }
+}
+
+/// An unweighted contribution of one strategy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contribution {
+    /// The path's contribution `f / p` (RGB), visibility included.
+    pub l: DVec3,
+    /// For light tracing (`t = 1`), the image point it lands on; `None` for the sample's own
+    /// pixel.
+    pub image_point: Option<(f64, f64)>,
+}
+
+// ANCHOR: connect
+/// The unweighted contribution of strategy `(s, t)` = (`light.len()`, `camera.len()`):
+/// the camera prefix `camera` (starting at the pinhole, `t ≥ 1`) joined to the light prefix
+/// `light`. `None` if it is zero (no light reached, blocked, a delta end, off the image).
+pub fn connect(
+    scene: &Scene,
+    cam: &Camera,
+    camera: &[Vertex],
+    light: &[Vertex],
+) -> Option<Contribution> {
+    let (s, t) = (light.len(), camera.len());
+    if t == 0 {
+        return None;
+    }
+    let z = &camera[t - 1];
+    if s == 0 {
+        // The camera subpath ends on a light.
+        if t < 2 {
+            return None;
+        }
+        let m = material_of(scene, z)?;
+        let le = emitted(m, z.n_geo, direction(z, &camera[t - 2]));
+        let l = z.beta * le;
+        return (l != DVec3::ZERO).then_some(Contribution {
+            l,
+            image_point: None,
+        });
+    }
+    let y = &light[s - 1];
+    if z.delta || y.delta {
+        return None;
+    }
+    let zy = direction(z, y);
+    let (fz, image_point) = if t == 1 {
+        let uv = cam.image_point(y.p - z.p)?;
+        (DVec3::splat(camera_pdf_dir(cam, zy)), Some(uv))
+    } else {
+        (scatter(scene, z, direction(z, &camera[t - 2]), zy), None)
+    };
+    let to_y_prev = if s >= 2 {
+        direction(y, &light[s - 2])
+    } else {
+        DVec3::ZERO
+    };
+    let fy = scatter(scene, y, to_y_prev, -zy);
+    let l = z.beta * fz * geometry_term(z, y) * fy * y.beta;
+    if l == DVec3::ZERO || !l.is_finite() {
+        return None;
+    }
+    // Visibility, as the path tracer's shadow rays test it.
+    let origin = offset_origin(z.p, z.n_geo, zy);
+    let target = offset_origin(y.p, y.n_geo, -zy);
+    if scene.occluded(&Ray::new(origin, target - origin), 1.0 - 1e-6) {
+        return None;
+    }
+    Some(Contribution { l, image_point })
+}
+// ANCHOR_END: connect
+
+/// Counts a zero density as one in the ratio walk (densities through delta vertices).
+fn remap0(p: f64) -> f64 {
+    if p == 0.0 { 1.0 } else { p }
+}
+
+// ANCHOR: mis_weight
+/// The power-heuristic weight of strategy `(s, t)` = (`light.len()`, `camera.len()`) for
+/// the full path it makes. The reverse densities of the two connecting vertices and of
+/// their predecessors depend on the connection and are recomputed here; all others are read
+/// from the subpaths. `lights` gives the density of light points (for `s = 0`).
+pub fn mis_weight(
+    scene: &Scene,
+    lights: &LightSampler,
+    cam: &Camera,
+    camera: &[Vertex],
+    light: &[Vertex],
+) -> f64 {
+    let (s, t) = (light.len(), camera.len());
+    // 1. The four connection-dependent reverse densities (area measure).
+    let z = camera[t - 1];
+    let (z_rev, mut z_prev_rev, mut y_rev, mut y_prev_rev);
+    (z_prev_rev, y_rev, y_prev_rev) = (0.0, 0.0, 0.0);
+    if s == 0 {
+        // z is on a light: a light subpath would start there and emit towards z_{t-2}.
+        z_rev = lights.pdf_area();
+        if t >= 2 {
+            let zp = &camera[t - 2];
+            z_prev_rev = z.convert_density(light_pdf_dir(z.n_geo, direction(&z, zp)), zp);
+        }
+    } else {
+        let y = light[s - 1];
+        let y_prev = (s >= 2).then(|| direction(&y, &light[s - 2]));
+        let z_prev = (t >= 2).then(|| direction(&z, &camera[t - 2]));
+        let zy = direction(&z, &y);
+        z_rev = y.convert_density(pdf_dir_at(cam, scene, &y, y_prev, -zy), &z);
+        y_rev = z.convert_density(pdf_dir_at(cam, scene, &z, z_prev, zy), &y);
+        if t >= 2 {
+            let zp = &camera[t - 2];
+            let d = pdf_dir_at(cam, scene, &z, Some(zy), direction(&z, zp));
+            z_prev_rev = z.convert_density(d, zp);
+        }
+        if s >= 2 {
+            let yp = &light[s - 2];
+            let d = pdf_dir_at(cam, scene, &y, Some(-zy), direction(&y, yp));
+            y_prev_rev = y.convert_density(d, yp);
+        }
+    }
+    let camera_rev = |i: usize| match t - 1 - i {
+        0 => z_rev,
+        1 => z_prev_rev,
+        _ => camera[i].pdf_rev,
+    };
+    let light_rev = |i: usize| match s - 1 - i {
+        0 => y_rev,
+        1 => y_prev_rev,
+        _ => light[i].pdf_rev,
+    };
+    // 2. Walk towards the camera: strategies with fewer camera vertices.
+    let mut sum = 0.0;
+    let mut r = 1.0;
+    for i in (1..t).rev() {
+        r *= remap0(camera_rev(i)) / remap0(camera[i].pdf_fwd);
+        if !camera[i].delta && !camera[i - 1].delta {
+            sum += r * r;
+        }
+    }
+    // 3. Walk towards the light: strategies with fewer light vertices.
+    let mut r = 1.0;
+    for i in (0..s).rev() {
+        r *= remap0(light_rev(i)) / remap0(light[i].pdf_fwd);
+        let prev_delta = i > 0 && light[i - 1].delta;
+        if !light[i].delta && !prev_delta {
+            sum += r * r;
+        }
+    }
+    1.0 / (1.0 + sum)
+}
+// ANCHOR_END: mis_weight
+
+/// The bidirectional path tracer for one scene.
+#[derive(Clone, Debug)]
+pub struct Bdpt<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Points on its lights.
+    pub lights: LightSampler,
+    /// The largest number of bounces, or `None` for unbounded paths (Russian roulette).
+    pub max_depth: Option<u32>,
+    /// The seed of all streams.
+    pub seed: u64,
+}
+
+/// The two subpaths' storage, reused from sample to sample.
+#[derive(Clone, Debug, Default)]
+pub struct Subpaths {
+    /// The camera subpath.
+    pub camera: Vec<Vertex>,
+    /// The light subpath.
+    pub light: Vec<Vertex>,
+}
+
+impl<'a> Bdpt<'a> {
+    /// The bidirectional path tracer of `scene`.
+    pub fn new(scene: &'a Scene, max_depth: Option<u32>, seed: u64) -> Bdpt<'a> {
+        Bdpt {
+            scene,
+            lights: LightSampler::new(scene),
+            max_depth,
+            seed,
+        }
+    }
+
+    // ANCHOR: sample
+    /// One sample for pixel `(px, py)` from its stream number `sample` (the path tracer's
+    /// numbering): returns the weighted sum of the strategies with `t ≥ 2` (the pixel's own
+    /// estimate) and hands each weighted light-tracing contribution to `splat` with its
+    /// image point.
+    pub fn sample(
+        &self,
+        px: usize,
+        py: usize,
+        sample: usize,
+        paths: &mut Subpaths,
+        splat: &mut dyn FnMut(f64, f64, DVec3),
+    ) -> DVec3 {
+        let scene = self.scene;
+        let cam = &scene.camera;
+        let pixel = (py * cam.width() as usize + px) as u64;
+        let mut rng = rng::stream(self.seed, (pixel << 24) | sample as u64);
+        let uv = (px as f64 + uniform(&mut rng), py as f64 + uniform(&mut rng));
+        generate_camera_subpath(scene, cam, uv, self.max_depth, &mut rng, &mut paths.camera);
+        generate_light_subpath(
+            scene,
+            &self.lights,
+            self.max_depth,
+            &mut rng,
+            &mut paths.light,
+        );
+        self.connect_all(paths, splat)
+    }
+    // ANCHOR_END: sample
+
+    // ANCHOR: connect_all
+    /// Joins the two subpaths of `paths` by every strategy `(s, t)` with `t ≥ 1` (within
+    /// `max_depth`): returns the weighted sum of those with `t ≥ 2` (the estimate for the
+    /// image point the camera subpath went through) and hands each weighted light-tracing
+    /// contribution to `splat` with its image point.
+    pub fn connect_all(&self, paths: &Subpaths, splat: &mut dyn FnMut(f64, f64, DVec3)) -> DVec3 {
+        let (scene, cam) = (self.scene, &self.scene.camera);
+        let mut l = DVec3::ZERO;
+        for t in 1..=paths.camera.len() {
+            for s in 0..=paths.light.len() {
+                if s + t < 2 || self.max_depth.is_some_and(|d| s + t > d as usize + 2) {
+                    continue;
+                }
+                let (zs, ys) = (&paths.camera[..t], &paths.light[..s]);
+                let Some(c) = connect(scene, cam, zs, ys) else {
+                    continue;
+                };
+                let w = mis_weight(scene, &self.lights, cam, zs, ys);
+                match c.image_point {
+                    Some((u, v)) => splat(u, v, c.l * w),
+                    None => l += c.l * w,
+                }
+            }
+        }
+        l
+    }
+    // ANCHOR_END: connect_all
+}
+
+/// The image is cut into this many bands of rows, each with its own splat film (so memory
+/// is this many images), merged in band order: the image does not depend on the number of
+/// threads.
+const BANDS: usize = 16;
+
+// ANCHOR: render_bdpt
+/// Renders `scene` by bidirectional path tracing with `spp` samples per pixel and paths of
+/// at most `max_depth` bounces (`None`: unbounded); see [`render_bdpt_with`].
+pub fn render_bdpt(
+    scene: &Scene,
+    spp: usize,
+    max_depth: Option<u32>,
+    seed: u64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Film {
+    render_bdpt_with(
+        scene,
+        spp,
+        max_depth,
+        seed,
+        progress,
+        &AtomicBool::new(false),
+    )
+    .film
+}
+
+/// Renders in parallel over bands of rows. `progress` is called with the number of samples
+/// done after each row. Each band splats its light-tracing contributions into its own film;
+/// they are merged in band order. A pixel's own strategies are divided by `spp`, the splats
+/// by the samples taken per pixel of the image (each sample draws one light subpath), so an
+/// image stopped early by `cancel` (checked before each row) is still the right brightness
+/// where it was rendered.
+///
+/// # Panics
+/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a side.
+pub fn render_bdpt_with(
+    scene: &Scene,
+    spp: usize,
+    max_depth: Option<u32>,
+    seed: u64,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Render {
+    let bdpt = Bdpt::new(scene, max_depth, seed);
+    let (w, h) = (
+        scene.camera.width() as usize,
+        scene.camera.height() as usize,
+    );
+    let band_rows = h.div_ceil(BANDS);
+    // Per band: own estimates, splats, rows done, rays traced
+    type Band = (Vec<DVec3>, Film, usize, u64);
+    let bands: Vec<Band> = (0..h.div_ceil(band_rows))
+        .into_par_iter()
+        .map(|band| {
+            let rays0 = crate::render::scene::rays_on_this_thread();
+            let rows = band * band_rows..((band + 1) * band_rows).min(h);
+            let mut own = vec![DVec3::ZERO; rows.len() * w];
+            let mut splats = Film::new(w, h).expect("the camera's size is a valid film size");
+            let mut paths = Subpaths::default();
+            let mut done = 0;
+            for (k, py) in rows.enumerate() {
+                if cancel.load(Ordering::Relaxed) {
+                    break;
+                }
+                for px in 0..w {
+                    for sample in 0..spp {
+                        own[k * w + px] +=
+                            bdpt.sample(px, py, sample, &mut paths, &mut |u, v, l| {
+                                splats.splat(u, v, l.to_array(), 1.0);
+                            });
+                    }
+                }
+                done += 1;
+                progress((w * spp) as u64);
+            }
+            (
+                own,
+                splats,
+                done,
+                crate::render::scene::rays_on_this_thread() - rays0,
+            )
+        })
+        .collect();
+    let rows_done: usize = bands.iter().map(|b| b.2).sum();
+    let samples = (rows_done * w * spp) as u64;
+    let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
+    for (_, splats, _, _) in &bands {
+        film.merge(splats).expect("same size");
+    }
+    // Splats: one light subpath per sample taken, spread over all pixels
+    film.scale(if samples > 0 {
+        (w * h) as f64 / samples as f64
+    } else {
+        0.0
+    });
+    for (band, (own, _, done, _)) in bands.iter().enumerate() {
+        for (i, l) in own.iter().take(done * w).enumerate() {
+            let (px, py) = (i % w, band * band_rows + i / w);
+            film.add(px, py, l.to_array(), 1.0 / spp.max(1) as f64)
+                .expect("inside the image");
+        }
+    }
+    Render {
+        film,
+        rays: bands.iter().map(|b| b.3).sum(),
+        samples,
+        complete: rows_done == h,
+    }
+}
+// ANCHOR_END: render_bdpt
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Relative closeness.
+    fn close(a: f64, b: f64, tol: f64) -> bool {
+        (a - b).abs() <= tol * a.abs().max(b.abs()).max(1e-300)
+    }
+
+    /// The Cornell box light's area (the rectangle 0.46 × 0.38 of chapter 5's scene).
+    const LIGHT_AREA: f64 = 0.46 * 0.38;
+
+    /// `|cos|` at `v` towards `w` (1 at the pinhole, which has no surface).
+    fn cos_at(v: &Vertex, w: DVec3) -> f64 {
+        if v.kind == VertexKind::Camera {
+            1.0
+        } else {
+            v.n_geo.dot(w).abs()
+        }
+    }
+
+    /// The area density at `b` of a Lambertian (or light) vertex `a` sampling `b`
+    /// cosine-weighted, recomputed from the formula `|cos_a| / π · |cos_b| / d²`.
+    fn cosine_density(a: &Vertex, b: &Vertex) -> f64 {
+        let d = b.p - a.p;
+        let w = d.normalize();
+        cos_at(a, w) / PI * cos_at(b, w) / d.length_squared()
+    }
+
+    /// The pinhole's area density at `b`: `1 / (A cos³θ) · |cos_b| / d²`.
+    fn camera_density(cam: &Camera, b: &Vertex) -> f64 {
+        let d = b.p - cam.origin();
+        let w = d.normalize();
+        let cos = w.dot(cam.forward());
+        1.0 / (cam.image_plane_area() * cos.powi(3)) * cos_at(b, w) / d.length_squared()
+    }
+
+    fn reflectance(scene: &Scene, v: &Vertex) -> DVec3 {
+        match scene.materials[v.material.unwrap() as usize].surface {
+            crate::render::material::Surface::Lambertian { reflectance } => {
+                DVec3::from(reflectance)
+            }
+            _ => panic!("the Cornell box is Lambertian"),
+        }
+    }
+
+    #[test]
+    fn stored_densities_equal_the_recomputed_ones() {
+        let scene = Scene::cornell_box([8, 8]).unwrap();
+        let cam = scene.camera;
+        let lights = LightSampler::new(&scene);
+        let mut rng = rng::stream(11, 0);
+        let (mut z, mut y) = (Vec::new(), Vec::new());
+        let mut checked = [0usize; 4];
+        // The walks aim from points offset by ~1e-9 off the surfaces; the formulas use the
+        // vertices themselves: their directions differ by ~1e-9 / distance (relative), which
+        // matters for vertices close together in a corner.
+        const TOL: f64 = 1e-6;
+        let tol = |a: &Vertex, b: &Vertex| TOL + 1e-7 / (a.p - b.p).length();
+        for _ in 0..2000 {
+            let uv = (8.0 * uniform(&mut rng), 8.0 * uniform(&mut rng));
+            let nz = generate_camera_subpath(&scene, &cam, uv, Some(4), &mut rng, &mut z);
+            assert!((1..=6).contains(&nz), "{nz}");
+            assert_eq!(z[0].kind, VertexKind::Camera);
+            if nz == 1 {
+                // The ray left through the box's open front.
+                continue;
+            }
+            assert!(close(z[1].pdf_fwd, camera_density(&cam, &z[1]), TOL));
+            let mut beta = DVec3::ONE;
+            for i in 1..nz {
+                if i >= 2 {
+                    assert!(close(
+                        z[i].pdf_fwd,
+                        cosine_density(&z[i - 1], &z[i]),
+                        tol(&z[i - 1], &z[i])
+                    ));
+                    checked[0] += 1;
+                }
+                if i + 2 < nz {
+                    assert!(close(
+                        z[i].pdf_rev,
+                        cosine_density(&z[i + 1], &z[i]),
+                        tol(&z[i + 1], &z[i])
+                    ));
+                    checked[1] += 1;
+                }
+                // Lambertian: each bounce multiplies the throughput by the reflectance.
+                assert!((z[i].beta - beta).abs().max_element() < 1e-12);
+                beta *= reflectance(&scene, &z[i]);
+            }
+            let ny = generate_light_subpath(&scene, &lights, Some(4), &mut rng, &mut y);
+            assert!((1..=5).contains(&ny), "{ny}");
+            assert_eq!(y[0].kind, VertexKind::Light);
+            assert!(close(y[0].pdf_fwd, 1.0 / LIGHT_AREA, TOL));
+            let le = DVec3::new(18.387, 13.9873, 6.75357);
+            assert!((y[0].beta - le * LIGHT_AREA).abs().max_element() < TOL);
+            for i in 1..ny {
+                assert!(close(
+                    y[i].pdf_fwd,
+                    cosine_density(&y[i - 1], &y[i]),
+                    tol(&y[i - 1], &y[i])
+                ));
+                checked[2] += 1;
+                if i + 2 < ny {
+                    assert!(close(
+                        y[i].pdf_rev,
+                        cosine_density(&y[i + 1], &y[i]),
+                        tol(&y[i + 1], &y[i])
+                    ));
+                    checked[3] += 1;
+                }
+            }
+            if ny >= 3 {
+                assert!(close(
+                    y[0].pdf_rev,
+                    cosine_density(&y[1], &y[0]),
+                    tol(&y[1], &y[0])
+                ));
+            }
+        }
+        assert!(checked.iter().all(|&c| c > 500), "{checked:?}");
+    }
+
+    #[test]
+    fn reused_subpath_storage_allocates_nothing_after_warm_up() {
+        let scene = Scene::cornell_box([8, 8]).unwrap();
+        let lights = LightSampler::new(&scene);
+        let mut rng = rng::stream(5, 0);
+        let (mut z, mut y) = (Vec::new(), Vec::new());
+        generate_camera_subpath(&scene, &scene.camera, (4.0, 4.0), Some(6), &mut rng, &mut z);
+        generate_light_subpath(&scene, &lights, Some(6), &mut rng, &mut y);
+        let before = (z.as_ptr(), z.capacity(), y.as_ptr(), y.capacity());
+        let mut longest = 0;
+        for _ in 0..2000 {
+            let uv = (8.0 * uniform(&mut rng), 8.0 * uniform(&mut rng));
+            longest = longest.max(generate_camera_subpath(
+                &scene,
+                &scene.camera,
+                uv,
+                Some(6),
+                &mut rng,
+                &mut z,
+            ));
+            generate_light_subpath(&scene, &lights, Some(6), &mut rng, &mut y);
+        }
+        assert_eq!(longest, 8);
+        assert_eq!(before, (z.as_ptr(), z.capacity(), y.as_ptr(), y.capacity()));
+    }
+
+    /// The densities of a full path `x0 … xk` (camera to light) with which a camera walk
+    /// (`p_cam[i]`, from `x_{i-1}`) and a light walk (`p_light[i]`, from `x_{i+1}`) make each
+    /// vertex, from the formulas.
+    fn full_path_densities(cam: &Camera, x: &[Vertex]) -> (Vec<f64>, Vec<f64>) {
+        let k = x.len() - 1;
+        let mut p_cam = vec![1.0; k + 1];
+        let mut p_light = vec![1.0 / LIGHT_AREA; k + 1];
+        for i in 1..=k {
+            p_cam[i] = if i == 1 {
+                camera_density(cam, &x[1])
+            } else {
+                cosine_density(&x[i - 1], &x[i])
+            };
+        }
+        for i in 0..k {
+            p_light[i] = cosine_density(&x[i + 1], &x[i]);
+        }
+        (p_cam, p_light)
+    }
+
+    #[test]
+    fn mis_weights_of_all_strategies_of_a_path_sum_to_one() {
+        let scene = Scene::cornell_box([8, 8]).unwrap();
+        let cam = scene.camera;
+        let lights = LightSampler::new(&scene);
+        let mut rng = rng::stream(21, 0);
+        let (mut z, mut y) = (Vec::new(), Vec::new());
+        let mut paths = 0;
+        let mut lengths = [0usize; 10];
+        while paths < 300 {
+            let uv = (8.0 * uniform(&mut rng), 8.0 * uniform(&mut rng));
+            let nz = generate_camera_subpath(&scene, &cam, uv, Some(3), &mut rng, &mut z);
+            let ny = generate_light_subpath(&scene, &lights, Some(3), &mut rng, &mut y);
+            // Join the whole subpaths; a joinable pair makes one full path.
+            if connect(&scene, &cam, &z[..nz], &y[..ny]).is_none() {
+                continue;
+            }
+            paths += 1;
+            let x: Vec<Vertex> = z.iter().chain(y.iter().rev()).copied().collect();
+            let k = x.len() - 1;
+            lengths[k] += 1;
+            let (p_cam, p_light) = full_path_densities(&cam, &x);
+            // Each split (s, t) with the same vertices, densities set as the walks set them.
+            let mut weights = Vec::new();
+            let mut strategy_pdf = Vec::new();
+            for t in 1..=k + 1 {
+                let camera: Vec<Vertex> = (0..t)
+                    .map(|i| Vertex {
+                        pdf_fwd: p_cam[i],
+                        pdf_rev: p_light[i],
+                        ..x[i]
+                    })
+                    .collect();
+                let light: Vec<Vertex> = (t..=k)
+                    .rev()
+                    .map(|i| Vertex {
+                        pdf_fwd: p_light[i],
+                        pdf_rev: p_cam[i],
+                        ..x[i]
+                    })
+                    .collect();
+                weights.push(mis_weight(&scene, &lights, &cam, &camera, &light));
+                let p: f64 = p_cam[..t].iter().chain(&p_light[t..]).product();
+                strategy_pdf.push(p);
+            }
+            let sum: f64 = weights.iter().sum();
+            assert!((sum - 1.0).abs() < 1e-9, "{weights:?}");
+            // And each is the power heuristic of the independently computed densities.
+            let total: f64 = strategy_pdf.iter().map(|p| p * p).sum();
+            for (w, p) in weights.iter().zip(&strategy_pdf) {
+                assert!((w - p * p / total).abs() < 1e-9, "{w} vs {}", p * p / total);
+            }
+        }
+        // Paths of several lengths were checked (2 to 8 vertices are possible).
+        assert!(
+            lengths.iter().filter(|&&c| c > 10).count() >= 4,
+            "{lengths:?}"
+        );
+    }
+}

@@ -1,0 +1,4 @@
+//! The unbiased integrators: unidirectional path tracing and bidirectional path tracing.
+
+pub mod bdpt;
+pub mod path_tracer;

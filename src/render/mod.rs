@@ -1,0 +1,11 @@
+//! Chapter 5's renderer: scenes of triangles with materials and area lights, BSDFs, path
+//! vertices, and the unbiased integrators (path tracing, bidirectional path tracing) that
+//! MLT builds on and is compared with.
+
+pub mod bsdf;
+pub mod geometry;
+pub mod integrators;
+pub mod light;
+pub mod material;
+pub mod scene;
+pub mod vertex;
