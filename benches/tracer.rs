@@ -1,4 +1,4 @@
-//! Rays per second of chapter 3's ray tracer: `Scene::radiance` over the default scene at
+//! Rays per second of chapter 3's ray tracer: `MotionScene::radiance` over the default scene at
 //! 320 × 240, single thread, every pixel at a fixed grid of image points and times (no
 //! random numbers, so only the tracer is timed). Each call traces one camera ray and one
 //! shadow ray per light facing the hit point; both calls per second and rays per second
@@ -24,8 +24,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use metropolis::mcmc::recording::Recording;
-use metropolis::motion_blur::image_chain::{self, Filter, MetropolisConfig, Perturbation};
-use metropolis::motion_blur::scene::Scene;
+use metropolis::motion_blur::image_chain::{self, Filter, MetropolisConfig, UniformPerturbation};
+use metropolis::motion_blur::scene::MotionScene;
 
 const REPEATS: usize = 5;
 const TIMES: usize = 8;
@@ -39,7 +39,7 @@ fn metro_config(w: usize, h: usize, spp: usize, times: u64, seed: u64) -> Metrop
         chains: 16,
         mutations: times * (total - total / 10) / 16,
         p_new: 0.1,
-        perturbation: Perturbation::new(8.0, 0.01).unwrap(),
+        perturbation: UniformPerturbation::new(8.0, 0.01).unwrap(),
         recording: Recording::ExpectedValues,
         filter: Filter::Box,
         seed,
@@ -48,7 +48,7 @@ fn metro_config(w: usize, h: usize, spp: usize, times: u64, seed: u64) -> Metrop
 
 fn main() {
     let (w, h) = (320usize, 240usize);
-    let scene = Scene::default_scene(w, h).expect("default scene");
+    let scene = MotionScene::default_scene(w, h).expect("default scene");
     // `tools/instructions.sh` runs one render and its replay under callgrind
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--instructions") {
@@ -305,7 +305,7 @@ fn rng_rate(draws: u64) -> f64 {
 /// The scene, logging every point its radiance is asked for, in the order asked (on one
 /// thread, the order in which the render traced them).
 struct Logged<'a> {
-    scene: &'a Scene,
+    scene: &'a MotionScene,
     points: Mutex<Vec<(f64, f64, f64)>>,
 }
 
@@ -323,14 +323,14 @@ impl image_chain::ImageFunction for Logged<'_> {
 }
 
 /// Seconds to trace `points` in order: the ray-tracing part of the render they came from.
-fn replay(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
+fn replay(scene: &MotionScene, points: &[(f64, f64, f64)]) -> f64 {
     let start = Instant::now();
     black_box(replay_once(scene, points));
     start.elapsed().as_secs_f64()
 }
 
 /// The points a render traces, in order.
-fn traced_points(scene: &Scene, render: impl FnOnce(&Logged)) -> Vec<(f64, f64, f64)> {
+fn traced_points(scene: &MotionScene, render: impl FnOnce(&Logged)) -> Vec<(f64, f64, f64)> {
     let logged = Logged {
         scene,
         points: Mutex::new(Vec::new()),
@@ -355,7 +355,7 @@ const COUNTED_SPP: usize = 16;
 
 /// One render on the calling thread; its film's mean, so that nothing is optimised away.
 #[inline(never)]
-fn render_once(scene: &Scene, what: Render) -> f64 {
+fn render_once(scene: &MotionScene, what: Render) -> f64 {
     let (w, h) = (scene.width(), scene.height());
     let cfg = metro_config(w, h, COUNTED_SPP, 1, 1);
     let film = match what {
@@ -377,7 +377,7 @@ fn render_once(scene: &Scene, what: Render) -> f64 {
 
 /// The radiance calls at `points`, in order.
 #[inline(never)]
-fn replay_once(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
+fn replay_once(scene: &MotionScene, points: &[(f64, f64, f64)]) -> f64 {
     let mut acc = 0.0;
     for &(u, v, t) in points {
         acc += scene.radiance(black_box(u), v, t)[1];
@@ -388,7 +388,7 @@ fn replay_once(scene: &Scene, points: &[(f64, f64, f64)]) -> f64 {
 /// For callgrind, which counts the instructions of `render_once` and of `replay_once`
 /// (one at a time, with `--toggle-collect`): the render named `what`, then the radiance
 /// calls it made, replayed alone. Prints how many samples and calls that was.
-fn instructions(scene: &Scene, what: &str) {
+fn instructions(scene: &MotionScene, what: &str) {
     let what = match what {
         "stratified" => Render::Stratified,
         "metropolis" => Render::Metropolis,

@@ -3,7 +3,7 @@
 //! The exact pdf is 12 (x − 0.5)², whose CDF F(x) = 4 (x − 0.5)³ + 1/2 inverts in closed
 //! form, so exact samples are available to test the chain against. The deck's two
 //! mutations are [`Uniform`] (mutate₁: x' = ξ, an independence sampler with T = 1) and
-//! [`Perturbation`] (mutate₂: x' = x + 0.1 (ξ − 0.5), a random walk with T = 1/0.1 on
+//! [`Perturbation1D`] (mutate₂: x' = x + 0.1 (ξ − 0.5), a random walk with T = 1/0.1 on
 //! |x' − x| < 0.05). A [`Strategy`] mixes them with a probability `p1` of mutate₁ and says
 //! where the chain starts; [`run`] runs one chain into a weighted histogram and measures its
 //! error against the exact pdf as it goes.
@@ -82,18 +82,18 @@ impl Mutation<f64> for Uniform {
 /// |x' − x| < w/2, a function of |x' − x| alone, so it is symmetric. Proposals outside
 /// [0, 1] have f = 0 and are rejected.
 #[derive(Clone, Copy, Debug)]
-pub struct Perturbation {
+pub struct Perturbation1D {
     /// The width w of the uniform step.
     pub width: f64,
 }
 
-impl Perturbation {
+impl Perturbation1D {
     /// A perturbation of width `width` (finite, > 0).
     pub fn new(width: f64) -> Result<Self, String> {
         if !(width.is_finite() && width > 0.0) {
             return Err(format!("perturbation width {width} must be finite and > 0"));
         }
-        Ok(Perturbation { width })
+        Ok(Perturbation1D { width })
     }
 
     /// T(x → y) = 1/w if |y − x| < w/2, else 0.
@@ -106,7 +106,7 @@ impl Perturbation {
     }
 }
 
-impl Mutation<f64> for Perturbation {
+impl Mutation<f64> for Perturbation1D {
     fn name(&self) -> &str {
         "mutate2"
     }
@@ -131,9 +131,9 @@ pub enum Start {
 
 /// The target [`f`] as a type, so that a chain calls it directly (no function pointer).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Target;
+pub struct Target1D;
 
-impl crate::mcmc::chain::Target<f64> for Target {
+impl crate::mcmc::chain::Target<f64> for Target1D {
     #[inline]
     fn f(&self, x: &f64) -> f64 {
         f(x)
@@ -147,7 +147,7 @@ pub enum Mutation1D {
     /// mutate₁.
     Uniform(Uniform),
     /// mutate₂.
-    Perturbation(Perturbation),
+    Perturbation(Perturbation1D),
 }
 
 impl Mutation<f64> for Mutation1D {
@@ -168,7 +168,7 @@ impl Mutation<f64> for Mutation1D {
 }
 
 /// The chain of this chapter: states in [0, 1], the target [`f`], the two mutations.
-pub type Chain1D = Chain<f64, Target, Mutation1D>;
+pub type Chain1D = Chain<f64, Target1D, Mutation1D>;
 
 /// A mix of the two mutations and a start.
 #[derive(Clone, Debug)]
@@ -233,10 +233,10 @@ impl Strategy {
             muts.push((self.p1, Mutation1D::Uniform(Uniform)));
         }
         if self.p1 < 1.0 {
-            let m = Perturbation::new(self.width)?;
+            let m = Perturbation1D::new(self.width)?;
             muts.push((1.0 - self.p1, Mutation1D::Perturbation(m)));
         }
-        let mut c = Chain::new(Target, muts, 0.5, rng).map_err(|e| e.to_string())?;
+        let mut c = Chain::new(Target1D, muts, 0.5, rng).map_err(|e| e.to_string())?;
         c.set_recording(recording);
         // ANCHOR: start
         match self.start {
@@ -427,7 +427,7 @@ mod tests {
     #[test]
     fn perturbation_rejects_bad_widths() {
         for w in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-            assert!(Perturbation::new(w).is_err(), "{w}");
+            assert!(Perturbation1D::new(w).is_err(), "{w}");
         }
     }
 

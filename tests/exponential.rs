@@ -10,8 +10,8 @@ use metropolis::exponential::ExponentialPerturbation;
 use metropolis::mcmc::chain::{Mutation, Transition};
 use metropolis::mcmc::recording::Recording;
 use metropolis::motion_blur::image_chain::{
-    self, DiagnosticsConfig, Filter, ImageMutation, ImageSample, MetropolisConfig, Perturbation,
-    PerturbationKind,
+    self, DiagnosticsConfig, Filter, ImageMutation, ImageSample, MetropolisConfig,
+    PerturbationKind, UniformPerturbation,
 };
 use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
@@ -174,7 +174,7 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
         chains: 8,
         mutations: 20_000,
         p_new: 0.1,
-        perturbation: Perturbation::new(1.0, 0.1).unwrap(),
+        perturbation: UniformPerturbation::new(1.0, 0.1).unwrap(),
         recording: Recording::ExpectedValues,
         filter: Filter::Box,
         seed,

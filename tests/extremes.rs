@@ -6,7 +6,7 @@ use std::cell::Cell;
 
 use metropolis::mcmc::chain::{BoxedMutation, Chain};
 use metropolis::mcmc::recording::{Discard, Recording, Tally};
-use metropolis::one_dim::{self, Perturbation, Strategy, Uniform};
+use metropolis::one_dim::{self, Perturbation1D, Strategy, Uniform};
 use metropolis::rng;
 use metropolis::stats::histogram::Histogram;
 use metropolis::two_state::{self, State};
@@ -67,7 +67,7 @@ fn f_from_1e_minus_300_to_1e300() {
     };
     let muts: Vec<(f64, BoxedMutation<f64>)> = vec![
         (0.1, Box::new(Uniform)),
-        (0.9, Box::new(Perturbation::new(0.002).unwrap())),
+        (0.9, Box::new(Perturbation1D::new(0.002).unwrap())),
     ];
     let mut c = Chain::new(f, muts, 0.0, rng::stream(3, 0)).unwrap();
     c.set_recording(Recording::Plain);

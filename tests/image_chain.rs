@@ -9,7 +9,7 @@ use metropolis::mcmc::chain::Mutation;
 use metropolis::mcmc::recording::Recording;
 use metropolis::motion_blur::image_chain::{
     self, Filter, ImageFunction, ImageMutation, ImageSample, ImageTarget, MetropolisConfig,
-    Perturbation,
+    UniformPerturbation,
 };
 use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
@@ -23,7 +23,7 @@ fn config(seed: u64) -> MetropolisConfig {
         chains: 16,
         mutations: 20_000,
         p_new: 0.1,
-        perturbation: Perturbation::new(2.0, 0.1).unwrap(),
+        perturbation: UniformPerturbation::new(2.0, 0.1).unwrap(),
         recording: Recording::ExpectedValues,
         filter: Filter::Box,
         seed,
@@ -138,7 +138,7 @@ fn the_perturbation_keeps_f_stationary() {
         (1e9, 1e9, 4),
     ] {
         let p = one_step_p_values(
-            ImageMutation::Perturb(Perturbation::new(du, dt).unwrap()),
+            ImageMutation::Perturb(UniformPerturbation::new(du, dt).unwrap()),
             seed,
         );
         for (axis, pv) in ["u", "v", "t"].iter().zip(p) {
@@ -152,7 +152,7 @@ fn the_perturbation_keeps_f_stationary() {
 /// The perturbation with its proposals clamped onto Ω instead of rejected: the mass that
 /// would have left Ω piles up on the border, so T(x → y) ≠ T(y → x) there.
 #[derive(Clone)]
-struct Clamped(Perturbation);
+struct Clamped(UniformPerturbation);
 
 impl Mutation<ImageSample> for Clamped {
     fn name(&self) -> &str {
@@ -174,7 +174,7 @@ impl Mutation<ImageSample> for Clamped {
 
 #[test]
 fn a_clamping_perturbation_is_caught() {
-    let p = one_step_p_values(Clamped(Perturbation::new(2.0, 0.3).unwrap()), 2);
+    let p = one_step_p_values(Clamped(UniformPerturbation::new(2.0, 0.3).unwrap()), 2);
     assert!(
         p[2] < 1e-9,
         "clamping t passed the stationarity test: p = {:?}",
@@ -185,7 +185,7 @@ fn a_clamping_perturbation_is_caught() {
 
 #[test]
 fn the_perturbation_density_matches_its_proposals() {
-    let m = Perturbation::new(8.0, 0.01).unwrap();
+    let m = UniformPerturbation::new(8.0, 0.01).unwrap();
     let x = ImageSample {
         u: 30.0,
         v: 20.0,
@@ -260,6 +260,6 @@ fn borders_and_black_images() {
         .err()
         .unwrap();
     assert!(e.contains("b = 0"), "{e}");
-    assert!(Perturbation::new(0.0, 0.1).is_err());
-    assert!(Perturbation::new(1.0, f64::NAN).is_err());
+    assert!(UniformPerturbation::new(0.0, 0.1).is_err());
+    assert!(UniformPerturbation::new(1.0, f64::NAN).is_err());
 }

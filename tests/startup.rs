@@ -5,16 +5,16 @@
 
 use metropolis::mcmc::chain::Chain;
 use metropolis::mcmc::recording::{Recorder, Recording};
-use metropolis::one_dim::{self, Mutation1D, Perturbation, Target};
+use metropolis::one_dim::{self, Mutation1D, Perturbation1D, Target1D};
 use metropolis::rng;
-use metropolis::stats::sum::Sum;
+use metropolis::stats::sum::CompensatedSum;
 
 const CHAINS: u64 = 200_000;
 const STEPS: u64 = 10;
 const EXACT: f64 = 1.0 / 24.0;
 
 /// Sums w · x over a chain's samples.
-struct WeightedMean(Sum, u64);
+struct WeightedMean(CompensatedSum, u64);
 
 impl Recorder<f64> for WeightedMean {
     fn record(&mut self, x: &f64, w: f64) {
@@ -24,14 +24,14 @@ impl Recorder<f64> for WeightedMean {
 }
 
 /// Per chain: (1/N) Σ W x_i; returns the mean over chains and its standard error.
-fn estimate(start: impl Fn(&mut Chain<f64, Target, Mutation1D>), seed: u64) -> (f64, f64) {
-    let m = Mutation1D::Perturbation(Perturbation::new(0.1).unwrap());
-    let (mut s, mut s2) = (Sum::ZERO, Sum::ZERO);
+fn estimate(start: impl Fn(&mut Chain<f64, Target1D, Mutation1D>), seed: u64) -> (f64, f64) {
+    let m = Mutation1D::Perturbation(Perturbation1D::new(0.1).unwrap());
+    let (mut s, mut s2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
     for k in 0..CHAINS {
-        let mut c = Chain::new(Target, vec![(1.0, m)], 0.5, rng::stream(seed, k)).unwrap();
+        let mut c = Chain::new(Target1D, vec![(1.0, m)], 0.5, rng::stream(seed, k)).unwrap();
         c.set_recording(Recording::Plain);
         start(&mut c);
-        let mut rec = WeightedMean(Sum::ZERO, 0);
+        let mut rec = WeightedMean(CompensatedSum::ZERO, 0);
         c.run(STEPS, &mut rec);
         let e = rec.0.value() / rec.1 as f64;
         s.add(e);

@@ -8,7 +8,7 @@
 
 use metropolis::mcmc::chain::{BoxedMutation, Chain, Mutation, Transition};
 use metropolis::mcmc::recording::{Discard, Recording};
-use metropolis::one_dim::{self, Perturbation, Uniform};
+use metropolis::one_dim::{self, Perturbation1D, Uniform};
 use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
 use metropolis::stats::histogram::Histogram;
@@ -96,7 +96,7 @@ fn mutate1_keeps_f_stationary() {
 
 #[test]
 fn mutate2_keeps_f_stationary() {
-    let p = one_step_p_value(vec![(1.0, boxed(Perturbation::new(0.1).unwrap()))], 2);
+    let p = one_step_p_value(vec![(1.0, boxed(Perturbation1D::new(0.1).unwrap()))], 2);
     assert!(p > ALPHA, "p = {p}");
 }
 
@@ -105,7 +105,7 @@ fn mutate2_keeps_f_stationary() {
 fn the_mix_keeps_f_stationary() {
     let mix = vec![
         (0.1, boxed(Uniform)),
-        (0.9, boxed(Perturbation::new(0.1).unwrap())),
+        (0.9, boxed(Perturbation1D::new(0.1).unwrap())),
     ];
     let p = one_step_p_value(mix, 3);
     assert!(p > ALPHA, "p = {p}");
@@ -117,7 +117,7 @@ fn extreme_perturbation_widths_stay_correct() {
     // 1e-12: every proposal is accepted or nearly so, and the chain barely moves;
     // 1e6: almost every proposal lands outside [0, 1] and is rejected. Both are correct.
     for (w, seed) in [(1e-12, 4), (1e6, 5)] {
-        let p = one_step_p_value(vec![(1.0, boxed(Perturbation::new(w).unwrap()))], seed);
+        let p = one_step_p_value(vec![(1.0, boxed(Perturbation1D::new(w).unwrap()))], seed);
         assert!(p > ALPHA, "width {w}: p = {p}");
     }
 }
@@ -178,7 +178,7 @@ fn proposal_frequencies_match_the_transition_densities() {
     // with the densities the mutations claim (chi-square, false alarm 1e-3 each).
     let n = 400_000;
     let x = 0.3;
-    let w = Perturbation::new(0.1).unwrap();
+    let w = Perturbation1D::new(0.1).unwrap();
     let mut r = rng::stream(8, 0);
     let mut h = Histogram::new(0.25, 0.35, 40).unwrap();
     let mut y = 0.0;

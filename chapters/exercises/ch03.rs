@@ -8,13 +8,7 @@
 //! The checker tells you which case is wrong, what you returned and what it expected.
 #![allow(unused_variables)]
 
-/// A linear RGB colour.
-type Rgb = [f64; 3];
-
-/// The luminance Y of a linear RGB colour (0.2126 R + 0.7152 G + 0.0722 B).
-fn luminance(rgb: Rgb) -> f64 {
-    metropolis::film::luminance(rgb)
-}
+use metropolis::film::{Rgb, luminance};
 
 /// Exercise 3.1. A sample x_i of the chain carries the radiance `l` = L(x_i). Return the
 /// colour it adds to its pixel before the whole image is scaled by b / N.

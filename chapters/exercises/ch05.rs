@@ -8,14 +8,11 @@
 //! The checker tells you which case is wrong, what you returned and what it expected.
 #![allow(unused_variables, unused_imports)]
 
-use metropolis::film::luminance;
+use metropolis::film::{Rgb, luminance};
 use metropolis::mlt::mutations::bidirectional::{addition_probability, deletion_probability};
 use metropolis::mlt::path_space::PathSpace;
 use metropolis::render::integrators::bdpt::{camera_pdf_dir, light_pdf_dir};
 use metropolis::render::vertex::Vertex;
-
-/// A linear RGB colour.
-type Rgb = [f64; 3];
 
 /// Exercise 5.1. Return the geometry term G(a, b) = |cos θ_a| |cos θ_b| / |a - b|² of the
 /// edge between the vertices `a` and `b` (positions `.p`, unit normals `.n_geo`), where

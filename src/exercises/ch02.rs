@@ -5,7 +5,7 @@
 
 use super::{Verdict, close};
 use crate::mcmc::recording::Recording;
-use crate::one_dim::{self, Perturbation, Strategy};
+use crate::one_dim::{self, Perturbation1D, Strategy};
 use crate::rng;
 use crate::stats::gof;
 use crate::stats::histogram::Histogram;
@@ -22,7 +22,7 @@ pub fn check_mutate2_density(answer: fn(f64, f64, f64) -> f64) -> Verdict {
         (0.98, 1.02, 0.1),
     ];
     for (x, y, w) in cases {
-        let want = Perturbation::new(w).unwrap().density(x, y);
+        let want = Perturbation1D::new(w).unwrap().density(x, y);
         close(
             &format!("T2({x} -> {y}) with width {w}"),
             answer(x, y, w),

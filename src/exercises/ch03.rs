@@ -8,9 +8,9 @@ use super::{Verdict, close};
 use crate::film::Rgb;
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
-    self, Filter, ImageFunction, ImageSample, MetropolisConfig, Perturbation,
+    self, Filter, ImageFunction, ImageSample, MetropolisConfig, UniformPerturbation,
 };
-use crate::motion_blur::scene::Scene;
+use crate::motion_blur::scene::MotionScene;
 use crate::rng;
 use crate::stats::gof;
 
@@ -201,7 +201,7 @@ pub fn check_perturb(answer: fn([f64; 3], f64, f64, [f64; 3]) -> [f64; 3]) -> Ve
 /// Exercise 3.4: the perturbation's density T(x → y).
 ///
 /// Checks T(x → y) = T(y → x) and T against the library's
-/// [`image_chain::Perturbation::density`] on a few fixed pairs, then on 300 random pairs
+/// [`image_chain::UniformPerturbation::density`] on a few fixed pairs, then on 300 random pairs
 /// (fixed seed) of three sizes, with points on both sides of Ω's borders and about a third
 /// of the pairs inside the box.
 pub fn check_perturbation_density(answer: fn([f64; 3], [f64; 3], f64, f64) -> f64) -> Verdict {
@@ -233,7 +233,7 @@ pub fn check_perturbation_density(answer: fn([f64; 3], [f64; 3], f64, f64) -> f6
                  y − x alone, whatever Ω is)"
             ));
         }
-        let want = Perturbation::new(du, dt)?.density(&sample(x), &sample(y));
+        let want = UniformPerturbation::new(du, dt)?.density(&sample(x), &sample(y));
         close(
             &format!("T(x -> y) for x = {x:?}, y = {y:?}, du = {du}, dt = {dt}"),
             forward,
@@ -283,7 +283,7 @@ pub fn rate_tolerance(m: f64) -> f64 {
 /// chains of 10,000 mutations per size, started in proportion to f (so in the stationary
 /// regime from the first step).
 pub fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
-    let scene = Scene::default_scene(320, 240).map_err(|e| e.to_string())?;
+    let scene = MotionScene::default_scene(320, 240).map_err(|e| e.to_string())?;
     let mut rates = [0.0; 3];
     for (rate, &(du, dt)) in rates.iter_mut().zip(&STUDY_SIZES) {
         let cfg = MetropolisConfig {
@@ -291,7 +291,7 @@ pub fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
             chains: 16,
             mutations: 10_000,
             p_new: 0.1,
-            perturbation: Perturbation::new(du, dt)?,
+            perturbation: UniformPerturbation::new(du, dt)?,
             recording: Recording::ExpectedValues,
             filter: Filter::Box,
             seed,

@@ -13,7 +13,7 @@ use super::Verdict;
 use crate::exponential::ExponentialPerturbation;
 use crate::rng;
 use crate::stats::gof;
-use crate::stats::sum::Sum;
+use crate::stats::sum::CompensatedSum;
 
 /// Checks that `got` is within `tol` of `want` relative to |want| alone (the densities and
 /// radii here are far from 1, so [`super::close`]'s floor of 1 would be too loose); a `want`
@@ -166,7 +166,7 @@ fn plane_integral(answer: fn(f64, f64, f64, f64) -> f64, r_min: f64, r_max: f64)
         (hi, hi + 2f64.ln(), 1000),
     ];
     let n_theta = 16;
-    let mut total = Sum::ZERO;
+    let mut total = CompensatedSum::ZERO;
     for (s0, s1, n) in segments {
         let ds = (s1 - s0) / n as f64;
         for i in 0..n {
@@ -310,7 +310,7 @@ fn disc_acceptance_exact(rho: f64, radius: f64, r_min: f64, r_max: f64) -> f64 {
     }
     cuts.sort_by(f64::total_cmp);
     let n = 100_000;
-    let mut sum = Sum::ZERO;
+    let mut sum = CompensatedSum::ZERO;
     for w in cuts.windows(2) {
         let ds = (w[1] - w[0]) / n as f64;
         for i in 0..n {

@@ -16,7 +16,7 @@ use glam::DVec3;
 
 use super::Verdict;
 use crate::exponential::ExponentialPerturbation;
-use crate::film::{Film, luminance};
+use crate::film::{Film, Rgb, luminance};
 use crate::mcmc::chain::Transition;
 use crate::mcmc::recording::Recorder;
 use crate::mlt::driver::FilmRecorder;
@@ -29,10 +29,7 @@ use crate::render::scene::Scene;
 use crate::render::vertex::{Vertex, VertexKind, geometry_term};
 use crate::rng::{self, Rng, uniform};
 use crate::stats::gof;
-use crate::stats::sum::Sum;
-
-/// A linear RGB colour.
-pub type Rgb = [f64; 3];
+use crate::stats::sum::CompensatedSum;
 
 /// True if `got` is within `tol` of `want` relative to |want| (a `want` of 0 needs 0).
 fn near(got: f64, want: f64, tol: f64) -> bool {
@@ -654,7 +651,7 @@ fn ring_integral(
     let (lo, hi) = (a.ln(), b.ln());
     let ds = (hi - lo) / n as f64;
     let n_theta = 16;
-    let mut total = Sum::ZERO;
+    let mut total = CompensatedSum::ZERO;
     for i in 0..n {
         let r = (lo + ds * (i as f64 + 0.5)).exp();
         for j in 0..n_theta {

@@ -8,7 +8,7 @@
 //! limit, with less variance, and dim regions that proposals visit but the chain rarely
 //! enters still receive samples.
 
-use crate::stats::sum::Sum;
+use crate::stats::sum::CompensatedSum;
 
 /// How a chain records its samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -63,7 +63,7 @@ impl<S> Recorder<S> for Discard {
 /// Weights per class of a discrete state space: `class(x)` maps a state to `0..n`.
 pub struct Tally<S, C: Fn(&S) -> usize> {
     class: C,
-    weights: Vec<Sum>,
+    weights: Vec<CompensatedSum>,
     _state: std::marker::PhantomData<fn(&S)>,
 }
 
@@ -72,7 +72,7 @@ impl<S, C: Fn(&S) -> usize> Tally<S, C> {
     pub fn new(class: C, n: usize) -> Self {
         Tally {
             class,
-            weights: vec![Sum::ZERO; n],
+            weights: vec![CompensatedSum::ZERO; n],
             _state: std::marker::PhantomData,
         }
     }
@@ -84,7 +84,7 @@ impl<S, C: Fn(&S) -> usize> Tally<S, C> {
 
     /// The total weight recorded in all classes.
     pub fn total(&self) -> f64 {
-        let mut s = Sum::ZERO;
+        let mut s = CompensatedSum::ZERO;
         for w in &self.weights {
             s.merge(w);
         }

@@ -38,7 +38,7 @@ use crate::render::scene::Scene;
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Rng, uniform};
 use crate::stats::autocorr::{Iat, integrated_autocorrelation_time};
-use crate::stats::sum::Sum;
+use crate::stats::sum::CompensatedSum;
 
 /// The mutations of path space, for static dispatch in a chain.
 #[derive(Clone, Debug)]
@@ -204,7 +204,7 @@ impl Bootstrap {
                 },
             )
             .collect();
-        let (mut sum, mut sum2) = (Sum::ZERO, Sum::ZERO);
+        let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let mut cdf = Vec::with_capacity(n);
         for &w in &totals {
             sum.add(w);

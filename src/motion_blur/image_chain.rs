@@ -25,7 +25,7 @@ use crate::film::{Film, Rgb, luminance};
 use crate::mcmc::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
 use crate::rng::{self, Rng};
-use crate::stats::sum::Sum;
+use crate::stats::sum::CompensatedSum;
 
 /// A radiance function over the image plane and the shutter interval.
 pub trait ImageFunction: Sync {
@@ -113,7 +113,7 @@ pub struct NewSample {
 /// Proposals that leave Ω have f = 0 and are rejected (clamping them onto the border
 /// instead would pile density there and break the symmetry).
 #[derive(Clone, Copy, Debug)]
-pub struct Perturbation {
+pub struct UniformPerturbation {
     /// Largest change of u and of v, in pixels.
     pub du: f64,
     /// Largest change of t.
@@ -121,7 +121,7 @@ pub struct Perturbation {
 }
 // ANCHOR_END: mutations
 
-impl Perturbation {
+impl UniformPerturbation {
     /// A perturbation of ±`du` pixels and ±`dt` in time; both finite and > 0.
     pub fn new(du: f64, dt: f64) -> Result<Self, String> {
         if !(du.is_finite() && du > 0.0) {
@@ -134,7 +134,7 @@ impl Perturbation {
                 "perturbation time size {dt} must be finite and > 0"
             ));
         }
-        Ok(Perturbation { du, dt })
+        Ok(UniformPerturbation { du, dt })
     }
 
     /// T(x → y): 1 / (2du · 2du · 2dt) inside the box, else 0.
@@ -156,7 +156,7 @@ pub enum ImageMutation {
     /// A new (u, v, t).
     New(NewSample),
     /// A small step.
-    Perturb(Perturbation),
+    Perturb(UniformPerturbation),
     /// A step of exponentially distributed size (chapter 4).
     Exponential(ExponentialPerturbation),
 }
@@ -165,7 +165,7 @@ pub enum ImageMutation {
 #[derive(Clone, Copy, Debug)]
 pub enum PerturbationKind {
     /// Uniform on a box of fixed size (chapter 3).
-    Uniform(Perturbation),
+    Uniform(UniformPerturbation),
     /// Exponentially distributed sizes (chapter 4).
     Exponential(ExponentialPerturbation),
 }
@@ -272,7 +272,7 @@ impl Recorder<ImageSample> for FilmRecorder {
 
 /// The estimate of b = ∫_Ω f from stratified samples.
 #[derive(Clone, Debug)]
-pub struct Bootstrap {
+pub struct ImageBootstrap {
     /// The estimate of b.
     pub b: f64,
     /// Its standard error (computed as for independent samples: an upper bound for
@@ -297,7 +297,11 @@ fn permutation(n: usize, rng: &mut Rng) -> Vec<usize> {
 // ANCHOR: estimate_b
 /// Estimates b = ∫_Ω f with `n` Latin-hypercube samples: u, v and t are each stratified
 /// into n strata, paired by random permutations.
-pub fn estimate_b<L: ImageFunction>(image: &L, n: usize, seed: u64) -> Result<Bootstrap, String> {
+pub fn estimate_b<L: ImageFunction>(
+    image: &L,
+    n: usize,
+    seed: u64,
+) -> Result<ImageBootstrap, String> {
     if n < 2 {
         return Err(format!("{n} samples cannot estimate b (need at least 2)"));
     }
@@ -307,7 +311,7 @@ pub fn estimate_b<L: ImageFunction>(image: &L, n: usize, seed: u64) -> Result<Bo
     let (w, h) = (image.width() as f64, image.height() as f64);
     let volume = w * h;
     let mut samples = Vec::with_capacity(n);
-    let (mut s, mut s2) = (Sum::ZERO, Sum::ZERO);
+    let (mut s, mut s2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
     let mut cdf = Vec::with_capacity(n);
     for i in 0..n {
         let mut x = ImageSample {
@@ -333,7 +337,7 @@ pub fn estimate_b<L: ImageFunction>(image: &L, n: usize, seed: u64) -> Result<Bo
              so there is nothing for the chain to sample"
         ));
     }
-    Ok(Bootstrap {
+    Ok(ImageBootstrap {
         b,
         std_error: var.sqrt(),
         samples,
@@ -342,7 +346,7 @@ pub fn estimate_b<L: ImageFunction>(image: &L, n: usize, seed: u64) -> Result<Bo
 }
 // ANCHOR_END: estimate_b
 
-impl Bootstrap {
+impl ImageBootstrap {
     /// A sample drawn in proportion to its f.
     pub fn draw(&self, rng: &mut Rng) -> ImageSample {
         let total = *self.cdf.last().expect("at least two samples");
@@ -367,7 +371,7 @@ pub struct MetropolisConfig {
     /// Probability of the new-sample mutation (the perturbation otherwise).
     pub p_new: f64,
     /// The perturbation's sizes ([`render_metropolis_with`] can use another kind instead).
-    pub perturbation: Perturbation,
+    pub perturbation: UniformPerturbation,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
     /// The reconstruction filter.
@@ -742,7 +746,7 @@ pub fn render_stratified<L: ImageFunction>(
             (0..w)
                 .map(|px| {
                     let pt = permutation(spp, &mut rng);
-                    let mut sum = [Sum::ZERO; 3];
+                    let mut sum = [CompensatedSum::ZERO; 3];
                     for (i, &ti) in pt.iter().enumerate() {
                         // Cell i of the sx × sy grid
                         let (cx, cy) = (i % sx, i / sx);

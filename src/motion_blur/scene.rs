@@ -28,32 +28,32 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-pub use crate::film::{Rgb, luminance};
+use crate::film::{Rgb, luminance};
 
 /// An error in a scene's description, saying what and where.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SceneError {
+pub struct MotionSceneError {
     /// What is wrong.
     pub message: String,
 }
 
-impl std::fmt::Display for SceneError {
+impl std::fmt::Display for MotionSceneError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.message)
     }
 }
 
-impl std::error::Error for SceneError {}
+impl std::error::Error for MotionSceneError {}
 
-fn error(message: impl Into<String>) -> Result<(), SceneError> {
-    Err(SceneError {
+fn error(message: impl Into<String>) -> Result<(), MotionSceneError> {
+    Err(MotionSceneError {
         message: message.into(),
     })
 }
 
 /// A ray `o + s d` (s > 0) at the instant `time` of the shutter interval.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Ray {
+pub struct MotionRay {
     /// The origin.
     pub o: DVec3,
     /// The direction (not necessarily unit length: distances are in units of `|d|`).
@@ -62,7 +62,7 @@ pub struct Ray {
     pub time: f64,
 }
 
-impl Ray {
+impl MotionRay {
     /// The point at parameter `s` along the ray.
     #[inline]
     pub fn at(&self, s: f64) -> DVec3 {
@@ -100,7 +100,7 @@ impl Texture {
         }
     }
 
-    fn check(&self, what: &str) -> Result<(), SceneError> {
+    fn check(&self, what: &str) -> Result<(), MotionSceneError> {
         let albedo_ok = |c: Rgb| c.iter().all(|x| (0.0..=1.0).contains(x));
         match *self {
             Texture::Solid(c) if !albedo_ok(c) => {
@@ -154,7 +154,7 @@ impl MovingSphere {
     /// The roots come from `q = −b − sign(b) √disc` as `q / a` and `c' / q`, so neither is a
     /// difference of nearly equal numbers. A tangent ray has `disc = 0` and one root.
     #[inline]
-    pub fn intersect(&self, ray: &Ray, s_max: f64) -> Option<f64> {
+    pub fn intersect(&self, ray: &MotionRay, s_max: f64) -> Option<f64> {
         let oc = ray.o - self.center(ray.time);
         let a = ray.d.length_squared();
         let b = oc.dot(ray.d);
@@ -205,7 +205,7 @@ impl Ground {
     /// The ray parameter in `(0, s_max)` where the ray crosses the plane, or `None` (a ray
     /// parallel to the plane never crosses it).
     #[inline]
-    pub fn intersect(&self, ray: &Ray, s_max: f64) -> Option<f64> {
+    pub fn intersect(&self, ray: &MotionRay, s_max: f64) -> Option<f64> {
         let s = (self.height - ray.o.y) / ray.d.y;
         (s > 0.0 && s < s_max && s.is_finite()).then_some(s)
     }
@@ -223,7 +223,7 @@ pub struct PointLight {
 
 /// A pinhole camera mapping image points `(u, v)` in pixels to rays.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
+pub struct MotionCamera {
     eye: DVec3,
     forward: DVec3,
     right: DVec3,
@@ -233,7 +233,7 @@ pub struct Camera {
     height: f64,
 }
 
-impl Camera {
+impl MotionCamera {
     /// A camera at `eye` looking at `look_at`, with `up` giving the image's upward
     /// direction, a vertical field of view of `vfov_degrees` and an image of
     /// `width × height` pixels.
@@ -244,7 +244,7 @@ impl Camera {
         vfov_degrees: f64,
         width: usize,
         height: usize,
-    ) -> Result<Camera, SceneError> {
+    ) -> Result<MotionCamera, MotionSceneError> {
         if !(eye.is_finite() && look_at.is_finite() && up.is_finite()) {
             error(format!(
                 "camera: eye {eye}, look_at {look_at} and up {up} must be finite"
@@ -268,7 +268,7 @@ impl Camera {
                  parallel to the view direction"
             ))?;
         }
-        Ok(Camera {
+        Ok(MotionCamera {
             eye,
             forward,
             right,
@@ -298,10 +298,10 @@ impl Camera {
     /// The ray through image point `(u, v)` at time `t`, with a unit direction. The image
     /// centre looks along the view direction; `v` grows downwards.
     #[inline]
-    pub fn ray(&self, u: f64, v: f64, t: f64) -> Ray {
+    pub fn ray(&self, u: f64, v: f64, t: f64) -> MotionRay {
         let x = (2.0 * u / self.width - 1.0) * self.tan_half_fov * (self.width / self.height);
         let y = (1.0 - 2.0 * v / self.height) * self.tan_half_fov;
-        Ray {
+        MotionRay {
             o: self.eye,
             d: (self.forward + x * self.right + y * self.up).normalize(),
             time: t,
@@ -312,7 +312,7 @@ impl Camera {
 
 /// What a ray hits first: where, the surface normal facing the ray, and the albedo there.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Hit {
+pub struct MotionHit {
     /// The ray parameter of the hit.
     pub distance: f64,
     /// The hit point.
@@ -325,8 +325,8 @@ pub struct Hit {
 
 /// A small moving world seen through a camera: the function `L(u, v, t)`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Scene {
-    camera: Camera,
+pub struct MotionScene {
+    camera: MotionCamera,
     spheres: Vec<MovingSphere>,
     ground: Option<Ground>,
     lights: Vec<PointLight>,
@@ -338,16 +338,16 @@ pub struct Scene {
 /// rounding errors in the hit point do not make a surface shadow itself.
 const RELATIVE_EPSILON: f64 = 1e-9;
 
-impl Scene {
+impl MotionScene {
     /// A scene from its parts. Every number must be finite, radii positive, albedos in
     /// [0, 1] and intensities non-negative. A scene without light is accepted here (it is a
-    /// valid function, zero everywhere) but refused by [`Scene::validate`].
+    /// valid function, zero everywhere) but refused by [`MotionScene::validate`].
     pub fn new(
-        camera: Camera,
+        camera: MotionCamera,
         spheres: Vec<MovingSphere>,
         ground: Option<Ground>,
         lights: Vec<PointLight>,
-    ) -> Result<Scene, SceneError> {
+    ) -> Result<MotionScene, MotionSceneError> {
         for (i, s) in spheres.iter().enumerate() {
             if !(s.center0.is_finite() && s.center1.is_finite()) {
                 error(format!(
@@ -399,7 +399,7 @@ impl Scene {
         if let Some(g) = &ground {
             extent = extent.max(g.height.abs());
         }
-        Ok(Scene {
+        Ok(MotionScene {
             camera,
             spheres,
             ground,
@@ -410,7 +410,7 @@ impl Scene {
 
     /// Checks that some light can reach the camera: without a light (or with only black
     /// lights) every pixel is black, `b = ∫ f = 0`, and there is nothing to sample.
-    pub fn validate(&self) -> Result<(), SceneError> {
+    pub fn validate(&self) -> Result<(), MotionSceneError> {
         if self.lights.is_empty() {
             error("the scene has no light: every pixel is black, b = 0")?;
         }
@@ -429,8 +429,8 @@ impl Scene {
     /// a red ball rolling fast to the right, a blue ball rising, a green ball at rest (sharp,
     /// for comparison) and, in front, a small yellow ball racing towards the camera. The
     /// sky and the deepest shadows are black.
-    pub fn default_scene(width: usize, height: usize) -> Result<Scene, SceneError> {
-        let camera = Camera::new(
+    pub fn default_scene(width: usize, height: usize) -> Result<MotionScene, MotionSceneError> {
+        let camera = MotionCamera::new(
             DVec3::new(0.0, 2.2, -6.5),
             DVec3::new(0.0, 0.7, 1.0),
             DVec3::Y,
@@ -487,20 +487,20 @@ impl Scene {
                 intensity: [8.0, 9.0, 11.0],
             },
         ];
-        Scene::new(camera, spheres, Some(ground), lights)
+        MotionScene::new(camera, spheres, Some(ground), lights)
     }
     // ANCHOR_END: default_scene
 
     /// The default scene with its lights removed: a valid function that is zero everywhere,
-    /// refused by [`Scene::validate`].
-    pub fn no_light(width: usize, height: usize) -> Result<Scene, SceneError> {
-        let mut s = Scene::default_scene(width, height)?;
+    /// refused by [`MotionScene::validate`].
+    pub fn no_light(width: usize, height: usize) -> Result<MotionScene, MotionSceneError> {
+        let mut s = MotionScene::default_scene(width, height)?;
         s.lights.clear();
         Ok(s)
     }
 
     /// The camera.
-    pub fn camera(&self) -> &Camera {
+    pub fn camera(&self) -> &MotionCamera {
         &self.camera
     }
 
@@ -530,7 +530,7 @@ impl Scene {
     }
 
     /// The first surface the ray meets, at the ray's time.
-    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+    pub fn intersect(&self, ray: &MotionRay) -> Option<MotionHit> {
         // Step 1: the nearest of all surfaces.
         let mut nearest = f64::INFINITY;
         let mut which = None;
@@ -562,7 +562,7 @@ impl Scene {
         } else {
             normal
         };
-        Some(Hit {
+        Some(MotionHit {
             distance,
             point,
             normal,
@@ -571,7 +571,7 @@ impl Scene {
     }
 
     /// Whether any surface lies on the ray strictly between `s = 0` and `s_max`.
-    pub fn occluded(&self, ray: &Ray, s_max: f64) -> bool {
+    pub fn occluded(&self, ray: &MotionRay, s_max: f64) -> bool {
         self.spheres
             .iter()
             .any(|s| s.intersect(ray, s_max).is_some())
@@ -588,7 +588,7 @@ impl Scene {
         self.radiance_and_rays(u, v, t).0
     }
 
-    /// [`Scene::radiance`] and the number of rays it traced (camera and shadow rays).
+    /// [`MotionScene::radiance`] and the number of rays it traced (camera and shadow rays).
     pub fn radiance_and_rays(&self, u: f64, v: f64, t: f64) -> (Rgb, u32) {
         let inside = (0.0..=self.camera.width).contains(&u)
             && (0.0..=self.camera.height).contains(&v)
@@ -615,7 +615,7 @@ impl Scene {
             if cos.is_nan() || cos <= 0.0 {
                 continue;
             }
-            let shadow = Ray {
+            let shadow = MotionRay {
                 o: origin,
                 d: light.position - origin,
                 time: t,
@@ -632,7 +632,7 @@ impl Scene {
     }
     // ANCHOR_END: radiance
 
-    /// The luminance of [`Scene::radiance`]: the chain's scalar target `f(u, v, t)`.
+    /// The luminance of [`MotionScene::radiance`]: the chain's scalar target `f(u, v, t)`.
     #[inline]
     pub fn luminance(&self, u: f64, v: f64, t: f64) -> f64 {
         luminance(self.radiance(u, v, t))
@@ -640,15 +640,15 @@ impl Scene {
 }
 
 /// The scene is the image function chapter 3's chain samples.
-impl crate::motion_blur::image_chain::ImageFunction for Scene {
+impl crate::motion_blur::image_chain::ImageFunction for MotionScene {
     fn width(&self) -> usize {
-        Scene::width(self)
+        MotionScene::width(self)
     }
     fn height(&self) -> usize {
-        Scene::height(self)
+        MotionScene::height(self)
     }
     fn radiance(&self, u: f64, v: f64, t: f64) -> Rgb {
-        Scene::radiance(self, u, v, t)
+        MotionScene::radiance(self, u, v, t)
     }
 }
 
@@ -661,8 +661,8 @@ mod tests {
     }
 
     /// A camera at the origin looking along +z, 64 × 48 pixels.
-    fn camera_z() -> Camera {
-        Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 64, 48).unwrap()
+    fn camera_z() -> MotionCamera {
+        MotionCamera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 64, 48).unwrap()
     }
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -694,7 +694,7 @@ mod tests {
             texture: solid(0.5),
         };
         for t in [0.0, 0.5, 1.0] {
-            let ray = Ray {
+            let ray = MotionRay {
                 o: DVec3::ZERO,
                 d: DVec3::Z,
                 time: t,
@@ -711,7 +711,7 @@ mod tests {
                 assert_eq!(hit, None, "t = {t}");
             }
             // Through the scene and camera: the centre pixel looks along +z.
-            let scene = Scene::new(camera_z(), vec![across], None, vec![]).unwrap();
+            let scene = MotionScene::new(camera_z(), vec![across], None, vec![]).unwrap();
             let cam_ray = scene.camera().ray(32.0, 24.0, t);
             let hit = scene.intersect(&cam_ray).unwrap();
             assert!(close(hit.distance, 5.0 - (2.25 - x * x).sqrt(), 1e-14));
@@ -753,7 +753,7 @@ mod tests {
         // Only a ground plane and a light above it: every pixel that sees the ground is
         // lit. Without the offset of the shadow ray's origin, rounding puts about half the
         // hit points just below the plane, and they shadow themselves.
-        let camera = Camera::new(
+        let camera = MotionCamera::new(
             DVec3::new(0.3, 1.7, -4.1),
             DVec3::new(0.2, 0.0, 3.0),
             DVec3::Y,
@@ -770,7 +770,7 @@ mod tests {
             position: DVec3::new(1.3, 4.1, 2.9),
             intensity: [1.0; 3],
         };
-        let scene = Scene::new(camera, vec![], ground, vec![light]).unwrap();
+        let scene = MotionScene::new(camera, vec![], ground, vec![light]).unwrap();
         let (mut seen, mut dark) = (0, 0);
         for py in 0..48 {
             for px in 0..64 {
@@ -793,7 +793,7 @@ mod tests {
             radius: 1.0,
             texture: solid(0.5),
         };
-        let ray = Ray {
+        let ray = MotionRay {
             o: DVec3::ZERO,
             d: DVec3::Z,
             time: 0.0,
@@ -801,7 +801,7 @@ mod tests {
         assert_eq!(s.intersect(&ray, 4.0), None);
         assert_eq!(s.intersect(&ray, 4.0 + 1e-12), Some(4.0));
         // From inside, the far root; from behind, nothing.
-        let inside = Ray {
+        let inside = MotionRay {
             o: DVec3::new(0.0, 0.0, 5.5),
             ..ray
         };
@@ -810,13 +810,13 @@ mod tests {
             0.5,
             1e-14
         ));
-        let behind = Ray {
+        let behind = MotionRay {
             o: DVec3::new(0.0, 0.0, 7.0),
             ..ray
         };
         assert_eq!(s.intersect(&behind, f64::INFINITY), None);
         // A direction of length 2 halves the distance.
-        let long = Ray {
+        let long = MotionRay {
             d: 2.0 * DVec3::Z,
             ..ray
         };
@@ -839,7 +839,7 @@ mod tests {
                 radius: 1.0,
                 texture: solid(0.5),
             };
-            let ray = Ray {
+            let ray = MotionRay {
                 o: DVec3::ZERO,
                 d: DVec3::Z,
                 time: 0.3,
@@ -858,7 +858,7 @@ mod tests {
             radius: 1.0,
             texture: solid(0.5),
         };
-        let ray = Ray {
+        let ray = MotionRay {
             o: DVec3::ZERO,
             d: DVec3::Z,
             time: 0.0,
@@ -871,14 +871,14 @@ mod tests {
         };
         assert_eq!(s2.intersect(&ray, f64::INFINITY), None);
         // A ray from the tangent point along the tangent: the double root 0, no hit.
-        let on = Ray {
+        let on = MotionRay {
             o: DVec3::new(0.0, 0.0, 5.0),
             ..ray
         };
         assert_eq!(s.intersect(&on, f64::INFINITY), None);
         // Through the camera: sweep u finely across a sphere's silhouette and the ground's
         // horizon, and across a light at the ground's own height (cos = 0): all finite.
-        let scene = Scene::new(
+        let scene = MotionScene::new(
             camera_z(),
             vec![MovingSphere {
                 center0: DVec3::new(0.0, 0.0, 5.0),
@@ -921,7 +921,7 @@ mod tests {
     fn radiance_at_a_lit_point_matches_hand_value() {
         // Camera at (0, 2, −2) looking at the origin on the ground y = 0 (albedo 0.6);
         // light at (1, 2, 0): r² = 5, cos θ = 2 / √5, L = 0.6/π · I · (2/√5) / 5.
-        let camera = Camera::new(
+        let camera = MotionCamera::new(
             DVec3::new(0.0, 2.0, -2.0),
             DVec3::ZERO,
             DVec3::Y,
@@ -938,7 +938,7 @@ mod tests {
             position: DVec3::new(1.0, 2.0, 0.0),
             intensity: [3.0, 2.0, 1.0],
         };
-        let scene = Scene::new(camera, vec![], ground, vec![light]).unwrap();
+        let scene = MotionScene::new(camera, vec![], ground, vec![light]).unwrap();
         let l = scene.radiance(20.0, 15.0, 0.7);
         for (c, (&got, &i)) in l.iter().zip(&light.intensity).enumerate() {
             let expect = 0.6 / PI * i * (2.0 / 5f64.sqrt()) / 5.0;
@@ -946,7 +946,7 @@ mod tests {
         }
         assert!(close(scene.luminance(20.0, 15.0, 0.7), luminance(l), 1e-15));
         // A second identical light doubles it; the hit counts 1 camera + 2 shadow rays.
-        let two = Scene::new(camera, vec![], ground, vec![light, light]).unwrap();
+        let two = MotionScene::new(camera, vec![], ground, vec![light, light]).unwrap();
         let (l2, rays) = two.radiance_and_rays(20.0, 15.0, 0.7);
         assert!(close(l2[1], 2.0 * l[1], 1e-14));
         assert_eq!(rays, 3);
@@ -954,7 +954,7 @@ mod tests {
 
     #[test]
     fn shadowed_point_is_black_and_shadows_move_at_time_t() {
-        let camera = Camera::new(
+        let camera = MotionCamera::new(
             DVec3::new(0.0, 2.0, -2.0),
             DVec3::ZERO,
             DVec3::Y,
@@ -978,7 +978,7 @@ mod tests {
             radius: 0.2,
             texture: solid(0.5),
         };
-        let scene = Scene::new(camera, vec![occluder], ground, vec![light]).unwrap();
+        let scene = MotionScene::new(camera, vec![occluder], ground, vec![light]).unwrap();
         assert_eq!(scene.radiance(20.0, 15.0, 0.0), [0.0; 3]);
         let free = scene.radiance(20.0, 15.0, 1.0);
         assert!(free.iter().all(|c| *c > 0.0), "{free:?}");
@@ -987,13 +987,13 @@ mod tests {
             position: DVec3::new(0.0, -1.0, 0.0),
             intensity: [1.0; 3],
         };
-        let scene = Scene::new(camera, vec![], ground, vec![below]).unwrap();
+        let scene = MotionScene::new(camera, vec![], ground, vec![below]).unwrap();
         assert_eq!(scene.radiance(20.0, 15.0, 0.5), [0.0; 3]);
     }
 
     #[test]
     fn outside_the_domain_is_zero_and_borders_are_finite() {
-        let scene = Scene::default_scene(320, 240).unwrap();
+        let scene = MotionScene::default_scene(320, 240).unwrap();
         scene.validate().unwrap();
         for (u, v, t) in [
             (-1e-9, 100.0, 0.5),
@@ -1028,7 +1028,7 @@ mod tests {
 
     #[test]
     fn default_scene_has_black_and_lit_regions_and_moves() {
-        let scene = Scene::default_scene(320, 240).unwrap();
+        let scene = MotionScene::default_scene(320, 240).unwrap();
         let (mut black, mut total, mut changed) = (0, 0, 0);
         for j in 0..60 {
             for i in 0..80 {
@@ -1055,7 +1055,7 @@ mod tests {
 
     #[test]
     fn scene_without_light_is_a_clear_error() {
-        let scene = Scene::no_light(320, 240).unwrap();
+        let scene = MotionScene::no_light(320, 240).unwrap();
         let e = scene.validate().unwrap_err();
         assert_eq!(
             e.message,
@@ -1065,7 +1065,7 @@ mod tests {
         for (u, v) in [(0.0, 0.0), (160.0, 200.0), (320.0, 240.0)] {
             assert_eq!(scene.radiance(u, v, 0.5), [0.0; 3]);
         }
-        let dark = Scene::new(
+        let dark = MotionScene::new(
             camera_z(),
             vec![],
             Some(Ground {
@@ -1095,21 +1095,21 @@ mod tests {
             radius: r,
             texture: solid(a),
         };
-        let e = Scene::new(c, vec![sphere(1.0, 0.5), sphere(-1.0, 0.5)], None, vec![]);
+        let e = MotionScene::new(c, vec![sphere(1.0, 0.5), sphere(-1.0, 0.5)], None, vec![]);
         assert!(e.unwrap_err().message.starts_with("sphere 1: the radius"));
-        let e = Scene::new(c, vec![sphere(1.0, 1.5)], None, vec![]);
+        let e = MotionScene::new(c, vec![sphere(1.0, 1.5)], None, vec![]);
         assert!(e.unwrap_err().message.contains("albedo must be in [0, 1]"));
         let nan_light = PointLight {
             position: DVec3::new(f64::NAN, 0.0, 0.0),
             intensity: [1.0; 3],
         };
-        let e = Scene::new(c, vec![], None, vec![nan_light]);
+        let e = MotionScene::new(c, vec![], None, vec![nan_light]);
         assert!(e.unwrap_err().message.starts_with("light 0: the position"));
-        assert!(Camera::new(DVec3::ZERO, DVec3::ZERO, DVec3::Y, 60.0, 4, 3).is_err());
-        assert!(Camera::new(DVec3::ZERO, DVec3::Y, DVec3::Y, 60.0, 4, 3).is_err());
-        assert!(Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 180.0, 4, 3).is_err());
-        assert!(Camera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 0, 3).is_err());
-        assert!(Scene::default_scene(0, 240).is_err());
+        assert!(MotionCamera::new(DVec3::ZERO, DVec3::ZERO, DVec3::Y, 60.0, 4, 3).is_err());
+        assert!(MotionCamera::new(DVec3::ZERO, DVec3::Y, DVec3::Y, 60.0, 4, 3).is_err());
+        assert!(MotionCamera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 180.0, 4, 3).is_err());
+        assert!(MotionCamera::new(DVec3::ZERO, DVec3::Z, DVec3::Y, 60.0, 0, 3).is_err());
+        assert!(MotionScene::default_scene(0, 240).is_err());
     }
 
     #[test]

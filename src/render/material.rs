@@ -32,8 +32,7 @@
 
 use std::fmt;
 
-/// A linear RGB triple (reflectance or radiance).
-pub type Rgb = [f64; 3];
+use crate::film::Rgb;
 
 /// How a surface scatters light.
 #[derive(Clone, Debug, PartialEq)]

@@ -36,7 +36,7 @@
 //! estimate); the data cannot tell these apart, so every function here returns an error naming
 //! the problem instead of inventing a τ.
 
-use crate::stats::sum::Sum;
+use crate::stats::sum::CompensatedSum;
 
 /// The window constant c of Sokal's rule M ≥ c · τ(M).
 pub const SOKAL_C: f64 = 5.0;
@@ -83,7 +83,7 @@ fn checked_mean(x: &[f64], who: &str) -> Result<f64, String> {
              undefined: the chain may be stuck, or the quantity may be constant under the target"
         ));
     }
-    Ok(x.iter().copied().collect::<Sum>().value() / x.len() as f64)
+    Ok(x.iter().copied().collect::<CompensatedSum>().value() / x.len() as f64)
 }
 
 /// Twiddle factors for every transform length m = 2, 4, ..., n, stored contiguously per
@@ -200,7 +200,7 @@ fn autocorrelation_of(x: &[f64], mean: f64, max_lag: usize) -> Vec<f64> {
             fft_dif(out, &tw);
         }
     };
-    let mut sums = vec![Sum::ZERO; max_lag + 1];
+    let mut sums = vec![CompensatedSum::ZERO; max_lag + 1];
     let (mut cur, mut next, mut prod) = (Vec::new(), Vec::new(), vec![[0.0, 0.0]; size]);
     transform(0, &mut cur);
     for j in 0..n.div_ceil(block) {

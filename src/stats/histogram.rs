@@ -13,7 +13,7 @@
 //! "outside". [`Histogram::bin_probabilities`] turns an exact CDF into the exact mass of each
 //! bin, the numbers a histogram should approach.
 
-use crate::stats::sum::BlockedSum as Sum;
+use crate::stats::sum::BlockedSum;
 
 /// A weighted histogram on [lo, hi] with equal-width bins.
 #[derive(Clone, Debug)]
@@ -24,9 +24,9 @@ pub struct Histogram {
     scale: f64,
     /// Index of the last bin (bins - 1).
     last: usize,
-    weights: Vec<Sum>,
+    weights: Vec<BlockedSum>,
     counts: Vec<u64>,
-    outside_weight: Sum,
+    outside_weight: BlockedSum,
     outside_count: u64,
     invalid_count: u64,
 }
@@ -63,9 +63,9 @@ impl Histogram {
             hi,
             scale,
             last: bins - 1,
-            weights: vec![Sum::ZERO; bins],
+            weights: vec![BlockedSum::ZERO; bins],
             counts: vec![0; bins],
-            outside_weight: Sum::ZERO,
+            outside_weight: BlockedSum::ZERO,
             outside_count: 0,
             invalid_count: 0,
         })
@@ -214,7 +214,7 @@ impl Histogram {
 
     /// The weight of every bin.
     pub fn weights(&self) -> Vec<f64> {
-        self.weights.iter().map(Sum::value).collect()
+        self.weights.iter().map(BlockedSum::value).collect()
     }
 
     /// The sample count of every bin.
@@ -229,7 +229,7 @@ impl Histogram {
 
     /// Total weight in the bins (outside samples not included).
     pub fn total_weight(&self) -> f64 {
-        let mut total = Sum::ZERO;
+        let mut total = BlockedSum::ZERO;
         for w in &self.weights {
             total.merge(w);
         }

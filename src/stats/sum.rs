@@ -1,20 +1,20 @@
 //! Compensated summation.
 //!
 //! A chain of 10^8 steps adds 10^8 small weights into one bin; a plain `f64` running sum then
-//! loses the low digits of every addend once the total is large. [`Sum`] keeps the rounding
+//! loses the low digits of every addend once the total is large. [`CompensatedSum`] keeps the rounding
 //! error of each addition in a second `f64` (compensated summation in the manner of Kahan and
 //! Neumaier, with Knuth's branch-free two-sum), so the
 //! result is as accurate as if it had been accumulated in roughly twice the precision.
 
 /// A running sum of `f64` values with the rounding error of every addition kept.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sum {
+pub struct CompensatedSum {
     sum: f64,
     c: f64,
 }
 
-impl Sum {
-    pub const ZERO: Sum = Sum { sum: 0.0, c: 0.0 };
+impl CompensatedSum {
+    pub const ZERO: CompensatedSum = CompensatedSum { sum: 0.0, c: 0.0 };
 
     // ANCHOR: add
     /// Adds `x`, keeping the rounding error of the addition in `c`. The error is found
@@ -30,7 +30,7 @@ impl Sum {
     // ANCHOR_END: add
 
     /// Adds another compensated sum.
-    pub fn merge(&mut self, other: &Sum) {
+    pub fn merge(&mut self, other: &CompensatedSum) {
         self.add(other.sum);
         self.add(other.c);
     }
@@ -42,9 +42,9 @@ impl Sum {
     }
 }
 
-impl std::iter::FromIterator<f64> for Sum {
+impl std::iter::FromIterator<f64> for CompensatedSum {
     fn from_iter<I: IntoIterator<Item = f64>>(iter: I) -> Self {
-        let mut s = Sum::ZERO;
+        let mut s = CompensatedSum::ZERO;
         for x in iter {
             s.add(x);
         }
@@ -58,22 +58,22 @@ const BLOCK: u32 = 64;
 // ANCHOR: blocked
 /// A running sum for many addends of similar size (histogram weights, acceptance
 /// probabilities): blocks of 64 are added in plain `f64`, each block's total then goes into
-/// a compensated [`Sum`]. A block of similar addends rounds by at most about 64 ulp of its
+/// a [`CompensatedSum`]. A block of similar addends rounds by at most about 64 ulp of its
 /// total, and the blocks are summed with compensation, so however many additions there are
 /// the result stays within about 64 ε ≈ 7e-15 of the exact sum, relative (a plain `f64`
-/// sum drifts by up to n ε); but one add costs a plain addition, where [`Sum::add`] has a
+/// sum drifts by up to n ε); but one add costs a plain addition, where [`CompensatedSum::add`] has a
 /// chain of six that a chain step would wait on when it hits the same bin again. Unlike
-/// [`Sum`], it does not keep small addends next to a much larger one inside a block.
+/// [`CompensatedSum`], it does not keep small addends next to a much larger one inside a block.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BlockedSum {
-    total: Sum,
+    total: CompensatedSum,
     block: f64,
     n: u32,
 }
 
 impl BlockedSum {
     pub const ZERO: BlockedSum = BlockedSum {
-        total: Sum::ZERO,
+        total: CompensatedSum::ZERO,
         block: 0.0,
         n: 0,
     };
@@ -112,7 +112,7 @@ mod tests {
     #[test]
     fn keeps_small_addends_next_to_a_large_total() {
         // 1e16 + 1 + 1 + ... : a plain f64 sum drops every 1 (the spacing of f64 near 1e16 is 2).
-        let mut s = Sum::ZERO;
+        let mut s = CompensatedSum::ZERO;
         let mut plain = 0.0f64;
         s.add(1e16);
         plain += 1e16;
@@ -131,7 +131,7 @@ mod tests {
     fn exact_for_ten_million_tenths() {
         // 0.1 is not representable; 1e7 additions of it drift by ~1e-4 in plain f64.
         let n = 10_000_000u64;
-        let s: Sum = (0..n).map(|_| 0.1).collect();
+        let s: CompensatedSum = (0..n).map(|_| 0.1).collect();
         let exact = 0.1 * n as f64;
         assert!(
             (s.value() - exact).abs() <= 1e-9,
@@ -151,7 +151,7 @@ mod tests {
             plain += 0.1;
         }
         let exact = 0.1 * n as f64;
-        // The bound of the type: 64 ulp relative (the compensated Sum gets within 1e-9 here)
+        // The bound of the type: 64 ulp relative (the CompensatedSum gets within 1e-9 here)
         assert!(
             (s.value() - exact).abs() <= 64.0 * f64::EPSILON * exact,
             "{} vs {}",
@@ -172,7 +172,7 @@ mod tests {
 
     #[test]
     fn cancellation() {
-        let s: Sum = [1.0, 1e100, 1.0, -1e100].into_iter().collect();
+        let s: CompensatedSum = [1.0, 1e100, 1.0, -1e100].into_iter().collect();
         assert_eq!(s.value(), 2.0);
     }
 }

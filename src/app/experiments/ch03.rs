@@ -17,10 +17,10 @@ use crate::figures::plot::{LineChart, Series};
 use crate::film::{self, Film};
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
-    self, DiagnosticsConfig, Filter, MetropolisConfig, MetropolisImage, Perturbation,
-    PerturbationKind, render_metropolis_with, render_stratified,
+    self, DiagnosticsConfig, Filter, MetropolisConfig, MetropolisImage, PerturbationKind,
+    UniformPerturbation, render_metropolis_with, render_stratified,
 };
-use crate::motion_blur::scene::Scene;
+use crate::motion_blur::scene::MotionScene;
 
 /// Settings of chapter 3.
 #[derive(Clone, Debug)]
@@ -216,7 +216,7 @@ pub fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
 /// A cache file that cannot be read (corrupt, wrong size) is an error naming it.
 pub fn reference(
     cfg: &Config,
-    scene: &Scene,
+    scene: &MotionScene,
     out: &Path,
     progress: Progress,
 ) -> Result<(Film, bool), Error> {
@@ -240,7 +240,7 @@ pub struct Setup<'a> {
     /// The chapter's settings (size, chains, P(new sample), recording, filter).
     pub cfg: &'a Config,
     /// The scene.
-    pub scene: &'a Scene,
+    pub scene: &'a MotionScene,
     /// The reference image.
     pub reference: &'a Film,
     /// Where progress goes.
@@ -256,7 +256,7 @@ fn metropolis(
     name: String,
     seed: u64,
 ) -> Result<Measured, Error> {
-    let p = PerturbationKind::Uniform(Perturbation::new(du, dt)?);
+    let p = PerturbationKind::Uniform(UniformPerturbation::new(du, dt)?);
     metropolis_with(setup, spp, p, None, name, seed)
 }
 
@@ -304,7 +304,7 @@ pub fn metropolis_with(
         // Not used: `perturbation` takes its place (this is its bounding box)
         perturbation: match perturbation {
             PerturbationKind::Uniform(p) => p,
-            PerturbationKind::Exponential(e) => Perturbation {
+            PerturbationKind::Exponential(e) => UniformPerturbation {
                 du: e.r_max,
                 dt: e.t_max,
             },
@@ -331,7 +331,7 @@ pub fn metropolis_with(
 pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
     let start = Instant::now();
     check_budgets(cfg)?;
-    let scene = Scene::default_scene(cfg.width, cfg.height)?;
+    let scene = MotionScene::default_scene(cfg.width, cfg.height)?;
     let mut report = String::new();
     // The reference image
     let (reference, cached) = reference(cfg, &scene, out, progress)?;

@@ -23,9 +23,9 @@ use crate::exponential::ExponentialPerturbation;
 use crate::figures::output::{self, file_label, number};
 use crate::figures::plot::{HistogramChart, LineChart, Series};
 use crate::motion_blur::image_chain::{
-    ChainDiagnostics, DiagnosticsConfig, Perturbation, PerturbationKind,
+    ChainDiagnostics, DiagnosticsConfig, PerturbationKind, UniformPerturbation,
 };
-use crate::motion_blur::scene::Scene;
+use crate::motion_blur::scene::MotionScene;
 use crate::stats::autocorr;
 
 /// Settings of chapter 4.
@@ -224,7 +224,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     if cfg.study_r.is_empty() || cfg.study_t.is_empty() {
         return Err("the study needs at least one space range and one time range".into());
     }
-    let scene = Scene::default_scene(b.width, b.height)?;
+    let scene = MotionScene::default_scene(b.width, b.height)?;
     let mut report = String::new();
     // The reference image: chapter 3's, rendered and cached the same way
     let (reference, cached) = ch03::reference(b, &scene, out, progress)?;
@@ -301,7 +301,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     // The sweep: every method at every budget
     let mut methods: Vec<PerturbationKind> = FIXED
         .iter()
-        .map(|&(du, dt)| Ok(PerturbationKind::Uniform(Perturbation::new(du, dt)?)))
+        .map(|&(du, dt)| Ok(PerturbationKind::Uniform(UniformPerturbation::new(du, dt)?)))
         .collect::<Result<_, Error>>()?;
     methods.push(PerturbationKind::Exponential(chosen));
     for &r in &cfg.compare_r {

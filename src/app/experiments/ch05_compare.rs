@@ -51,7 +51,7 @@ pub struct CompareConfig {
 
 /// One render of the series.
 #[derive(Clone, Debug)]
-pub struct Run {
+pub struct CompareRun {
     /// The method.
     pub method: &'static str,
     /// Samples per pixel, or mutations per pixel for MLT.
@@ -185,7 +185,7 @@ pub fn compare(
     cfg: &CompareConfig,
     out: &Path,
     cancel: &AtomicBool,
-) -> Result<(Vec<Run>, String), Error> {
+) -> Result<(Vec<CompareRun>, String), Error> {
     let (reference, noise) = reference(scene, cfg, out, cancel)?;
     let mask = transport_mask(scene);
     let mut runs = Vec::new();
@@ -195,7 +195,7 @@ pub fn compare(
             let (film, seconds) =
                 render_one(scene, cfg, method, effort, (m * 100 + i) as u64, cancel)?;
             let e = rmse(&film, &reference, Some(&mask))?;
-            runs.push(Run {
+            runs.push(CompareRun {
                 method,
                 effort,
                 seconds,
@@ -251,7 +251,7 @@ pub fn compare(
     let mut equal = Vec::new();
     for (method, _) in METHODS {
         let Some(r) = runs.iter().filter(|r| r.method == method).min_by(|a, b| {
-            let d = |r: &Run| (r.seconds / cfg.equal_time).ln().abs();
+            let d = |r: &CompareRun| (r.seconds / cfg.equal_time).ln().abs();
             d(a).total_cmp(&d(b))
         }) else {
             continue;
