@@ -20,6 +20,7 @@
 
 use std::f64::consts::PI;
 
+use crate::motion_blur::image_chain::ImagePerturbation;
 use crate::rng::{self, Rng};
 
 /// Exponentially distributed perturbation sizes: (u, v) steps between `r_min` and `r_max`
@@ -202,6 +203,22 @@ impl ExponentialPerturbation {
     }
     // ANCHOR_END: density
 }
+
+// ANCHOR: image_perturbation
+/// Chapter 4's perturbation in chapter 3's image chain: the chain adds the offset to its
+/// current point. T depends on |y − x| and |y_t − x_t| alone, so the chain treats it as
+/// symmetric.
+impl ImagePerturbation for ExponentialPerturbation {
+    fn name(&self) -> &str {
+        "exponential perturbation"
+    }
+
+    #[inline]
+    fn sample_offset(&self, rng: &mut Rng) -> (f64, f64, f64) {
+        ExponentialPerturbation::sample_offset(self, rng)
+    }
+}
+// ANCHOR_END: image_perturbation
 
 #[cfg(test)]
 mod tests {

@@ -329,7 +329,7 @@ pub fn study(
     stream0: u64,
     mut progress: impl FnMut(u64),
 ) -> Study {
-    let checkpoints = crate::app::cli::log_checkpoints(10.min(steps), steps, 4);
+    let checkpoints = crate::mcmc::checkpoints::log_checkpoints(10.min(steps), steps, 4);
     let mut sq = vec![0.0; checkpoints.len()];
     let mut secs = vec![0.0; checkpoints.len()];
     let mut fraction = 0.0;

@@ -11,7 +11,6 @@ use metropolis::mcmc::chain::{Mutation, Transition};
 use metropolis::mcmc::recording::Recording;
 use metropolis::motion_blur::image_chain::{
     self, DiagnosticsConfig, Filter, ImageMutation, ImageSample, MetropolisConfig,
-    PerturbationKind, UniformPerturbation,
 };
 use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
@@ -95,7 +94,7 @@ fn the_exponential_mutation_keeps_f_stationary() {
         (1e-6, 1e-6, 1e-6, 1e-6, 7),
     ] {
         let m = ExponentialPerturbation::new(r_min, r_max, t_min, t_max).unwrap();
-        let p = one_step_p_values(ImageMutation::Exponential(m), seed);
+        let p = one_step_p_values(ImageMutation::Perturb(m), seed);
         for (axis, pv) in ["u", "v", "t"].iter().zip(p) {
             assert!(pv > 1e-3, "{m:?}: {axis} marginal p = {pv}");
         }
@@ -113,7 +112,7 @@ impl Mutation<ImageSample> for Clamped {
         "clamped exponential perturbation"
     }
     fn propose(&self, x: &ImageSample, y: &mut ImageSample, rng: &mut Rng) -> Transition {
-        let t = ImageMutation::Exponential(self.0).propose(x, y, rng);
+        let t = ImageMutation::Perturb(self.0).propose(x, y, rng);
         y.u = y.u.clamp(0.0, 64.0);
         y.v = y.v.clamp(0.0, 48.0);
         y.t = y.t.clamp(0.0, 1.0);
@@ -130,7 +129,7 @@ impl Mutation<ImageSample> for Forward {
         "forward-only exponential perturbation"
     }
     fn propose(&self, x: &ImageSample, y: &mut ImageSample, rng: &mut Rng) -> Transition {
-        let t = ImageMutation::Exponential(self.0).propose(x, y, rng);
+        let t = ImageMutation::Perturb(self.0).propose(x, y, rng);
         y.t = x.t + (y.t - x.t).abs();
         t
     }
@@ -174,7 +173,7 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
         chains: 8,
         mutations: 20_000,
         p_new: 0.1,
-        perturbation: UniformPerturbation::new(1.0, 0.1).unwrap(),
+        perturbation: m,
         recording: Recording::ExpectedValues,
         filter: Filter::Box,
         seed,
@@ -186,12 +185,10 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
         region: [8.0, 12.0, 0.0, 6.0],
         trace_len: 5000,
     };
-    let exp = PerturbationKind::Exponential(m);
     let k = 12;
     let renders: Vec<_> = (0..k)
         .map(|s| {
-            image_chain::render_metropolis_with(&img, &cfg(40 + s), exp, Some(&diag), &|_| {})
-                .unwrap()
+            image_chain::render_metropolis_with(&img, &cfg(40 + s), Some(&diag), &|_| {}).unwrap()
         })
         .collect();
     // The lit half's total against its exact integral: Student t with 11 dof,
@@ -248,7 +245,7 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
     assert!(d.trace.contains(&0.0) && d.trace.contains(&1.0));
     // Bad bins are an error, not a panic
     diag.size_lo = 0.0;
-    let e = image_chain::render_metropolis_with(&img, &cfg(1), exp, Some(&diag), &|_| {})
+    let e = image_chain::render_metropolis_with(&img, &cfg(1), Some(&diag), &|_| {})
         .err()
         .unwrap();
     assert!(e.contains("diagnostics"), "{e}");

@@ -2,4 +2,5 @@
 //! records its samples (book chapters 1 and 2).
 
 pub mod chain;
+pub mod checkpoints;
 pub mod recording;

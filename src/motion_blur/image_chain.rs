@@ -20,7 +20,6 @@ use std::cell::Cell;
 
 use rayon::prelude::*;
 
-use crate::exponential::ExponentialPerturbation;
 use crate::film::{Film, Rgb, luminance};
 use crate::mcmc::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
@@ -108,10 +107,20 @@ pub struct NewSample {
     pub height: f64,
 }
 
+/// A small step from the current point: a random offset (du, dv, dt) whose density is a
+/// function of the offset alone, so that T(x → y) = T(y → x). Proposals that leave Ω have
+/// f = 0 and are rejected (clamping them onto the border instead would pile density there
+/// and break the symmetry). Chapter 3 uses [`UniformPerturbation`]; chapter 4 plugs in its
+/// exponentially distributed sizes.
+pub trait ImagePerturbation: Copy + Send + Sync {
+    /// The name the chain's statistics report.
+    fn name(&self) -> &str;
+    /// A random offset (du, dv, dt) to add to the current point.
+    fn sample_offset(&self, rng: &mut Rng) -> (f64, f64, f64);
+}
+
 /// Perturb u and v uniformly by up to ±`du` pixels and t by up to ±`dt`: the proposal
-/// density is constant on a box centred on x, a function of y − x alone, so symmetric.
-/// Proposals that leave Ω have f = 0 and are rejected (clamping them onto the border
-/// instead would pile density there and break the symmetry).
+/// density is constant on a box centred on x.
 #[derive(Clone, Copy, Debug)]
 pub struct UniformPerturbation {
     /// Largest change of u and of v, in pixels.
@@ -150,42 +159,34 @@ impl UniformPerturbation {
     }
 }
 
-/// The mutations of chapters 3 and 4.
-#[derive(Clone, Copy, Debug)]
-pub enum ImageMutation {
-    /// A new (u, v, t).
-    New(NewSample),
-    /// A small step.
-    Perturb(UniformPerturbation),
-    /// A step of exponentially distributed size (chapter 4).
-    Exponential(ExponentialPerturbation),
-}
+impl ImagePerturbation for UniformPerturbation {
+    fn name(&self) -> &str {
+        "perturbation"
+    }
 
-/// The perturbation a Metropolis render mixes with the new-sample mutation.
-#[derive(Clone, Copy, Debug)]
-pub enum PerturbationKind {
-    /// Uniform on a box of fixed size (chapter 3).
-    Uniform(UniformPerturbation),
-    /// Exponentially distributed sizes (chapter 4).
-    Exponential(ExponentialPerturbation),
-}
-
-impl PerturbationKind {
-    /// The mutation it stands for.
-    pub fn mutation(&self) -> ImageMutation {
-        match *self {
-            PerturbationKind::Uniform(p) => ImageMutation::Perturb(p),
-            PerturbationKind::Exponential(p) => ImageMutation::Exponential(p),
-        }
+    #[inline(always)]
+    fn sample_offset(&self, rng: &mut Rng) -> (f64, f64, f64) {
+        let du = self.du * (2.0 * rng::uniform(rng) - 1.0);
+        let dv = self.du * (2.0 * rng::uniform(rng) - 1.0);
+        let dt = self.dt * (2.0 * rng::uniform(rng) - 1.0);
+        (du, dv, dt)
     }
 }
 
-impl Mutation<ImageSample> for ImageMutation {
+/// The two mutations of a Metropolis image: a new point, or the perturbation `P`.
+#[derive(Clone, Copy, Debug)]
+pub enum ImageMutation<P = UniformPerturbation> {
+    /// A new (u, v, t).
+    New(NewSample),
+    /// A small step.
+    Perturb(P),
+}
+
+impl<P: ImagePerturbation> Mutation<ImageSample> for ImageMutation<P> {
     fn name(&self) -> &str {
         match self {
             ImageMutation::New(_) => "new sample",
-            ImageMutation::Perturb(_) => "perturbation",
-            ImageMutation::Exponential(_) => "exponential perturbation",
+            ImageMutation::Perturb(m) => m.name(),
         }
     }
 
@@ -199,12 +200,7 @@ impl Mutation<ImageSample> for ImageMutation {
                 y.t = rng::uniform(rng);
             }
             ImageMutation::Perturb(m) => {
-                y.u = x.u + m.du * (2.0 * rng::uniform(rng) - 1.0);
-                y.v = x.v + m.du * (2.0 * rng::uniform(rng) - 1.0);
-                y.t = x.t + m.dt * (2.0 * rng::uniform(rng) - 1.0);
-            }
-            ImageMutation::Exponential(m) => {
-                // T depends on |y - x| and |y_t - x_t| alone: symmetric too
+                // T depends on y - x alone: symmetric
                 let (du, dv, dt) = m.sample_offset(rng);
                 y.u = x.u + du;
                 y.v = x.v + dv;
@@ -359,9 +355,9 @@ impl ImageBootstrap {
     }
 }
 
-/// Settings of a Metropolis render.
+/// Settings of a Metropolis render, with the perturbation `P` it mixes with new samples.
 #[derive(Clone, Debug)]
-pub struct MetropolisConfig {
+pub struct MetropolisConfig<P = UniformPerturbation> {
     /// Samples used to estimate b (counted in the budget).
     pub bootstrap: usize,
     /// Independent chains.
@@ -370,8 +366,8 @@ pub struct MetropolisConfig {
     pub mutations: u64,
     /// Probability of the new-sample mutation (the perturbation otherwise).
     pub p_new: f64,
-    /// The perturbation's sizes ([`render_metropolis_with`] can use another kind instead).
-    pub perturbation: UniformPerturbation,
+    /// The perturbation.
+    pub perturbation: P,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
     /// The reconstruction filter.
@@ -459,12 +455,12 @@ impl ChainDiagnostics {
 }
 
 /// A mutation that leaves the length of its last (u, v) step in a cell, for the diagnostics.
-struct Traced<'c> {
-    mutation: ImageMutation,
+struct Traced<'c, P> {
+    mutation: ImageMutation<P>,
     last: &'c Cell<f64>,
 }
 
-impl Mutation<ImageSample> for Traced<'_> {
+impl<P: ImagePerturbation> Mutation<ImageSample> for Traced<'_, P> {
     fn name(&self) -> &str {
         self.mutation.name()
     }
@@ -478,14 +474,14 @@ impl Mutation<ImageSample> for Traced<'_> {
 
 /// How one chain of a render with diagnostics runs: the perturbation's step lengths binned,
 /// the first chain's region indicator traced.
-struct TracedChain<'m> {
-    mutations: &'m [(f64, ImageMutation)],
+struct TracedChain<'m, P> {
+    mutations: &'m [(f64, ImageMutation<P>)],
     perturb_index: Option<usize>,
     region: [f64; 4],
     trace_cap: usize,
 }
 
-impl TracedChain<'_> {
+impl<P: ImagePerturbation> TracedChain<'_, P> {
     /// Runs `cfg.mutations` steps into `rec` and `diag`; returns the chain's statistics.
     #[allow(clippy::too_many_arguments)]
     fn run<L: ImageFunction>(
@@ -493,7 +489,7 @@ impl TracedChain<'_> {
         target: ImageTarget<'_, L>,
         x0: ImageSample,
         rng: Rng,
-        cfg: &MetropolisConfig,
+        cfg: &MetropolisConfig<P>,
         rec: &mut FilmRecorder,
         diag: &mut ChainDiagnostics,
         progress: &(dyn Fn(u64) + Sync),
@@ -568,24 +564,20 @@ pub struct MetropolisImage {
 /// Chains are merged in this many fixed groups, whatever the number of threads.
 const GROUPS: usize = 16;
 
-/// Renders `image` with Metropolis sampling, with the uniform perturbation of
-/// `cfg.perturbation`.
-pub fn render_metropolis<L: ImageFunction>(
+/// Renders `image` with Metropolis sampling.
+pub fn render_metropolis<L: ImageFunction, P: ImagePerturbation>(
     image: &L,
-    cfg: &MetropolisConfig,
+    cfg: &MetropolisConfig<P>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MetropolisImage, String> {
-    let p = PerturbationKind::Uniform(cfg.perturbation);
-    render_metropolis_with(image, cfg, p, None, progress)
+    render_metropolis_with(image, cfg, None, progress)
 }
 
 // ANCHOR: render
-/// Renders `image` with Metropolis sampling, with `perturbation` in place of
-/// `cfg.perturbation` (which is not used), recording `diagnostics` if given.
-pub fn render_metropolis_with<L: ImageFunction>(
+/// Renders `image` with Metropolis sampling, recording `diagnostics` if given.
+pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
     image: &L,
-    cfg: &MetropolisConfig,
-    perturbation: PerturbationKind,
+    cfg: &MetropolisConfig<P>,
     diagnostics: Option<&DiagnosticsConfig>,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<MetropolisImage, String> {
@@ -602,7 +594,7 @@ pub fn render_metropolis_with<L: ImageFunction>(
         width: w as f64,
         height: h as f64,
     });
-    let perturb = perturbation.mutation();
+    let perturb = ImageMutation::Perturb(cfg.perturbation);
     let mut mutations = Vec::new();
     if cfg.p_new > 0.0 {
         mutations.push((cfg.p_new, new));

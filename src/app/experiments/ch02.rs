@@ -7,9 +7,9 @@ use std::path::Path;
 use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
-use crate::app::cli::log_checkpoints;
 use crate::figures::output::{self, number};
 use crate::figures::plot::{HistogramChart, LineChart, Series};
+use crate::mcmc::checkpoints::log_checkpoints;
 use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, RunConfig, RunResult, Strategy};
 use crate::rng;

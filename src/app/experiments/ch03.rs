@@ -17,7 +17,7 @@ use crate::figures::plot::{LineChart, Series};
 use crate::film::{self, Film};
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
-    self, DiagnosticsConfig, Filter, MetropolisConfig, MetropolisImage, PerturbationKind,
+    self, DiagnosticsConfig, Filter, ImagePerturbation, MetropolisConfig, MetropolisImage,
     UniformPerturbation, render_metropolis_with, render_stratified,
 };
 use crate::motion_blur::scene::MotionScene;
@@ -256,7 +256,7 @@ fn metropolis(
     name: String,
     seed: u64,
 ) -> Result<Measured, Error> {
-    let p = PerturbationKind::Uniform(UniformPerturbation::new(du, dt)?);
+    let p = UniformPerturbation::new(du, dt)?;
     metropolis_with(setup, spp, p, None, name, seed)
 }
 
@@ -280,10 +280,10 @@ pub fn stratified_render(setup: &Setup, spp: usize, seed: u64) -> Result<(Measur
 
 /// Renders one Metropolis image with the budget of `spp` samples per pixel, the given
 /// perturbation and optional chain diagnostics.
-pub fn metropolis_with(
+pub fn metropolis_with<P: ImagePerturbation>(
     setup: &Setup,
     spp: usize,
-    perturbation: PerturbationKind,
+    perturbation: P,
     diagnostics: Option<DiagnosticsConfig>,
     name: String,
     seed: u64,
@@ -301,20 +301,13 @@ pub fn metropolis_with(
         chains: cfg.chains,
         mutations,
         p_new: cfg.p_new,
-        // Not used: `perturbation` takes its place (this is its bounding box)
-        perturbation: match perturbation {
-            PerturbationKind::Uniform(p) => p,
-            PerturbationKind::Exponential(e) => UniformPerturbation {
-                du: e.r_max,
-                dt: e.t_max,
-            },
-        },
+        perturbation,
         recording: cfg.recording,
         filter: cfg.filter,
         seed,
     };
     let start = Instant::now();
-    let m = render_metropolis_with(scene, &mc, perturbation, diagnostics.as_ref(), progress)?;
+    let m = render_metropolis_with(scene, &mc, diagnostics.as_ref(), progress)?;
     let seconds = start.elapsed().as_secs_f64();
     progress(bootstrap as u64);
     Ok(Measured {

@@ -22,9 +22,7 @@ pub use super::{Error, Progress};
 use crate::exponential::ExponentialPerturbation;
 use crate::figures::output::{self, file_label, number};
 use crate::figures::plot::{HistogramChart, LineChart, Series};
-use crate::motion_blur::image_chain::{
-    ChainDiagnostics, DiagnosticsConfig, PerturbationKind, UniformPerturbation,
-};
+use crate::motion_blur::image_chain::{ChainDiagnostics, DiagnosticsConfig, UniformPerturbation};
 use crate::motion_blur::scene::MotionScene;
 use crate::stats::autocorr;
 
@@ -157,6 +155,13 @@ fn acceptance(m: &Measured) -> Option<f64> {
     })
 }
 
+/// A perturbation of the sweep: one of chapter 3's fixed sizes or an exponential one.
+#[derive(Clone, Copy)]
+enum Method {
+    Fixed(UniformPerturbation),
+    Exponential(ExponentialPerturbation),
+}
+
 /// A measured estimator with its ESS and its exponential ranges, if any.
 struct Row {
     m: Measured,
@@ -243,14 +248,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     };
     let diag = diagnostics(cfg);
     let render = |p: ExponentialPerturbation, spp: usize, seed: u64| -> Result<Row, Error> {
-        let m = ch03::metropolis_with(
-            &setup,
-            spp,
-            PerturbationKind::Exponential(p),
-            Some(diag.clone()),
-            exp_name(&p),
-            seed,
-        )?;
+        let m = ch03::metropolis_with(&setup, spp, p, Some(diag.clone()), exp_name(&p), seed)?;
         Ok(Row {
             m,
             exponential: Some(p),
@@ -299,13 +297,13 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     // ANCHOR_END: study
     report.push_str(&format!("chosen: {}\n", exp_name(&chosen)));
     // The sweep: every method at every budget
-    let mut methods: Vec<PerturbationKind> = FIXED
+    let mut methods: Vec<Method> = FIXED
         .iter()
-        .map(|&(du, dt)| Ok(PerturbationKind::Uniform(UniformPerturbation::new(du, dt)?)))
+        .map(|&(du, dt)| Ok(Method::Fixed(UniformPerturbation::new(du, dt)?)))
         .collect::<Result<_, Error>>()?;
-    methods.push(PerturbationKind::Exponential(chosen));
+    methods.push(Method::Exponential(chosen));
     for &r in &cfg.compare_r {
-        methods.push(PerturbationKind::Exponential(exponential(r, best_t)?));
+        methods.push(Method::Exponential(exponential(r, best_t)?));
     }
     let mut curves: Vec<Vec<Row>> = (0..=methods.len()).map(|_| Vec::new()).collect();
     let mut seed_index = 1;
@@ -324,11 +322,10 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             let seed = render_seed(b.seed, seed_index);
             seed_index += 1;
             let row = match *kind {
-                PerturbationKind::Exponential(p) => render(p, spp, seed)?,
-                PerturbationKind::Uniform(p) => {
+                Method::Exponential(p) => render(p, spp, seed)?,
+                Method::Fixed(p) => {
                     let name = format!("metropolis ±{}px ±{}", file_label(p.du), file_label(p.dt));
-                    let m =
-                        ch03::metropolis_with(&setup, spp, *kind, Some(diag.clone()), name, seed)?;
+                    let m = ch03::metropolis_with(&setup, spp, p, Some(diag.clone()), name, seed)?;
                     Row {
                         m,
                         exponential: None,
@@ -339,13 +336,13 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
                 && let Some(f) = row.m.film()
             {
                 let stem = match kind {
-                    PerturbationKind::Uniform(p) => {
+                    Method::Fixed(p) => {
                         format!("metropolis_{spp}spp_{}px", file_label(p.du))
                     }
-                    PerturbationKind::Exponential(p) if *p == chosen => {
+                    Method::Exponential(p) if *p == chosen => {
                         format!("exponential_{spp}spp")
                     }
-                    PerturbationKind::Exponential(p) => {
+                    Method::Exponential(p) => {
                         format!(
                             "exponential_{spp}spp_r{}-{}",
                             short(p.r_min),
