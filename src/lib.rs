@@ -1,19 +1,73 @@
 //! # metropolis
 //!
-//! Metropolis sampling and Metropolis Light Transport, step by step. The library holds all
-//! the logic of the book's chapters: a generic Metropolis–Hastings [`chain`](mcmc::chain) with its
-//! [`recording`](mcmc::recording) modes, the statistics that measure a sampler against an exact answer, the
-//! plots of the book, and one module per chapter's problem.
-pub mod app;
-pub mod exercises;
-pub mod exponential;
-pub mod figures;
-pub mod film;
-pub mod mcmc;
-pub mod mlt;
-pub mod motion_blur;
-pub mod one_dim;
-pub mod render;
+//! Metropolis sampling and Metropolis light transport, step by step: the library behind the
+//! book's five chapters. Each chapter binary (`chapters/chNN_*/main.rs`) parses its flags
+//! and calls one experiment of [`app::experiments`]; everything else lives here.
+//!
+//! ## Layers
+//!
+//! Read from the bottom up. A module uses only the modules listed above it (tests aside):
+//!
+//! | Module | What it holds | Book |
+//! |---|---|---|
+//! | [`rng`] | seeded random streams, the only source of randomness | all |
+//! | [`stats`] | compensated sums, histograms, goodness-of-fit tests, autocorrelation | all |
+//! | [`mcmc`] | the Metropolis–Hastings [`Chain`](mcmc::chain::Chain), generic over its state, target and mutations, and how it records samples | 1, 2 |
+//! | [`figures`] | the charts and the output files the binaries write | all |
+//! | [`film`] | the RGB image that chapters 3 and 5 accumulate, compare and write | 3, 5 |
+//! | [`two_state`] | two states, f(a) = 9, f(b) = 1 | 1 |
+//! | [`one_dim`] | f(x) = (x − 0.5)² on [0, 1], mutate₁ and mutate₂ | 2 |
+//! | [`motion_blur`] | a ray-traced scene L(u, v, t) and the chain that samples its image | 3 |
+//! | [`exponential`] | exponentially distributed perturbation sizes, plugged into chapter 3's chain | 4 |
+//! | [`render`] | chapter 5's renderer: geometry, scenes, BSDFs, lights, path vertices, path tracing and BDPT | 5 |
+//! | [`mlt`] | Metropolis light transport: path space, Veach's mutations, the driver | 5 |
+//! | [`app`] | what the binaries share (flags, output folder, progress) and one experiment per chapter | all |
+//! | [`exercises`] | the checkers of the learners' answers in `chapters/exercises/` | all |
+//!
+//! So chapter 3 knows nothing of chapter 5 (they share only [`film`]), chapter 4 plugs its
+//! perturbation into chapter 3's chain through [`ImagePerturbation`](motion_blur::image_chain::ImagePerturbation),
+//! and [`mlt`] builds on [`render`], never the other way.
+//!
+//! ## Where new code goes
+//!
+//! - **A mutation of light paths**: a file in [`mlt::mutations`] with a `propose` that
+//!   returns its [`Transition`](mcmc::chain::Transition) densities, a variant of
+//!   [`PathMutation`](mlt::driver::PathMutation) and a weight in
+//!   [`MutationMix`](mlt::driver::MutationMix); its stationarity test goes in `tests/`.
+//! - **An unbiased integrator**: a file in [`render::integrators`], rendering a
+//!   [`Scene`](render::scene::Scene) into a [`Film`](film::Film); the experiment of
+//!   [`app::experiments::ch05`] selects it.
+//! - **A mutation of a chapter 1–4 problem**: an implementation of
+//!   [`Mutation`](mcmc::chain::Mutation) beside the problem it mutates.
+//! - **A new chapter**: its problem module between [`exponential`] and [`render`] (or after
+//!   [`mlt`] if it builds on it), its experiment in [`app::experiments`], its binary in
+//!   `chapters/`, its page in `book/pages/` and its exercises in [`exercises`].
+
+// Foundations
 pub mod rng;
+
 pub mod stats;
+
+pub mod mcmc;
+
+pub mod figures;
+
+pub mod film;
+
+// One module per chapter's problem
 pub mod two_state;
+
+pub mod one_dim;
+
+pub mod motion_blur;
+
+pub mod exponential;
+
+pub mod render;
+
+pub mod mlt;
+
+// The programs
+pub mod app;
+
+pub mod exercises;

@@ -19,8 +19,12 @@ pub struct CommonArgs {
     #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u64,
 
-    /// Output folder [default: out/<binary name>/]
-    #[arg(long, value_name = "DIR")]
+    /// Output folder (default `out/<binary name>/`).
+    #[arg(
+        long,
+        value_name = "DIR",
+        help = "Output folder [default: out/<binary name>/]"
+    )]
     pub out: Option<PathBuf>,
 
     /// Do not draw progress bars.

@@ -276,7 +276,7 @@ pub const DISC_CASES: [(f64, f64, f64, f64); 6] = [
 ];
 
 /// Proposals per case in 4.3's Monte Carlo estimate (standard error at most 0.0016).
-const DISC_N: usize = 100_000;
+pub const DISC_N: usize = 100_000;
 
 /// Standard errors the learner's acceptance may differ from 4.3's Monte Carlo estimate (on
 /// top of [`DISC_TOL`]). The estimate is deterministic (fixed seed); for a correct answer a

@@ -43,8 +43,9 @@ fn near(got: f64, want: f64, tol: f64) -> bool {
 /// How close the geometry term must be in 5.1: relative `G_TOL` plus an absolute
 /// `G_TOL_ABS / |a - b|²` (the size of G without its cosines), which covers the rounding of
 /// a cosine near grazing, where n · (b - a) loses digits to cancellation.
-const G_TOL: f64 = 1e-9;
-const G_TOL_ABS: f64 = 1e-12;
+pub const G_TOL: f64 = 1e-9;
+/// The absolute part of 5.1's tolerance (see [`G_TOL`]).
+pub const G_TOL_ABS: f64 = 1e-12;
 
 /// A vertex of `kind` at `p` with unit normal `n` (the camera gets no normal).
 fn vertex(kind: VertexKind, p: DVec3, n: DVec3) -> Vertex {
@@ -207,7 +208,7 @@ pub fn check_geometry_term(answer: fn(&Vertex, &Vertex) -> f64) -> Verdict {
 // ---------------------------------------------------------------------------------------
 
 /// The cases (b, film width, film height, N) of 5.2: the image has P = width · height pixels.
-const SPLAT_FILMS: [(f64, usize, usize, u64); 4] = [
+pub const SPLAT_FILMS: [(f64, usize, usize, u64); 4] = [
     (0.37, 1, 1, 1000),
     (12.5, 3, 2, 64),
     (0.052, 64, 48, 10_000_000),
@@ -215,7 +216,7 @@ const SPLAT_FILMS: [(f64, usize, usize, u64); 4] = [
 ];
 
 /// The path colours f of 5.2: grey, saturated red, a faint blue, a mixed colour and black.
-const SPLAT_COLOURS: [Rgb; 5] = [
+pub const SPLAT_COLOURS: [Rgb; 5] = [
     [0.5, 0.5, 0.5],
     [2.0, 0.0, 0.0],
     [0.0, 0.0, 0.02],
@@ -224,10 +225,10 @@ const SPLAT_COLOURS: [Rgb; 5] = [
 ];
 
 /// The recording weights w of 5.2 (1 - a for the current path, a for the proposal).
-const SPLAT_WEIGHTS: [f64; 3] = [1.0, 0.25, 0.0];
+pub const SPLAT_WEIGHTS: [f64; 3] = [1.0, 0.25, 0.0];
 
 /// How close each channel must be in 5.2, relative to the largest channel expected.
-const SPLAT_TOL: f64 = 1e-12;
+pub const SPLAT_TOL: f64 = 1e-12;
 
 /// What the library adds to the pixel for one recorded path of colour `f` with weight `w`:
 /// a [`FilmRecorder`] splats `f / lum(f)` with weight `w` into a `width × height` film, which
@@ -334,14 +335,14 @@ const SPLIT_RESOLUTION: [u32; 2] = [24, 18];
 
 /// The path spaces of 5.3 by their `max_depth`: unlimited, and one bounce (paths of at most
 /// three vertices, which changes the probability of adding two edges).
-const SPLIT_DEPTHS: [Option<u32>; 2] = [None, Some(1)];
+pub const SPLIT_DEPTHS: [Option<u32>; 2] = [None, Some(1)];
 
 /// The number of paths per path space in 5.3.
-const SPLIT_PATHS: usize = 60;
+pub const SPLIT_PATHS: usize = 60;
 
 /// How close (relative) T(x → y) must be in 5.3: the library multiplies `1 / lum(f / p)` by
 /// `lum(f)`, which returns p to rounding (about 10⁻¹⁵).
-const SPLIT_TOL: f64 = 1e-9;
+pub const SPLIT_TOL: f64 = 1e-9;
 
 /// A 3-vertex path x0 x1 x2 of the Cornell box with `f > 0`: a uniform image point, the
 /// first diffuse surface it sees, and a uniform point on the light visible from it. `None`
@@ -538,7 +539,7 @@ pub const LENS_RANGES: [(f64, f64); 3] = [(0.1, 12.8), (0.1, 100.0), (1.0, 1.5)]
 const LENS_XI: [f64; 7] = [0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0 - f64::EPSILON / 2.0];
 
 /// Offsets per range in 5.4's tests.
-const LENS_N: usize = 20_000;
+pub const LENS_N: usize = 20_000;
 
 /// The overall false-alarm rate of 5.4's three statistical tests (the radius and the angle
 /// by Kolmogorov–Smirnov, their independence by chi-square) over the three ranges: each of
@@ -547,7 +548,7 @@ const LENS_N: usize = 20_000;
 pub const LENS_FALSE_ALARM: f64 = 1e-3;
 
 /// How close (relative) |d| must be to r2 (r1 / r2)^ξ0 in 5.4.
-const LENS_TOL: f64 = 1e-9;
+pub const LENS_TOL: f64 = 1e-9;
 
 /// Exercise 5.4: the lens perturbation's image-plane offset d = lens_offset(r1, r2, ξ) from
 /// two uniforms: length r = r2 (r1 / r2)^ξ0 (log-uniform on [r1, r2]) and a uniform
@@ -665,10 +666,10 @@ fn ring_integral(
 
 /// The rings of 5.5: `LENS_RINGS` rings of equal width in r between r1 and r2 (so unequal
 /// probabilities: most offsets are short).
-const LENS_RINGS: usize = 10;
+pub const LENS_RINGS: usize = 10;
 
 /// Offsets drawn per range for 5.5's ring frequencies.
-const RING_N: usize = 100_000;
+pub const RING_N: usize = 100_000;
 
 /// The false-alarm rate of 5.5's chi-square test of the ring frequencies, per range (a
 /// correct density fails with probability at most 3 · 10⁻⁴ in all for a random seed).

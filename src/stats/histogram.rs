@@ -4,8 +4,8 @@
 //! compare the bin contents with the exact probability of each bin. A [`Histogram`] covers the
 //! interval [lo, hi] with `bins` bins of equal width. Every bin keeps two numbers: how many
 //! samples fell into it (a `u64` count) and the sum of their weights (a compensated
-//! [`BlockedSum`](crate::stats::sum::BlockedSum), so that 10^8 small weights still add up exactly). Samples outside [lo, hi] are not
-//! dropped silently: they are tallied in an *outside* count and weight, and weights that are not
+//! [`BlockedSum`], so that 10^8 small weights still add up exactly). Samples outside
+//! [lo, hi] are not dropped silently: they are tallied in an *outside* count and weight, and weights that are not
 //! finite numbers are counted as *invalid* and otherwise ignored.
 //!
 //! The bins are half open, [edge_i, edge_{i+1}), except the last, which also holds x = hi: the
