@@ -1,22 +1,10 @@
-//! The exponentially distributed perturbation of chapter 4: steps of many sizes at once.
+//! Chapter 4: exponentially distributed perturbation sizes, steps of many sizes at once.
 //!
-//! A perturbation of one fixed size is a bet on the scale of the image's features: too large
-//! and most proposals land somewhere dark and are rejected, too small and the chain crawls.
-//! This mutation hedges the bet. Its step length r is drawn so that log r is uniform between
-//! log r_min and log r_max,
-//!
-//! ```text
-//! r = r_max · exp(−ln(r_max / r_min) ξ),   θ = 2π ξ',   (du, dv) = (r sin θ, r cos θ),
-//! dt = ± t_max · exp(−ln(t_max / t_min) ξ''),
-//! ```
-//!
-//! so every decade of sizes between r_min and r_max is tried equally often: big proposals are
-//! rejected when too big, and the small ones keep the chain moving meanwhile. The radius has
-//! the density p(r) = 1 / (r ln(r_max / r_min)) on [r_min, r_max]; spread evenly over the
-//! circle of radius r, the offset d = (du, dv) has the density p(|d|) / (2π |d|) in the plane,
-//! and |dt| likewise, with a fair sign. The proposal density T(x → y) is therefore a function
-//! of |y − x| and |y_t − x_t| alone, the same for the way back: the mutation is symmetric and
-//! T cancels from the acceptance probability.
+//! The step length is log-uniform on [r_min, r_max] in a uniform direction, the time step
+//! log-uniform on [t_min, t_max] with a fair sign, so every decade of sizes is tried equally
+//! often. The offset's density depends on its lengths alone, so the mutation is symmetric;
+//! it plugs into chapter 3's chain as an [`ImagePerturbation`]. Book: chapter 4, *The
+//! mutation and its density*.
 
 use std::f64::consts::PI;
 

@@ -259,18 +259,15 @@ fn sample(x: [f64; 3]) -> ImageSample {
 pub const STUDY_SIZES: [(f64, f64); 3] = [(80.0, 0.5), (8.0, 0.01), (0.5, 0.001)];
 
 /// The largest difference allowed in 3.5 between a predicted and a measured acceptance
-/// rate. The checker's own measurement (16 chains × 10,000 mutations per size) varies by
-/// about 0.002 from seed to seed (measured: 0.278–0.282, 0.798–0.804, 0.9826–0.9834 over
-/// three seeds), and the chapter's study, which the learner may read, measures the same
-/// quantity to the same precision; 0.02 is ten times that spread yet far below the gaps
-/// between the three rates (0.28, 0.80, 0.98).
+/// rate: several times the seed-to-seed spread of the checker's own measurement (16 chains ×
+/// 10,000 mutations per size) and of the chapter's study, yet far below the gaps between the
+/// three rates.
 pub const RATE_TOL: f64 = 0.02;
 
 /// In 3.5 the predicted rejection rate 1 − a must also be within this fraction of the
-/// measured one. For the smallest perturbation (1 − a ≈ 0.017) this bound, ±0.0043, is
-/// tighter than [`RATE_TOL`], so that the naive guess "small steps are always accepted"
-/// (a = 1) fails; it is still about eight times the checker's seed-to-seed spread there
-/// (0.0005).
+/// measured one. For the smallest perturbation this bound is tighter than [`RATE_TOL`], so
+/// that the naive guess "small steps are always accepted" (a = 1) fails; it is still several
+/// times the checker's seed-to-seed spread there.
 pub const REJECTION_TOL: f64 = 0.25;
 
 /// The tolerance of 3.5 for a measured rate `m`: min([`RATE_TOL`], [`REJECTION_TOL`] (1 − m)).

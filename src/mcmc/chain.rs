@@ -1,24 +1,10 @@
 //! The Metropolis–Hastings chain, generic over the state type.
 //!
-//! A chain keeps one current state `x`. Each step picks one of its mutations (with the
-//! weights it was given, independently of `x`), lets it propose `y` together with the
-//! transition densities `T(x → y)` and `T(y → x)`, computes the acceptance probability
-//!
-//! ```text
-//! a(x → y) = min(1, f(y) T(y → x) / (f(x) T(x → y)))
-//! ```
-//!
-//! records samples (plainly, or as the deck's expected values), and moves to `y` with
-//! probability `a`. Using each mutation's own `T` in the acceptance is correct for a mixture
-//! because the mutation is chosen with a probability that does not depend on `x`: every
-//! component then satisfies detailed balance on its own, and so does their mix.
-//!
-//! The edge cases have defined behaviour, each tested below: a proposal where `f` is zero (for
-//! example outside the domain) is rejected; a current state with `f(x) = 0` accepts any valid
-//! proposal; a NaN, infinite or negative `f(y)` is rejected and counted as invalid, never
-//! propagated; a proposal that its own mutation calls impossible (`T(x → y) = 0`) is rejected
-//! and counted; and the ratio is computed so that `f` may span 1e-300 to 1e300 without
-//! overflow or loss.
+//! Each step picks a mutation (with weights independent of the state), lets it propose `y`
+//! with its transition densities, accepts with a(x → y) = min(1, f(y) T(y → x) / (f(x) T(x →
+//! y))) and records samples. Zero, NaN, infinite and negative `f`, impossible proposals and `f`
+//! spanning 1e-300 to 1e300 all have defined, tested behaviour. Book: chapter 1, *One step of
+//! the chain*.
 
 use crate::mcmc::recording::{Discard, Recorder, Recording};
 use crate::rng::{self, Rng};

@@ -1,22 +1,9 @@
 //! Metropolis light transport (Veach and Guibas 1997): many Markov chains over whole light
-//! paths, each step a mutation of the current path, every visited path splatted onto the
-//! image at the point it lands on.
+//! paths, every visited path splatted onto the image where it lands.
 //!
-//! **The estimate.** The chains sample paths in proportion to `lum(f(x))`. With
-//! `b = ∫ lum(f) dμ` (the image's mean luminance) and `N` recorded mutations in all, pixel
-//! `j` is `(b · P / N) Σ_i h_j(x_i) f(x_i) / lum(f(x_i))`, `P` the number of pixels and `h_j`
-//! the box filter of pixel `j`. Recording is by expected values: a step splats the current
-//! path with weight `1 - a` and the proposal with weight `a`.
-//!
-//! **Start-up without bias.** [`Bootstrap`] draws `n` paths by bidirectional path tracing
-//! (each sample gives one candidate path per strategy, weighted by its MIS-weighted
-//! contribution); `b` is their mean total weight, reported with its standard error, and
-//! each chain starts from a candidate drawn in proportion to its weight.
-//!
-//! **Parallel and reproducible.** Chain `i` has its own random stream; chains are dealt
-//! to a fixed number of groups, each group runs its chains in turn into its own film, and
-//! the films are merged in group order, so the image for a seed does not depend on the
-//! number of threads.
+//! A BDPT [`Bootstrap`] estimates b and starts each chain without bias; chains record by
+//! expected values and are merged in a fixed order, so an image depends on the seed alone.
+//! Book: chapter 5, *Metropolis light transport*.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -289,9 +276,8 @@ pub struct MutationMix {
     pub caustic: f64,
     /// The lens subpath mutation.
     pub lens_subpath: f64,
-    /// The multi-chain perturbation (off by default: on the glass scene it changed the RMSE
-    /// at equal mutations by less than the seed-to-seed spread; the ablation of
-    /// `ch05_mlt --compare` measures it).
+    /// The multi-chain perturbation (off by default; the ablation of `ch05_mlt --compare`
+    /// measures what it changes).
     pub multi_chain: f64,
     /// Stratify the lens subpath mutation's image points over the pixels (Veach's
     /// heuristic). **Off by default: it biases the image** (the proposals then depend on

@@ -1,35 +1,10 @@
-//! Path space as Metropolis light transport walks it: a whole light path as one state, its
-//! measurement contribution `f(x)`, and the ratio `f / p` for every way a part of it can be
-//! regenerated.
+//! Path space as Metropolis light transport walks it: a whole light path as one state
+//! ([`LightPath`]), its contribution f(x), and the ratio f / p for every way a part of it can
+//! be regenerated ([`Generation`]).
 //!
-//! **The state.** A [`LightPath`] is a full path `x0 x1 … xk` listed from the camera to the
-//! light, as [`crate::render::vertex`] lists camera subpaths: `x0` is the pinhole, `xk` a point on an
-//! emitter, and the image point the path lands on is where the segment `x0 → x1` crosses the
-//! image. Its contribution `f(x)` (RGB) is the product of the camera importance `We`, the
-//! BSDFs `fs` at the inner vertices, the geometry terms `G` of its edges and the emitted
-//! radiance `Le` (visibility holds by construction: every edge was traced or tested). The
-//! chain's scalar target is the luminance of `f`.
-//!
-//! **Specular vertices.** A mirror or glass vertex scatters by a delta function. We keep
-//! such paths in the state space by the usual convention: the delta is left out of `f` and
-//! of every density alike, and the edge whose direction the delta fixes loses its geometry
-//! term (the delta "consumes" it, together with the freedom of the vertex at its far end).
-//! In `f` as this module computes it ([`PathSpace::contribution`]) a specular vertex
-//! consumes the edge towards the light. A subpath generated *from the light* through a
-//! specular vertex fixes the edge towards the camera instead, so its density lives in a
-//! different measure; the two measures differ by a Jacobian that is the same for `f` and
-//! for the density. Every mutation therefore works with the ratio
-//! `C = f / p` (a measure-free quantity) of the way it regenerated the path, computed in
-//! that way's own convention by [`PathSpace::ratio`]; the transition densities it hands to
-//! the chain are `T = lum(f) · p / lum(f)` with `p / lum(f) = 1 / lum(C)`, which is exact in
-//! the camera convention whatever convention `C` was computed in.
-//!
-//! **Generations.** A [`Generation`] names which vertices of a path were kept and which were
-//! sampled, from which side: vertices `0..=l` kept on the camera side, `m..=k` kept on the
-//! light side (`m = k + 1`: none, a new light point was drawn), `l+1..=c` sampled by a walk
-//! from the camera side and `c+1..m` by a walk from the light side, the two ends joined by
-//! the edge `(c, c+1)` (none if `c = k`: the camera walk hit the light). Bidirectional path
-//! tracing's strategy `(s, t)` is the generation `l = 0, c = t - 1, m = k + 1`.
+//! Specular vertices stay in the state space by leaving their deltas out of f and of every
+//! density alike; mutations work with the measure-free ratio f / p ([`PathSpace::ratio`]).
+//! Book: chapter 5, *The state, the target and the image* and *Specular vertices*.
 
 use std::f64::consts::PI;
 

@@ -1,28 +1,10 @@
 //! Chapter 3's scene: the radiance L(u, v, t) of a few moving spheres, by ray tracing.
 //!
-//! Motion blur is an integral over the shutter interval. The camera looks at the scene
-//! through the image point `(u, v)` (in pixels, u right, v down, over `[0, width] ×
-//! [0, height]`) at the time `t ∈ [0, 1]`; what it sees there is the radiance `L(u, v, t)`,
-//! and a pixel's value is the integral of `L` over the pixel's square and over `t`. The
-//! Metropolis chain of the chapter samples points `x = (u, v, t)` of
-//! `Ω = [0, width] × [0, height] × [0, 1]` in proportion to the luminance of `L`, so `L` must
-//! be a plain deterministic function of `x`: this module traces exactly one camera ray and
-//! one shadow ray per light, with no random numbers anywhere.
-//!
-//! The world is as small as the chapter needs: spheres whose centres move linearly from
-//! `c0` at `t = 0` to `c1` at `t = 1`, an optional horizontal ground plane, a pinhole
-//! camera, point lights with hard shadows (the shadow ray is traced at the same time `t`, so
-//! shadows move with their spheres), and Lambertian surfaces whose albedo is a colour or a
-//! checker (so that blur shows). Direct light only:
-//!
-//! ```text
-//! L = Σ_lights (albedo / π) · I · cos θ / r² · V
-//! ```
-//!
-//! with `I` the light's intensity, `θ` the angle between the surface normal and the
-//! direction to the light, `r` the distance to it and `V ∈ {0, 1}` its visibility. There is
-//! no sky and no ambient term: where no light arrives (the background, the shadows) `L` is
-//! exactly 0, the regions where the chain's target `f` vanishes. `L = 0` outside `Ω` too.
+//! The chain samples points x = (u, v, t) of the image and the shutter interval, so L must be
+//! a deterministic function of x: one camera ray and one shadow ray per point light, no
+//! random numbers. Spheres move linearly over the shutter, an optional ground plane, a
+//! pinhole camera, Lambertian albedo (a colour or a checker), direct light only; L is exactly
+//! 0 where no light arrives and outside Ω. Book: chapter 3, *The scene and its radiance*.
 
 use std::f64::consts::PI;
 

@@ -1,36 +1,11 @@
 //! BSDFs: how the three surfaces of chapter 5 scatter light, and how to sample them.
 //!
-//! A BSDF `f(wo, wi)` says how much of the light arriving from direction `wi` leaves towards
-//! `wo`. Both directions point *away* from the surface point, are unit vectors and are given
-//! in world space together with the surface normal `n` (here always the geometric normal of
-//! the triangle, so the shading and geometric normals agree). Colours are RGB triples held in
-//! a [`DVec3`] (`x` red, `y` green, `z` blue).
-//!
-//! Every surface offers three functions side by side, with pbrt-v4's names:
-//!
-//! * [`f`]: the value of the BSDF for a pair of directions;
-//! * [`sample_f`]: a direction `wi` drawn for a given `wo`, with the value `f` and the `pdf`
-//!   (solid angle) it was drawn with, so a path's throughput `beta` is multiplied by
-//!   `f · |cos θi| / pdf`;
-//! * [`pdf`]: the density [`sample_f`] would draw `wi` with.
-//!
-//! The *Lambertian* surface scatters into the hemisphere on the side `wo` is on (it is
-//! two-sided) with `f = albedo / π` and is sampled by cosine-weighted directions. The
-//! *perfect mirror* and the *smooth dielectric* are delta BSDFs: they scatter into one or two
-//! directions only, so [`f`] and [`pdf`] are zero for every pair of directions (a pair drawn
-//! independently hits the delta with probability zero) and [`sample_f`] returns the direction
-//! with `specular = true`, with `f` holding the delta's weight divided by `|cos θi|` and
-//! `pdf` the probability of that choice (pbrt-v4's convention), so `f |cos| / pdf` is the
-//! right throughput factor.
-//!
-//! The dielectric separates air (the front side, where the normal points) from a medium of
-//! index `eta`. It reflects with the Fresnel reflectance `R` and refracts with `1 - R`; a
-//! sample picks one of the two with exactly those probabilities. Beyond the critical angle
-//! (inside the medium) `R = 1`: total internal reflection. **Choice:** refraction does *not*
-//! scale radiance by `1/eta²`. The factor is needed to get radiance right *inside* a medium
-//! but cancels for any path that enters and leaves it again, which is every path from a light
-//! in air to a camera in air; leaving it out keeps `f` symmetric, so light paths (BDPT, MLT)
-//! and camera paths use the very same BSDF without an adjoint correction.
+//! Each surface has pbrt-v4's trio [`f`], [`sample_f`] and [`pdf`], with both directions
+//! pointing away from the surface in world space. The Lambertian surface is two-sided and
+//! cosine-sampled; the mirror and the dielectric are delta BSDFs (`f` and `pdf` zero,
+//! `sample_f` returns the direction with `specular = true` and pbrt-v4's weights). Refraction
+//! does not scale radiance by 1/η², so that `f` is symmetric and light and camera paths share
+//! it. Book: chapter 5, *The three factors of our scenes*.
 
 use std::f64::consts::PI;
 

@@ -1,27 +1,9 @@
 //! Scenes: a camera and triangles with materials, loaded from OBJ + MTL files.
 //!
-//! A scene is described by a few lines of JSON next to a Wavefront OBJ file:
-//!
-//! ```json
-//! {
-//!   "obj": "cornell-box.obj",
-//!   "resolution": [128, 128],
-//!   "camera": { "origin": [0, 0, 3.9], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 39.3077 }
-//! }
-//! ```
-//!
-//! `obj` is relative to the description's directory; `fov_degrees` spans the smaller image
-//! axis; `resolution` (width, height) defaults to 128 × 128. The OBJ names its MTL files
-//! with `mtllib` and assigns materials with `usemtl`; the MTL fields read are listed in
-//! [`crate::render::material`]. Polygons are cut into triangles, and degenerate (zero-area)
-//! triangles are dropped with a count among the warnings.
-//!
-//! Loading never panics: a malformed file, a missing MTL or texture, a non-finite vertex
-//! coordinate or a scene with no emitter is an error naming the file (and line, where there
-//! is one); an unknown material or MTL field is a [`Warning`] kept in [`Scene::warnings`].
-//!
-//! The Cornell box of chapter 5 is embedded in the library ([`Scene::cornell_box`]), so
-//! the chapter's binary runs without any files; `scenes/cornell-box/` holds the same files.
+//! A few lines of JSON (`scene.json`: the OBJ, the resolution, the camera) sit next to a
+//! Wavefront OBJ file; [`Scene::load`] reads them and says what and where on bad input, never
+//! panicking. The Cornell box of chapter 5 is embedded ([`Scene::cornell_box`]); its files are
+//! in `scenes/cornell-box/`. Book: chapter 5, *The three scenes*.
 
 use std::cell::Cell;
 use std::fmt;
@@ -169,6 +151,22 @@ pub fn rays_on_this_thread() -> u64 {
 impl Scene {
     /// Loads the scene described by the JSON file `path`, or by `path/scene.json` if `path`
     /// is a directory.
+    ///
+    /// A scene is described by a few lines of JSON next to a Wavefront OBJ file:
+    ///
+    /// ```json
+    /// {
+    ///   "obj": "cornell-box.obj",
+    ///   "resolution": [128, 128],
+    ///   "camera": { "origin": [0, 0, 3.9], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 39.3077 }
+    /// }
+    /// ```
+    ///
+    /// `obj` is relative to the description's directory; `fov_degrees` spans the smaller
+    /// image axis; `resolution` (width, height) defaults to 128 × 128. The OBJ names its MTL
+    /// files with `mtllib` and assigns materials with `usemtl`; the MTL fields read are listed
+    /// in [`crate::render::material`]. Polygons are cut into triangles, and degenerate
+    /// (zero-area) triangles are dropped with a count among the warnings.
     pub fn load(path: &Path) -> Result<Scene, SceneError> {
         let file = if path.is_dir() {
             path.join("scene.json")

@@ -1,40 +1,11 @@
 //! Autocorrelation and effective sample size of one Markov chain.
 //!
-//! Successive states of a Metropolis chain are correlated: a rejected proposal repeats the old
-//! state, and small steps stay close to it. For a scalar quantity x_t recorded along the chain
-//! (a coordinate, a pixel value, an indicator), the normalised autocorrelation at lag t is
-//! ρ(t) = Cov(x_s, x_{s+t}) / Var(x). The integrated autocorrelation time
-//!
-//!   τ = 1 + 2 Σ_{t≥1} ρ(t)
-//!
-//! says how many chain steps are worth one independent sample: the variance of the chain
-//! average of N steps is Var(x) · τ / N, as if we had N / τ independent samples, the *effective
-//! sample size*. Independent samples have τ = 1; the AR(1) process x_{t+1} = φ x_t + noise has
-//! ρ(t) = φ^t and τ = (1 + φ) / (1 - φ).
-//!
-//! The sum over all lags cannot be taken from data: far-out lags are pure noise, and summing
-//! all of them gives exactly 0 (the deviations from the mean sum to zero). Two standard recipes
-//! cut the sum off:
-//!
-//! * [`integrated_autocorrelation_time`] (Sokal's adaptive window): sum lags 1..=M for the
-//!   smallest M with M ≥ c · τ(M), c = [`SOKAL_C`] = 5 (and M ≥ c). For roughly exponential
-//!   decay the neglected tail is then below e^{-5} of τ, while the noise, which grows like
-//!   √(M / N), is kept small.
-//! * [`integrated_autocorrelation_time_geyer`] (Geyer's initial monotone sequence): for a
-//!   reversible chain the sums of adjacent pairs Γ_k = ρ(2k) + ρ(2k+1) are positive and
-//!   decreasing; sum them until the first one that is not positive, forcing monotonicity on the
-//!   way.
-//!
-//! The autocorrelations of all lags up to L are computed together with fast Fourier transforms
-//! (the correlation theorem: a correlation is a product in Fourier space), block by block, in
-//! O(N log L) time and O(L) memory. A series of 10⁶ values takes 0.05–0.1 s for lags up to
-//! a few thousand, so the window searches simply try 256 lags, then 1024, ... until their rule
-//! is met.
-//!
-//! A constant series has zero variance and ρ(t) = 0/0. Such a chain may be stuck (worth one
-//! sample) or may be measuring a quantity that is constant under the target (an exact
-//! estimate); the data cannot tell these apart, so every function here returns an error naming
-//! the problem instead of inventing a τ.
+//! The integrated autocorrelation time τ = 1 + 2 Σ_{t≥1} ρ(t) says how many chain steps are
+//! worth one independent sample; N steps have the effective sample size N / τ. The sum is cut
+//! off by Sokal's adaptive window ([`integrated_autocorrelation_time`]) or Geyer's initial
+//! monotone sequence ([`integrated_autocorrelation_time_geyer`]); the autocorrelations come
+//! from FFTs, block by block. A constant series has no τ and is an error. Book: chapter 1,
+//! *How correlated the samples are*.
 
 use crate::stats::sum::CompensatedSum;
 

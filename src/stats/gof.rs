@@ -1,22 +1,10 @@
 //! Goodness of fit: is a sampler drawing from the distribution we meant?
 //!
-//! Each chapter checks its samplers against an exact answer with one of three measures.
-//!
-//! * [`chi_square`], Pearson's test on binned data: it adds up (observed - expected)² / expected
-//!   over the bins and turns the sum into a p-value, the probability that a correct sampler would
-//!   produce a discrepancy at least this large. A small p-value (say below 10⁻³) means "this is
-//!   very unlikely to be the right distribution".
-//! * [`total_variation`], the distance 0.5 · Σ |p_i - q_i| between two binned distributions: the
-//!   largest difference in probability they can give to any union of bins. It is not a test, but
-//!   a number that shrinks as a chain converges, good for plots.
-//! * [`ks`], the Kolmogorov–Smirnov test on unbinned samples against an exact CDF: the largest
-//!   vertical gap between the empirical CDF and the exact one.
-//!
-//! All the tests assume *independent* samples. The states of a Markov chain are correlated, and
-//! N correlated samples carry only as much information as N / τ independent ones (τ is the
-//! integrated autocorrelation time, see [`crate::stats::autocorr`]). Feeding a chi-square test the raw
-//! N makes it reject correct chains; pass the effective sample size instead (see
-//! [`chi_square`]).
+//! Pearson's [`chi_square`] on binned data, the [`total_variation`] distance between binned
+//! distributions (for plots), and the Kolmogorov–Smirnov test [`ks`] on unbinned samples. The
+//! tests assume independent samples: give them a chain's effective sample size, not its
+//! length (see [`crate::stats::autocorr`]). Book: chapter 2, *How the tests check
+//! stationarity*.
 
 use statrs::function::gamma::checked_gamma_ur;
 
@@ -270,9 +258,8 @@ pub fn kolmogorov_sf(lambda: f64) -> f64 {
 /// continuous distribution). Copies and sorts the samples; see [`ks_sorted`] to avoid the copy.
 ///
 /// The p-value is the asymptotic Kolmogorov distribution evaluated at
-/// λ = (√n + 0.12 + 0.11/√n) · D (Stephens' correction). Measured here with 400 000 uniform
-/// samples of each size: at the 5 % level the rejection rate is 4.8–5.0 % for n = 3 to 100, at
-/// the 1 % level 0.7 % (n = 3), 0.85 % (n = 5), 0.97 % (n = 10), 1.0 % (n = 100).
+/// λ = (√n + 0.12 + 0.11/√n) · D (Stephens' correction), which keeps the false-alarm rate
+/// close to its level down to a few samples (a test below checks n = 10).
 ///
 /// Fails on an empty sample, a NaN sample, or a CDF value outside [0, 1] or NaN.
 pub fn ks(samples: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, String> {

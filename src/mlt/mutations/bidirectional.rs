@@ -1,24 +1,9 @@
 //! The bidirectional mutation (Veach and Guibas 1997): delete a piece of the path and grow
 //! a new one from both ends, joined by one edge.
 //!
-//! From a path `x0 … xk` it chooses a deletion, the edges between a kept camera-side vertex
-//! `xl` and a kept light-side vertex `xm` (`m = k + 1` deletes the light vertex too): first
-//! the number of deleted edges `kd = m - l` with probability ∝ 1/4, 1/2, 1/8, 1/16, … for
-//! `kd` = 1, 2, 3, 4, …, then the position `l` uniformly among those possible (the pinhole
-//! is always kept). Then the number of edges to add, `ka`: `kd` with weight 1/2, `kd ± 1`
-//! with weight 1/4 each (renormalised over the lengths allowed). The `ka - 1` new vertices
-//! are split between the two ends uniformly: `s` of them are sampled by a walk from `xl`,
-//! the rest by a walk from `xm` (from a new point on a light if `m = k + 1`), and the two
-//! walks' ends are joined by an edge whose visibility is tested.
-//!
-//! The same new path could have come from any of the `ka` splits, so the transition
-//! density is a sum:
-//!
-//! `T(x → y) = P_d(l, m | x) · P_a(ka | kd) · Σ_s 1/ka · p_s(y)`,
-//!
-//! with `p_s` the density of the new vertices when `s` of them come from the camera side.
-//! [`PathSpace::density_over_target`] gives each `p_s(y) / lum(f(y))` in its own measure
-//! (see [`crate::mlt::path_space`]), and the acceptance needs nothing else.
+//! A deletion (kd edges at a uniform position) and an addition (ka edges, split between the
+//! two ends) are drawn; since any split could have made the new path, T(x → y) sums over the
+//! splits. Book: chapter 5, *The bidirectional mutation*.
 
 use crate::mcmc::chain::Transition;
 use crate::mlt::path_space::{Generation, LightPath, Lobes, PathSpace};

@@ -1,36 +1,10 @@
-//! The caustic perturbation (Veach and Guibas 1997): turn the light's last direction before a
-//! chain of mirrors and glass a little and retrace the chain, for caustics seen on a diffuse
-//! surface.
+//! The caustic perturbation (Veach and Guibas 1997), for caustics seen on a diffuse surface.
 //!
-//! **What it changes.** It applies to paths `x0 x1 x2 … x_{j-1} x_j … xk` where `x1` (the
-//! surface the camera sees) is non-specular, `x2 … x_{j-1}` are specular (at least one) and
-//! `x_j` is non-specular: a diffuse surface or the light. A lens perturbation cannot move such
-//! a path (a small step of the image point moves `x1`, and a connection cannot reach the
-//! specular `x2`), so this mutation works from the other end: it turns the direction
-//! `w = dir(x_j → x_{j-1})` by an angle `θ = θ2 (θ1 / θ2)^ξ` (log-uniform) in a uniformly
-//! drawn azimuth about `w`, traces from `x_j` along the new direction through `j - 2`
-//! specular vertices following the *same lobes* as `x` (from `x_{j-1}` down to `x2`), to a
-//! non-specular `y1`, and joins `y1` to the pinhole by an edge whose visibility is tested:
-//! `y = x0 y1 y2 … y_{j-1} x_j … xk`. The image point moves with `y1`.
-//!
-//! **Its transition density.** The new direction `w'` has the solid-angle density
-//! `p_θ(θ) / (2π sin θ)`, a function of the angle between `w` and `w'` alone: the same for
-//! `x → y` and `y → x`, so it cancels. The rest of `y` is a deterministic function of `w'`,
-//! and the Jacobian from `w'` to the area measure of `y1` (in the specular convention of
-//! [`crate::mlt::path_space`]) is exactly that of a light walk from `x_j` with *forced* lobes
-//! joined to the pinhole, the generation `l = 0, c = 0, m = j` (vertices `1 … j-1` sampled
-//! from the light side, `x_j … xk` kept). That generation's density, though, also contains
-//! the solid-angle density `p_j(w')` with which the light walk would have *drawn* `w'` at
-//! `x_j` (the BSDF sample there, or the cosine-weighted emission if `x_j` is the light),
-//! which the perturbation did not use. With `p_gen` that density,
-//!
-//! `T(x → y) = p_sym · p_gen(y) / p_j(y)`,
-//!
-//! so [`PathSpace::density_over_target`] (which gives `p_gen(y) / lum(f(y))`) is multiplied
-//! back by `lum(f(y)) / p_j(y)`: `forward = lum(f(y)) · (p_gen(y) / lum(f(y))) / p_j(y)`, and
-//! the same for `x` with its own `p_j(x)` at the old direction. Here `p_j` is
-//! `light_pdf_dir(n, w)` at a light vertex and `bsdf::pdf(s, dir(x_j → x_{j+1}), w, n)` at a
-//! diffuse one.
+//! For paths whose visible vertex is diffuse and followed by mirrors or glass, it turns the
+//! direction leaving the next diffuse vertex (or the light) by a small log-uniform angle,
+//! retraces the specular chain with the same lobes and joins the new visible vertex to the
+//! pinhole. Its densities are a forced-lobe light walk's, divided by the density of the turned
+//! direction. Book: chapter 5, *Small steps: the lens and caustic perturbations*.
 
 use crate::mcmc::chain::Transition;
 use crate::mlt::mutations::lens::{

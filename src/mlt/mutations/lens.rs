@@ -1,34 +1,11 @@
 //! The lens perturbation (Veach and Guibas 1997): move the image point a little and retrace
 //! the path's specular start, keeping the rest of the path.
 //!
-//! **What it changes.** Write the path as `x0 x1 … x_{j-1} x_j x_{j+1} … xk`, where
-//! `x1 … x_{j-1}` are specular (there may be none) and `x_j` is the first non-specular vertex.
-//! The mutation moves the image point `(u, v)` by `r (cos φ, sin φ)` with `φ` uniform and
-//! `r = r2 (r1 / r2)^ξ` log-uniform between `r1` and `r2` pixels (the "exponential"
-//! distribution of chapter 4), casts the ray through the new point from the pinhole and
-//! follows it through `j - 1` specular vertices, each scattering by the *same lobe* as the old
-//! path did there (reflection where `x` reflected, refraction where it refracted). The first
-//! vertex after them, `y_j`, must be non-specular; it is joined to the kept `x_{j+1}` by an
-//! edge whose visibility is tested, and `x_{j+1} … xk` are kept. If `j = k` (the eye path
-//! hit the light through mirrors and glass) `y_j` must lie on an emitter and `y = y0 … y_j`.
-//! The mutation needs `x_{j+1}` to be non-specular (a connection cannot end at a delta); for
-//! any other path it does not apply and says so (`forward = 0`).
-//!
-//! **Its transition density.** The offset `d = (Δu, Δv)` has the density `p(|d|) / (2π |d|)`
-//! in the image plane, a function of `|d|` alone: the same for `x → y` and `y → x`. Given the
-//! image point, `y1 … y_j` are a deterministic function of it, so `T(x → y)` is the offset's
-//! density times the Jacobian that carries image-plane measure to the area measure of `y_j`
-//! (in the specular convention of [`crate::mlt::path_space`]). That Jacobian is exactly what a camera
-//! walk with a *uniform* image point and *forced* lobes has, up to the constant image area:
-//!
-//! `T(x → y) = p_sym(|d|) · A · p_cam(y)`, with `p_cam` the density of the generation
-//! `l = 0, c = j, m = j + 1` (camera side regenerated up to `y_j`, joined by the edge
-//! `(j, j + 1)`, forced lobes).
-//!
-//! The symmetric factor and `A` cancel in the acceptance ratio, and
-//! [`PathSpace::density_over_target`] gives `p_cam(y) / lum(f(y))`, so the densities handed to
-//! the chain are `forward = lum(f(y)) · p_cam(y) / lum(f(y))` and the same for `x`. Forced
-//! lobes enter with weight `D` (not `D / P`): the mutation chose no lobe at random.
+//! The image point moves by a log-uniform length in a uniform direction (chapter 4's
+//! distribution); the ray through it follows the old path's lobes to a non-specular vertex,
+//! joined to the kept rest. The offset's density is symmetric and cancels; what remains is a
+//! forced-lobe camera walk's density. Book: chapter 5, *Small steps: the lens and caustic
+//! perturbations*.
 
 use std::f64::consts::PI;
 

@@ -1,35 +1,11 @@
 //! The lens subpath mutation (Veach and Guibas 1997): replace the path's eye end, up to its
 //! first non-specular vertex, by a new one through a fresh image point.
 //!
-//! **What it changes.** Write the path as `x0 … x_j x_{j+1} … xk` with `x1 … x_{j-1}`
-//! specular and `x_j` the first non-specular vertex: `x0 … x_j` is the *lens subpath*. The
-//! mutation draws a new image point, traces from the pinhole through it and scatters at
-//! every specular hit by a lobe drawn as [`crate::render::bsdf::sample_f`] draws it, until the first
-//! non-specular vertex `y_{j'}` (the new lens subpath may be longer or shorter than the old
-//! one; it fails if the path would exceed the path space's vertex limit). It then joins
-//! `y_{j'}` to the kept `x_{j+1}` by an edge whose visibility is tested, keeping
-//! `x_{j+1} … xk`; if the old path had nothing after `x_j` (`j = k`) the new lens subpath must
-//! end on an emitter. If `x_{j+1}` is specular the mutation does not apply (`forward = 0`).
-//! Its purpose: MLT's other mutations change the image point by small steps or by whole
-//! bidirectional regenerations; this one moves a caustic or a diffuse path anywhere on the
-//! image while keeping its light end.
-//!
-//! **Its transition density.** The new lens subpath is a camera walk with a uniform image
-//! point and *sampled* lobes, joined by the edge `(j', j' + 1)`: the generation
-//! `l = 0, c = j', m = j' + 1` of `y` in [`crate::mlt::path_space`]'s terms, whose density over
-//! the target [`PathSpace::density_over_target`] gives. The reverse move regenerates `x`'s
-//! lens subpath the same way: `forward = lum(f(y)) · p_{0,j',j'+1}(y) / lum(f(y))` and
-//! `reverse = lum(f(x)) · p_{0,j,j+1}(x) / lum(f(x))`.
-//!
-//! **Stratification.** Veach cycles the new image points through the pixels so that every
-//! pixel gets its share of lens subpaths: with [`LensSubpath::stratified`], proposal `n`
-//! of a chain lands in pixel `(offset + n · stride) mod P`, jittered uniformly inside it,
-//! where `P` is the number of pixels and `stride` is coprime to `P` (every pixel is visited
-//! once in `P` proposals). The proposal then depends on the chain's history (the counter),
-//! not on the current state alone, so the chain is no longer a time-homogeneous Markov chain
-//! with the densities above; it is Veach's choice and works in practice because the
-//! pixel sequence is independent of the paths, but the tests use the unstratified form, for
-//! which the densities are exact.
+//! The new lens subpath is a camera walk with a uniform image point and sampled lobes,
+//! joined to the kept rest of the path; its densities are that walk's. With
+//! [`LensSubpath::stratified`] the image points tour the pixels (Veach's choice), which makes
+//! the proposals depend on the chain's history and biases the image. Book: chapter 5, *The
+//! lens subpath mutation*.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 

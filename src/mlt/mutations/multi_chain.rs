@@ -1,52 +1,11 @@
-//! The multi-chain perturbation (Veach's thesis, section 11.4.3): move the image point a
-//! little, then at every diffuse vertex that is followed by mirrors or glass turn the old
-//! direction a little, retracing each specular chain, for paths with several specular chains
-//! in a row (a caustic seen through glass, the floor under a sphere seen through it).
+//! The multi-chain perturbation (Veach's thesis, section 11.4.3), for paths seen through
+//! several specular chains in a row (a caustic seen through glass).
 //!
-//! **What it changes.** Write the path as `x0 x1 … x_{j-1} x_j x_{j+1} … xk`, where
-//! `x1 … x_{j-1}` are specular (there may be none) and `x_j` is the first non-specular vertex.
-//! The lens perturbation handles the paths whose `x_{j+1}` is non-specular; this mutation
-//! takes the others, where `x_{j+1}` *is* specular (for any other path it does not apply and
-//! says so: `forward = 0`). Call the non-specular vertices after `x0` `d1 = j < d2 < …`. The
-//! mutation regenerates the path up to the first of them, `x_m`, whose successor `x_{m+1}` is
-//! non-specular, or up to the light `m = k` if the path ends before that; the diffuse vertices
-//! before `x_m` (each followed by a specular chain) are its *middle* vertices. The proposal:
-//!
-//! 1. moves the image point as the lens perturbation does (a log-uniform step between `r1`
-//!    and `r2` pixels in a uniform direction) and traces from the pinhole through `x`'s first
-//!    specular chain, each vertex scattering by the same lobe as `x` did there, to a
-//!    non-specular `y_j`;
-//! 2. at each middle vertex `y_d` takes `x`'s *old* direction `w = dir(x_d → x_{d+1})`, turns
-//!    it by an angle `θ = θ2 (θ1 / θ2)^ξ` in a uniform azimuth about `w` (as the caustic
-//!    perturbation turns its direction), and traces from `y_d` along it through the next
-//!    specular chain (same lobes) to the next non-specular vertex;
-//! 3. at `y_m` stops: if `m = k` it must lie on an emitter, else it is joined to the kept
-//!    `x_{m+1}` by an edge whose visibility is tested, and `x_{m+1} … xk` are kept.
-//!
-//! **Its transition density.** The proposal draws an image offset `δ` and one turned
-//! direction `w'_d` per middle vertex, and `y` is a deterministic function of them. The
-//! offset's density is a function of `|δ|` alone and each direction's density
-//! `p_θ(θ) / (2π sin θ)` a function of the angle between `w` and `w'` alone, so all of them are
-//! the same for `x → y` and `y → x`: with `J(y)` the Jacobian from (image point, directions)
-//! to the area measure of `y1 … y_m` (in the specular convention of [`crate::mlt::path_space`]),
-//!
-//! `T(x → y) = p_sym · J(y)`.
-//!
-//! A camera walk with a uniform image point and forced lobes, joined by the edge `(m, m+1)`
-//! (the generation `l = 0, c = m, m = m + 1`; with `m = k` that is `c = k`, the walk ends on the
-//! light), draws *the same* parameters, except that at each middle vertex it draws the
-//! direction from the BSDF with solid-angle density `p_d(y) = pdf(wo = dir(y_d → y_{d-1}),
-//! wi = dir(y_d → y_{d+1}))`. Its density is therefore `p_gen(y) = (1/A) · Π_d p_d(y) · J(y)`,
-//! and
-//!
-//! `T(x → y) = p_sym · A · p_gen(y) / Π_d p_d(y)`.
-//!
-//! `p_sym · A` cancels in the acceptance ratio, [`PathSpace::density_over_target`] gives
-//! `p_gen(y) / lum(f(y))`, so the densities handed to the chain are
-//! `forward = lum(f(y)) · (p_gen(y) / lum(f(y))) / Π_d p_d(y)`, and the same for `x` with
-//! its own `p_d(x)`. Without the division the chain would be stationary for `f / Π p_d`
-//! instead of `f`. Forced lobes enter with weight `D` (not `D / P`): the mutation chose no
-//! lobe at random.
+//! It moves the image point as the lens perturbation does, retraces the first specular chain
+//! with the same lobes, turns the old direction a little at each diffuse vertex followed by a
+//! specular chain, and joins the end to the kept rest of the path. Its densities are a camera
+//! walk's with forced lobes, divided by the BSDF densities of the turned directions. Book:
+//! chapter 5, *Small steps: the lens and caustic perturbations*.
 
 use std::f64::consts::PI;
 

@@ -1,41 +1,11 @@
 //! Bidirectional path tracing (BDPT): paths built from both ends and joined, every way of
 //! building them weighted by multiple importance sampling.
 //!
-//! One sample draws a *camera subpath* `z0 z1 … ` (a random walk from the pinhole through a
-//! point of the image) and a *light subpath* `y0 y1 …` (a random walk from a point on a
-//! light), with [`generate_camera_subpath`] and [`generate_light_subpath`]. Joining the first
-//! `t` camera vertices to the first `s` light vertices by one more segment gives a full path
-//! of `s + t` vertices: the *strategy* `(s, t)`. Each strategy alone is an unbiased estimator
-//! of the image ([`connect`] gives its unweighted contribution):
-//!
-//! * `s = 0`: the camera subpath itself ends on a light (what a path tracer without
-//!   next-event estimation sees);
-//! * `s = 1`: a camera vertex is joined to the light subpath's first point (next-event
-//!   estimation, here with the light subpath's own point rather than a fresh one);
-//! * `t = 1`: a light vertex is joined to the pinhole (*light tracing*); its contribution
-//!   lands on whatever image point the joining segment passes through, not on the pixel
-//!   the sample was taken for, so it is *splatted* onto the film;
-//! * the others join two scattering vertices.
-//!
-//! A path of `k + 1` vertices can be made by all `k + 1` strategies with `t ≥ 1` (a pinhole
-//! cannot be hit, so `t = 0` is impossible). They are combined with the power heuristic:
-//! strategy `(s, t)` is weighted `p_{s,t}² / Σ p_{s',t'}²`, the `p` being the densities (area
-//! measure, a product over the vertices) with which each strategy would have made this very
-//! path. Only the ratios of neighbouring strategies' densities are needed, and each is the
-//! ratio `pdf_rev / pdf_fwd` at one vertex ([`mis_weight`], pbrt-v4's ratio walk). A delta
-//! (specular) vertex cannot be an end of a connecting segment, so strategies joining at one
-//! get weight zero; the densities through a delta vertex are stored as 0 and count as 1 in
-//! the ratios, since the delta's factor is the same whichever side generated it.
-//!
-//! **Conventions.** Vertices follow [`crate::render::vertex`]. The camera's importance is normalised
-//! so that a camera path has throughput one: a pinhole with an image of area `A` on the
-//! plane at distance 1 draws directions with density `1 / (A cos³θ)` (solid angle) and has
-//! importance `We = 1 / (A cos³θ)` (our [`geometry_term`] has no cosine at the pinhole). A
-//! light emits its radiance from the front of its triangle; its points are drawn by
-//! [`LightSampler`] (density `1 / A_light`) and directions cosine-weighted (density
-//! `cos / π`). Russian roulette (for unbounded paths) divides the throughput by the survival
-//! probability but is left out of the densities used in the weights: any weights that sum to
-//! one over the strategies keep the estimator unbiased.
+//! A camera subpath and a light subpath ([`generate_camera_subpath`],
+//! [`generate_light_subpath`]) are joined by every strategy (s, t) ([`connect`]), weighted by
+//! the power heuristic through pbrt-v4's ratio walk ([`mis_weight`]); light tracing (t = 1)
+//! splats. Vertices follow [`crate::render::vertex`]; the pinhole's importance gives camera
+//! paths throughput one. Book: chapter 5, *Sampling f from both ends*.
 
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};

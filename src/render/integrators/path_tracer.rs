@@ -1,24 +1,9 @@
 //! Unidirectional path tracing: the reference renderer of chapter 5.
 //!
-//! A camera ray is followed from surface to surface. At every non-specular vertex the
-//! estimator takes two samples of the light arriving there: a point on a light
-//! (*next-event estimation*, [`LightSampler`]) and the direction the BSDF samples for the
-//! next bounce, which may hit a light too. Each of the two would count the same light, so
-//! they are combined by multiple importance sampling with the power heuristic (β = 2): a
-//! light sample is weighted `p_light² / (p_light² + p_bsdf²)`, a BSDF-sampled hit of a light
-//! `p_bsdf² / (p_light² + p_bsdf²)`, both densities in solid angle at the vertex. After a
-//! specular bounce only the BSDF sample can find a light and it counts fully.
-//!
-//! Paths have unbounded length and end by *Russian roulette*: from the fourth vertex on,
-//! a path continues with probability `min(1, max channel of beta)` and its throughput is
-//! divided by that probability, which keeps the estimate unbiased. An optional maximum
-//! depth (number of bounces) cuts paths off instead, with bias.
-//!
-//! Sample `s` of pixel `(px, py)` uses only the random stream
-//! `rng::stream(seed, pixel_index · 2^24 + s)`, so an image does not depend on the number of
-//! threads, and a render with fewer samples is a prefix of one with more. Rows are rendered
-//! in parallel in passes of one sample per pixel; a cancel flag is checked before each row
-//! of each pass, and an interrupted render divides every row by the samples it got.
+//! Next-event estimation and BSDF sampling at every non-specular vertex, combined by the power
+//! heuristic; Russian roulette from the fourth vertex (or an optional maximum depth). Sample s
+//! of a pixel uses its own random stream, so images do not depend on the number of threads.
+//! Book: chapter 5, *Sampling f with a path tracer*.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
