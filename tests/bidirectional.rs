@@ -800,9 +800,10 @@ fn long_chain_on_the_cornell_box_stays_finite_and_moves() {
     assert!(visited >= 4, "lengths {:?}", tally.lengths);
 }
 
-/// `b = 0` (no light reaches the camera) is an error that says so and names the scene.
+/// `b = 0` (no light reaches the camera): a black image (the estimate), reported as such,
+/// with no chain run and no mutation counted.
 #[test]
-fn a_light_that_reaches_nothing_is_a_clear_error() {
+fn a_light_that_reaches_nothing_gives_a_black_image_reported_as_no_light() {
     let mut d = Scene::cornell_box_description();
     d.obj = "away.obj".into();
     d.resolution = [16, 16];
@@ -817,8 +818,10 @@ fn a_light_that_reaches_nothing_is_a_clear_error() {
         chains: 4,
         ..MltConfig::new(1_000, 1)
     };
-    let err = render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false))
-        .expect_err("b = 0 must be an error");
-    println!("{err}");
-    assert!(err.0.contains("b = 0") && err.0.contains("away"), "{err}");
+    let r = render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
+    assert!(r.no_light);
+    assert_eq!((r.b, r.mutations), (0.0, 0));
+    assert!(r.film.pixels().iter().all(|p| *p == [0.0; 3]));
+    assert!(r.stats.iter().all(|(_, s)| s.proposals == 0));
+    assert!(r.complete);
 }

@@ -151,7 +151,7 @@ fn an_mlt_step_allocates_nothing() {
         multi_chain: 0.1,
         ..Default::default()
     };
-    let mix: Vec<(f64, PathMutation)> = mutations(&space, &all, 0);
+    let mix: Vec<(f64, PathMutation)> = mutations(&space, &all, 0, None);
     assert_eq!(mix.len(), 5);
     let mut chain = Chain::new(PathTarget { min_edges: 0 }, mix, x0, rng::stream(2, 0)).unwrap();
     chain.set_recording(Recording::ExpectedValues);
@@ -166,7 +166,7 @@ fn an_mlt_step_allocates_nothing() {
     for (s, (_, m)) in chain
         .stats()
         .iter()
-        .zip(mutations(&space, &Default::default(), 0))
+        .zip(mutations(&space, &Default::default(), 0, None))
     {
         use metropolis::mcmc::chain::Mutation;
         assert!(

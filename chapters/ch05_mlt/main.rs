@@ -31,6 +31,14 @@ fn parse_bootstrap(s: &str) -> Result<u64, String> {
     }
 }
 
+/// Repeats per budget: 1 to 100.
+fn parse_repeats(s: &str) -> Result<usize, String> {
+    match parse_count(s)? {
+        n if n <= 100 => Ok(n as usize),
+        n => Err(format!("{n} repeats is more than 100")),
+    }
+}
+
 /// A mutation's selection weight: finite and at least zero.
 fn parse_weight(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
@@ -108,6 +116,11 @@ struct Args {
     #[arg(long, default_value = "0", value_parser = parse_weight)]
     multi_chain: f64,
 
+    /// MLT: selection weight of the large step (a fresh path from BDPT, an independence
+    /// proposal).
+    #[arg(long, default_value = "0", value_parser = parse_weight)]
+    large_step: f64,
+
     /// MLT: selection weight of the lens subpath mutation.
     #[arg(long, default_value = "0.2", value_parser = parse_weight)]
     lens_subpath: f64,
@@ -138,6 +151,16 @@ struct Args {
     /// --compare: the budget of the equal-time images (seconds).
     #[arg(long, default_value = "4", value_parser = parse_positive)]
     equal_time: f64,
+
+    /// --compare: measure against an independent reference in DIR (`reference.exr` and its
+    /// `pass-<i>.exr`, as tools/mitsuba_reference.py writes them) instead of the BDPT one.
+    #[arg(long, value_name = "DIR")]
+    mitsuba_reference: Option<std::path::PathBuf>,
+
+    /// --compare: renders per method and budget (distinct seeds); RMSE is the root of
+    /// their mean squared error.
+    #[arg(long, default_value = "1", value_parser = parse_repeats)]
+    repeats: usize,
 
     /// --compare: mutations per pixel of the ablation runs (each mutation left out in turn).
     #[arg(long, default_value = "256", value_parser = parse_positive)]
@@ -182,6 +205,7 @@ fn main() {
             caustic: args.caustic,
             lens_subpath: args.lens_subpath,
             multi_chain: args.multi_chain,
+            large_step: args.large_step,
             stratified: args.stratified,
         },
         expected_values: !args.plain_recording,
@@ -210,6 +234,8 @@ fn main() {
             chains: cfg.chains,
             bootstrap: cfg.bootstrap,
             ablation_mpp: args.ablation_mpp,
+            mitsuba_reference: args.mitsuba_reference.clone(),
+            repeats: args.repeats,
         };
         args.common.run_chapter("ch05_mlt", 0, |out, _| {
             Ok(ch05_compare::compare(&scene, &compare, out, &CANCEL)?.1)

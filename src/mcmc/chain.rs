@@ -138,6 +138,9 @@ pub struct MutationStats {
     pub invalid: u64,
     /// Proposals rejected because the mutation reported T(x → y) = 0.
     pub impossible: u64,
+    /// Proposals the mutation made (not impossible) whose f(y) was zero: a failed walk, a
+    /// blocked connection, a path that carries no light.
+    pub zero: u64,
     /// The sum of the acceptance probabilities a(x → y): its mean is a lower-variance
     /// estimate of the acceptance rate.
     pub acceptance_sum: BlockedSum,
@@ -168,6 +171,7 @@ impl MutationStats {
         self.accepted += other.accepted;
         self.invalid += other.invalid;
         self.impossible += other.impossible;
+        self.zero += other.zero;
         self.acceptance_sum.merge(&other.acceptance_sum);
     }
 }
@@ -386,7 +390,10 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
         let stats = &mut self.stats[i];
         stats.proposals += 1;
         let a = match acceptance(self.fx, fy, t) {
-            Ok(a) => a,
+            Ok(a) => {
+                stats.zero += u64::from(fy == 0.0);
+                a
+            }
             Err(Rejection::InvalidTarget) => {
                 stats.invalid += 1;
                 0.0

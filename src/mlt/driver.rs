@@ -12,8 +12,10 @@ use rayon::prelude::*;
 use crate::film::{Film, luminance};
 use crate::mcmc::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
+use crate::mlt::diagnosis::{Diagnosis, ErrorProbe, Tally, class_code, diagnose, reference_term};
 use crate::mlt::mutations::bidirectional::Bidirectional;
 use crate::mlt::mutations::caustic::CausticPerturbation;
+use crate::mlt::mutations::large_step::{LargeStep, StrategyTable, UNIFORM_SHARE, strategy_index};
 use crate::mlt::mutations::lens::LensPerturbation;
 use crate::mlt::mutations::lens_subpath::LensSubpath;
 use crate::mlt::mutations::multi_chain::MultiChainPerturbation;
@@ -41,6 +43,8 @@ pub enum PathMutation<'a> {
     /// Move the image point and turn the directions leaving diffuse vertices before
     /// specular chains, for paths seen through mirrors and glass (E S* D S+ ...).
     MultiChain(MultiChainPerturbation<'a>),
+    /// Propose a fresh path by BDPT, whatever the current one is.
+    LargeStep(LargeStep<'a>),
 }
 
 impl Mutation<LightPath> for PathMutation<'_> {
@@ -51,6 +55,7 @@ impl Mutation<LightPath> for PathMutation<'_> {
             PathMutation::Caustic(_) => "caustic perturbation",
             PathMutation::LensSubpath(_) => "lens subpath",
             PathMutation::MultiChain(_) => "multi-chain perturbation",
+            PathMutation::LargeStep(_) => "large step",
         }
     }
 
@@ -61,6 +66,7 @@ impl Mutation<LightPath> for PathMutation<'_> {
             PathMutation::Caustic(m) => m.propose(x, y, rng),
             PathMutation::LensSubpath(m) => m.propose(x, y, rng),
             PathMutation::MultiChain(m) => m.propose(x, y, rng),
+            PathMutation::LargeStep(m) => m.propose(x, y, rng),
         }
     }
 }
@@ -120,6 +126,9 @@ pub struct Bootstrap {
     pub b: f64,
     /// Its standard error.
     pub b_std_error: f64,
+    /// The weight per strategy `(k, s)` (indexed by [`strategy_index`]), summed over the
+    /// samples and divided by their number: each strategy's share of `b`.
+    pub strategies: Vec<f64>,
     /// Running sums of the samples' total weights (for drawing a sample ∝ its weight).
     cdf: Vec<f64>,
     seed: u64,
@@ -180,23 +189,54 @@ impl Bootstrap {
     /// Runs `n` BDPT samples (in parallel; the result does not depend on the threads).
     /// Paths of fewer than `min_edges` edges are not counted in `b`.
     pub fn run(space: &PathSpace, n: usize, seed: u64, min_edges: usize) -> Bootstrap {
-        let totals: Vec<f64> = (0..n)
+        // Chunks of samples in index order, each summing its strategies' weights in turn:
+        // the sums do not depend on the threads.
+        const CHUNK: usize = 1024;
+        let chunks: Vec<(Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map_init(
-                || (Vec::new(), Vec::new()),
-                |paths, i| {
-                    let mut total = 0.0;
-                    bootstrap_sample(space, seed, i, min_edges, paths, &mut |_, _, w| total += w);
-                    total
-                },
-            )
+            .map(|c| {
+                let mut paths = (Vec::new(), Vec::new());
+                let mut strategies = Vec::new();
+                let totals = (c * CHUNK..((c + 1) * CHUNK).min(n))
+                    .map(|i| {
+                        let mut total = 0.0;
+                        bootstrap_sample(
+                            space,
+                            seed,
+                            i,
+                            min_edges,
+                            &mut paths,
+                            &mut |zs, ys, w| {
+                                total += w;
+                                let (k, s) = (zs.len() + ys.len() - 1, ys.len());
+                                let j = strategy_index(k, s);
+                                if strategies.len() <= j {
+                                    strategies.resize(j + 1, 0.0);
+                                }
+                                strategies[j] += w;
+                            },
+                        );
+                        total
+                    })
+                    .collect();
+                (totals, strategies)
+            })
             .collect();
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let mut cdf = Vec::with_capacity(n);
-        for &w in &totals {
-            sum.add(w);
-            sum2.add(w * w);
-            cdf.push(sum.value());
+        let mut strategies: Vec<f64> = Vec::new();
+        for (totals, st) in &chunks {
+            for &w in totals {
+                sum.add(w);
+                sum2.add(w * w);
+                cdf.push(sum.value());
+            }
+            if strategies.len() < st.len() {
+                strategies.resize(st.len(), 0.0);
+            }
+            for (a, b) in strategies.iter_mut().zip(st) {
+                *a += b;
+            }
         }
         let nf = n.max(1) as f64;
         let b = sum.value() / nf;
@@ -205,10 +245,22 @@ impl Bootstrap {
             samples: n,
             b,
             b_std_error: (var / nf).sqrt(),
+            strategies: strategies.iter().map(|w| w / nf).collect(),
             cdf,
             seed,
             min_edges,
         }
+    }
+
+    /// The large step's strategy probabilities: the strategies' shares of `b` with a
+    /// uniform floor of [`UNIFORM_SHARE`] (see [`StrategyTable::new`]).
+    pub fn strategy_table(&self, space: &PathSpace) -> Option<StrategyTable> {
+        StrategyTable::new(
+            &self.strategies,
+            UNIFORM_SHARE,
+            self.min_edges,
+            space.max_vertices,
+        )
     }
 
     /// A path drawn in proportion to its weight among all the bootstrap's candidates, from
@@ -279,6 +331,8 @@ pub struct MutationMix {
     /// The multi-chain perturbation (off by default; the ablation of `ch05_mlt --compare`
     /// measures what it changes).
     pub multi_chain: f64,
+    /// The large step: a fresh path from BDPT, whatever the current one is.
+    pub large_step: f64,
     /// Stratify the lens subpath mutation's image points over the pixels (Veach's
     /// heuristic). **Off by default: it biases the image** (the proposals then depend on
     /// the chain's history; `stratified_lens_subpaths_bias_the_image` in `tests/mlt.rs`
@@ -294,6 +348,7 @@ impl Default for MutationMix {
             caustic: 0.1,
             lens_subpath: 0.2,
             multi_chain: 0.0,
+            large_step: 0.0,
             stratified: false,
         }
     }
@@ -309,6 +364,7 @@ impl MutationMix {
             caustic: 0.0,
             lens_subpath: 0.0,
             multi_chain: 0.0,
+            large_step: 0.0,
             stratified: false,
         }
     }
@@ -316,11 +372,12 @@ impl MutationMix {
 
 // ANCHOR: mutations
 /// The mutations of chain number `chain` with their selection weights (those with weight
-/// zero left out).
+/// zero left out; the large step also when there is no strategy table).
 pub fn mutations<'a>(
     space: &'a PathSpace<'a>,
     mix: &MutationMix,
     chain: usize,
+    strategies: Option<&StrategyTable>,
 ) -> Vec<(f64, PathMutation<'a>)> {
     let lens_subpath = if mix.stratified {
         // Each chain starts its tour of the pixels somewhere else.
@@ -345,7 +402,16 @@ pub fn mutations<'a>(
             PathMutation::MultiChain(MultiChainPerturbation::new(space)),
         ),
     ];
-    all.into_iter().filter(|(p, _)| *p > 0.0).collect()
+    let large = strategies.filter(|_| mix.large_step > 0.0).map(|t| {
+        (
+            mix.large_step,
+            PathMutation::LargeStep(LargeStep::new(space, t.clone())),
+        )
+    });
+    all.into_iter()
+        .filter(|(p, _)| *p > 0.0)
+        .chain(large)
+        .collect()
 }
 // ANCHOR_END: mutations
 
@@ -405,6 +471,15 @@ pub struct MltRender {
     pub stats: Vec<(String, MutationStats)>,
     /// Chains whose proposals were all rejected.
     pub stuck_chains: usize,
+    /// Chains none of whose mutations applied to their path at any step (a path no
+    /// mutation of the mix can change).
+    pub immobile_chains: usize,
+    /// Chains that could not start (no bootstrap path drawn for them); their mutations
+    /// are not made and the image is scaled by the mutations made.
+    pub unstarted_chains: usize,
+    /// True if no bootstrap path carried light (`b = 0`): the image is black, which is
+    /// the estimate, and no chain ran.
+    pub no_light: bool,
     /// Rays traced (bootstrap, chains and direct lighting).
     pub rays: u64,
     /// For the first [`DIAGNOSED_CHAINS`] chains: the integrated autocorrelation time of
@@ -412,6 +487,8 @@ pub struct MltRender {
     /// times `b`, is the top half's share of the image), `None` if it could not be
     /// estimated (a chain that never moved between halves).
     pub diagnostics: Vec<Option<Iat>>,
+    /// Where the error comes from, if the render was given a reference.
+    pub diagnosis: Option<Diagnosis>,
     /// False if cancelled before the end.
     pub complete: bool,
 }
@@ -422,13 +499,45 @@ pub const DIAGNOSED_CHAINS: usize = 4;
 /// The chains are dealt to this many groups, each with its own film.
 const GROUPS: usize = 16;
 
-// ANCHOR: render_mlt
-/// Renders `scene` by MLT. `progress` is called with the number of mutations done after
-/// each batch; `cancel` stops all chains (the image of the mutations made so far is
-/// returned). Errors if no light reaches the camera (`b = 0`) or the settings are empty.
+/// Splats into the film and into the diagnosis' tally.
+struct TallyRecorder<'f> {
+    film: &'f mut Film,
+    tally: &'f mut Tally,
+}
+
+impl Recorder<LightPath> for TallyRecorder<'_> {
+    fn record(&mut self, x: &LightPath, w: f64) {
+        if w > 0.0 && x.lum > 0.0 {
+            let c = (x.f / x.lum).to_array();
+            if self.film.splat(x.image.0, x.image.1, c, w) {
+                let p = x.image.1 as usize * self.film.width() + x.image.0 as usize;
+                self.tally.splat(class_code(&x.vertices), p, c, w);
+            }
+        }
+    }
+}
+
+/// Renders `scene` by MLT; see [`render_mlt_with`].
 pub fn render_mlt(
     scene: &Scene,
     cfg: &MltConfig,
+    progress: &(dyn Fn(u64) + Sync),
+    cancel: &AtomicBool,
+) -> Result<MltRender, MltError> {
+    render_mlt_with(scene, cfg, None, progress, cancel)
+}
+
+// ANCHOR: render_mlt
+/// Renders `scene` by MLT. `progress` is called with the number of mutations done after
+/// each batch; `cancel` stops all chains (the image of the mutations made so far is
+/// returned). With a `probe` (a reference image and mask) it also finds where the error
+/// comes from ([`MltRender::diagnosis`]); the image is the same. Errors if the settings
+/// are empty; a scene whose light reaches no camera (`b = 0`) gives a black image with
+/// [`MltRender::no_light`] set.
+pub fn render_mlt_with(
+    scene: &Scene,
+    cfg: &MltConfig,
+    probe: Option<&ErrorProbe>,
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<MltRender, MltError> {
@@ -445,121 +554,199 @@ pub fn render_mlt(
         m.caustic,
         m.lens_subpath,
         m.multi_chain,
+        m.large_step,
     ];
     let total: f64 = weights.iter().sum();
     if weights.iter().any(|w| !(w.is_finite() && *w >= 0.0)) || !total.is_finite() {
         return Err(MltError(format!(
-            "the mutation weights (bidirectional, lens, caustic, lens subpath, multi-chain) {weights:?} must be finite, at least zero, and have a finite sum (they sum to {total})"
+            "the mutation weights (bidirectional, lens, caustic, lens subpath, multi-chain, large step) {weights:?} must be finite, at least zero, and have a finite sum (they sum to {total})"
         )));
     }
     let space = PathSpace::new(scene, cfg.max_depth);
     let min_edges = if cfg.direct_spp.is_some() { 3 } else { 0 };
     let rays_at_start = crate::render::scene::rays_on_this_thread();
-    // 1. The bootstrap: b and the chains' starting paths.
-    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, min_edges);
-    if boot.b.is_nan() || boot.b <= 0.0 {
+    let (w, h) = (
+        scene.camera.width() as usize,
+        scene.camera.height() as usize,
+    );
+    if let Some(p) = probe
+        && (p.reference.len() != w * h || p.mask.len() != w * h)
+    {
         return Err(MltError(format!(
-            "no light reaches the camera in {} bootstrap paths of {}: b = 0, nothing to render",
-            cfg.bootstrap, scene.name
+            "the reference has {} pixels and the mask {}, the image {}",
+            p.reference.len(),
+            p.mask.len(),
+            w * h
         )));
     }
-    let names: Vec<String> = mutations(&space, &cfg.mix, 0)
+    // 1. The bootstrap: b and the chains' starting paths.
+    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, min_edges);
+    let table = boot.strategy_table(&space);
+    let names: Vec<String> = mutations(&space, &cfg.mix, 0, table.as_ref())
         .iter()
         .map(|(_, m)| m.name().to_string())
         .collect();
     if names.is_empty() {
         return Err(MltError("all mutation probabilities are zero".into()));
     }
-    let (w, h) = (
-        scene.camera.width() as usize,
-        scene.camera.height() as usize,
-    );
+    let no_light = boot.b.is_nan() || boot.b <= 0.0;
     let per_chain = cfg.mutations / cfg.chains as u64;
     let extra = cfg.mutations % cfg.chains as u64;
+    let scale_planned = boot.b * (w * h) as f64 / cfg.mutations.max(1) as f64;
+    let ref_term = probe.map_or(0.0, |p| reference_term(p, cfg.chains));
     // 2. Run the chains, group by group.
-    type Group = (
-        Film,
-        Vec<MutationStats>,
-        u64,
-        usize,
-        u64,
-        Vec<(usize, Option<Iat>)>,
-    );
+    struct Group {
+        film: Film,
+        stats: Vec<MutationStats>,
+        done: u64,
+        stuck: usize,
+        immobile: usize,
+        unstarted: usize,
+        skipped: u64,
+        rays: u64,
+        tau: Vec<(usize, Option<Iat>)>,
+        tally: Option<Tally>,
+    }
     let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
         .into_par_iter()
         .map(|g| -> Result<Group, MltError> {
             let rays0 = crate::render::scene::rays_on_this_thread();
-            let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
-            let mut stats = vec![MutationStats::default(); names.len()];
-            let (mut done, mut stuck) = (0u64, 0usize);
-            let mut tau = Vec::new();
+            let mut out = Group {
+                film: Film::new(w, h).expect("the camera's size is a valid film size"),
+                stats: vec![MutationStats::default(); names.len()],
+                done: 0,
+                stuck: 0,
+                immobile: 0,
+                unstarted: 0,
+                skipped: 0,
+                rays: 0,
+                tau: Vec::new(),
+                tally: probe.map(|_| Tally::new(w * h)),
+            };
             for chain in (g..cfg.chains).step_by(GROUPS) {
+                if no_light {
+                    break;
+                }
                 let mut rng = rng::stream(cfg.seed, chain as u64);
                 let u = [uniform(&mut rng), uniform(&mut rng)];
+                let n = per_chain + u64::from((chain as u64) < extra);
                 let Some(mut x0) = boot.draw(&space, u) else {
+                    out.unstarted += 1;
+                    out.skipped += n;
                     continue;
                 };
                 // Room for the longest path, in the state and (by cloning) the proposal.
                 x0.vertices.reserve(space.max_vertices);
+                let start_class = class_code(&x0.vertices);
                 let target = PathTarget { min_edges };
-                let mut ch = Chain::new(target, mutations(&space, &cfg.mix, chain), x0, rng)
-                    .map_err(|e| MltError(format!("chain {chain}: {e}")))?;
+                let mut ch = Chain::new(
+                    target,
+                    mutations(&space, &cfg.mix, chain, table.as_ref()),
+                    x0,
+                    rng,
+                )
+                .map_err(|e| MltError(format!("chain {chain}: {e}")))?;
                 ch.set_recording(cfg.recording);
-                let n = per_chain + u64::from((chain as u64) < extra);
-                let mut rec = FilmRecorder { film: &mut film };
                 let mut left = n;
                 // The first chains also keep the series of a statistic for their diagnostics.
                 let mut series = Vec::new();
                 let top = h as f64 / 2.0;
+                let mut moved = 0u64;
                 while left > 0 && !cancel.load(Ordering::Relaxed) {
                     let batch = left.min(4096);
-                    if chain < DIAGNOSED_CHAINS {
+                    if let Some(tally) = out.tally.as_mut() {
                         for _ in 0..batch {
-                            ch.step(&mut rec);
-                            series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                            let code = class_code(&ch.state().vertices);
+                            let before: u64 = ch.stats().iter().map(|s| s.impossible).sum();
+                            let mut rec = TallyRecorder {
+                                film: &mut out.film,
+                                tally,
+                            };
+                            let st = ch.step(&mut rec);
+                            let after: u64 = ch.stats().iter().map(|s| s.impossible).sum();
+                            tally.step(code, st.mutation, st.accepted, after > before);
+                            moved += u64::from(st.accepted);
+                            if chain < DIAGNOSED_CHAINS {
+                                series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                            }
                         }
                     } else {
-                        ch.run(batch, &mut rec);
+                        let mut rec = FilmRecorder {
+                            film: &mut out.film,
+                        };
+                        if chain < DIAGNOSED_CHAINS {
+                            for _ in 0..batch {
+                                ch.step(&mut rec);
+                                series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                            }
+                        } else {
+                            ch.run(batch, &mut rec);
+                        }
                     }
                     left -= batch;
                     progress(batch);
                 }
                 if chain < DIAGNOSED_CHAINS {
-                    tau.push((chain, integrated_autocorrelation_time(&series).ok()));
+                    out.tau
+                        .push((chain, integrated_autocorrelation_time(&series).ok()));
                 }
-                done += n - left;
+                out.done += n - left;
                 if ch.stats().iter().all(|s| s.accepted == 0) && ch.steps() > 0 {
-                    stuck += 1;
+                    out.stuck += 1;
                 }
-                for (s, c) in stats.iter_mut().zip(ch.stats()) {
+                if ch.stats().iter().all(|s| s.impossible == s.proposals) && ch.steps() > 0 {
+                    out.immobile += 1;
+                }
+                if let (Some(tally), Some(p)) = (out.tally.as_mut(), probe) {
+                    tally.end_chain(
+                        chain,
+                        start_class,
+                        ch.steps(),
+                        moved,
+                        p,
+                        scale_planned,
+                        cfg.chains,
+                        ref_term,
+                    );
+                }
+                for (s, c) in out.stats.iter_mut().zip(ch.stats()) {
                     s.merge(c);
                 }
             }
-            let rays = crate::render::scene::rays_on_this_thread() - rays0;
-            Ok((film, stats, done, stuck, rays, tau))
+            out.rays = crate::render::scene::rays_on_this_thread() - rays0;
+            Ok(out)
         })
         .collect::<Result<_, _>>()?;
     // 3. Merge in group order and scale by b P / N.
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
     let mut stats = vec![MutationStats::default(); names.len()];
-    let (mut done, mut stuck_chains) = (0u64, 0usize);
+    let (mut done, mut skipped) = (0, 0);
+    let (mut stuck_chains, mut immobile_chains, mut unstarted_chains) = (0, 0, 0);
     let mut rays = crate::render::scene::rays_on_this_thread() - rays_at_start;
     let mut diagnostics = Vec::new();
-    for (f, s, d, st, r, t) in &groups {
-        rays += r;
-        diagnostics.extend(t.iter().copied());
-        film.merge(f).expect("same size");
-        for (a, b) in stats.iter_mut().zip(s) {
+    let mut tally = probe.map(|_| Tally::default());
+    for g in groups {
+        rays += g.rays;
+        diagnostics.extend(g.tau.iter().copied());
+        film.merge(&g.film).expect("same size");
+        for (a, b) in stats.iter_mut().zip(&g.stats) {
             a.merge(b);
         }
-        done += d;
-        stuck_chains += st;
+        done += g.done;
+        stuck_chains += g.stuck;
+        immobile_chains += g.immobile;
+        unstarted_chains += g.unstarted;
+        skipped += g.skipped;
+        if let (Some(t), Some(gt)) = (tally.as_mut(), g.tally) {
+            t.merge(gt);
+        }
     }
-    film.scale(if done > 0 {
+    let scale = if done > 0 {
         boot.b * (w * h) as f64 / done as f64
     } else {
         0.0
-    });
+    };
+    film.scale(scale);
     // 4. The direct lighting, if it is left out of the chains.
     if let Some(spp) = cfg.direct_spp {
         let direct = crate::render::integrators::bdpt::render_bdpt_with(
@@ -573,19 +760,28 @@ pub fn render_mlt(
         film.merge(&direct.film).expect("same size");
         rays += direct.rays;
     }
+    let diagnosis = match (tally, probe) {
+        (Some(t), Some(p)) => Some(diagnose(&t, scale, film.pixels(), p, &names)),
+        _ => None,
+    };
+    let planned = if no_light { 0 } else { cfg.mutations };
     Ok(MltRender {
         film,
-        b: boot.b,
+        b: if no_light { 0.0 } else { boot.b },
         b_std_error: boot.b_std_error,
         mutations: done,
         stats: names.into_iter().zip(stats).collect(),
         stuck_chains,
+        immobile_chains,
+        unstarted_chains,
+        no_light,
         rays,
         diagnostics: {
             diagnostics.sort_by_key(|d| d.0);
             diagnostics.into_iter().map(|d| d.1).collect()
         },
-        complete: done == cfg.mutations && !cancel.load(Ordering::Relaxed),
+        diagnosis,
+        complete: done + skipped == planned && !cancel.load(Ordering::Relaxed),
     })
 }
 // ANCHOR_END: render_mlt

@@ -209,3 +209,101 @@ pub fn check_proposals(x: &LightPath, n: usize, propose: &Propose) -> f64 {
     }
     accepted / n as f64
 }
+
+/// What one stationarity run measured.
+#[derive(Debug)]
+pub struct Outcome {
+    pub statistic: f64,
+    pub dof: usize,
+    pub p_value: f64,
+    pub candidates: usize,
+    pub applicable: usize,
+    pub accepted: f64,
+}
+
+impl Outcome {
+    pub fn report(&self, what: &str) {
+        println!(
+            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable ({:.1}%), \
+             mean acceptance of applicable {:.3}",
+            self.statistic,
+            self.dof,
+            self.p_value,
+            self.candidates,
+            self.applicable,
+            100.0 * self.applicable as f64 / self.candidates as f64,
+            self.accepted / self.applicable.max(1) as f64
+        );
+    }
+}
+
+/// One MH step from each of the candidates of `samples` BDPT samples (`repeats`
+/// independent proposals from each, averaged: less noise from the proposals); the Hotelling
+/// statistic of the weighted change of `stat` (a region index below `bins`).
+pub fn stationarity(
+    space: &PathSpace,
+    samples: u64,
+    seed: u64,
+    bins: usize,
+    stat: &dyn Fn(&LightPath) -> usize,
+    repeats: &dyn Fn(&LightPath) -> usize,
+    propose: &Propose,
+) -> Outcome {
+    let mut total = vec![0.0; bins];
+    let mut s = vec![0.0; bins * bins];
+    let mut bufs = (Vec::new(), Vec::new());
+    let mut y = LightPath::default();
+    let mut d = vec![0.0; bins];
+    let (mut candidates, mut applicable, mut accepted) = (0, 0, 0.0);
+    for i in 0..samples {
+        let mut r = rng::stream(seed ^ 0x5eed, i);
+        d.iter_mut().for_each(|v| *v = 0.0);
+        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+            candidates += 1;
+            let repeats = repeats(x);
+            for rep in 0..repeats {
+                let t = propose(x, &mut y, &mut r);
+                if let Transition::Densities { forward: 0.0, .. } = t {
+                    return;
+                }
+                if rep == 0 {
+                    applicable += 1;
+                }
+                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
+                assert!((0.0..=1.0).contains(&a), "acceptance {a}");
+                accepted += a / repeats as f64;
+                if a > 0.0 {
+                    let wa = w * a / repeats as f64;
+                    d[stat(&y)] += wa;
+                    d[stat(x)] -= wa;
+                }
+            }
+        });
+        for a in 0..bins {
+            total[a] += d[a];
+            for b in 0..bins {
+                s[a * bins + b] += d[a] * d[b];
+            }
+        }
+    }
+    // The bins that ever changed, less one (the changes sum to zero).
+    let mut active: Vec<usize> = (0..bins).filter(|&a| s[a * bins + a] > 0.0).collect();
+    active.pop();
+    let n = active.len();
+    assert!(n >= 2, "too few regions changed: {n}");
+    let mut m: Vec<f64> = active
+        .iter()
+        .flat_map(|&a| active.iter().map(move |&b| (a, b)))
+        .map(|(a, b)| s[a * bins + b])
+        .collect();
+    let mut v: Vec<f64> = active.iter().map(|&a| total[a]).collect();
+    let statistic = solve_quadratic_form(&mut m, &mut v, n);
+    Outcome {
+        statistic,
+        dof: n,
+        p_value: chi_square_p_value(statistic, n).unwrap(),
+        candidates,
+        applicable,
+        accepted,
+    }
+}

@@ -212,6 +212,7 @@ pub fn run(
                         "proposals": s.proposals,
                         "accepted": s.accepted,
                         "not_applicable": s.impossible,
+                        "zero_contribution": s.zero,
                         "acceptance_rate": number(s.acceptance_rate()),
                     })
                 })
@@ -228,6 +229,9 @@ pub fn run(
                     "acceptance_rate": acceptance,
                     "per_mutation": per_mutation,
                     "stuck_chains": r.stuck_chains,
+                    "immobile_chains": r.immobile_chains,
+                    "unstarted_chains": r.unstarted_chains,
+                    "no_light": r.no_light,
                     "diagnostics": r.diagnostics.iter().map(|d| match d {
                         Some(iat) => json!({
                             "statistic": "lands in the top half",
@@ -318,17 +322,36 @@ pub fn run(
                 None => "-".into(),
             })
             .collect();
+        if extra["no_light"] == true {
+            report.push_str(
+                "  no bootstrap path carried light (b = 0): the image is black and no chain ran\n",
+            );
+        }
+        for (key, what) in [
+            ("stuck_chains", "never accepted a proposal"),
+            (
+                "immobile_chains",
+                "sat on a path no mutation of the mix applies to",
+            ),
+            ("unstarted_chains", "could not start (no bootstrap path)"),
+        ] {
+            let n = extra[key].as_u64().unwrap_or(0);
+            if n > 0 {
+                report.push_str(&format!("  {n} chains {what}\n"));
+            }
+        }
         report.push_str(&format!(
             "  integrated autocorrelation time of \"lands in the top half\" in the first chains: {} steps\n",
             taus.join(", ")
         ));
         for m in extra["per_mutation"].as_array().into_iter().flatten() {
             report.push_str(&format!(
-                "  {}: {} proposals, acceptance rate {:.3}, {} not applicable\n",
+                "  {}: {} proposals, acceptance rate {:.3}, {} not applicable, {} of zero contribution\n",
                 m["name"].as_str().unwrap_or("?"),
                 m["proposals"],
                 m["acceptance_rate"].as_f64().unwrap_or(0.0),
                 m["not_applicable"],
+                m["zero_contribution"],
             ));
         }
     }

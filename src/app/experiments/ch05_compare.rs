@@ -9,9 +9,17 @@
 //! `RMSE(A, B) / 2` and reported, so a reader can tell when a method's error is near the
 //! reference's floor.
 //!
-//! **The mask.** Pixels that see an emitter (at their centre or any corner) are left out of
-//! the RMSE, as the comparisons the issue quotes do: they are all emission and carry no
-//! light transport.
+//! **An independent reference.** With `mitsuba_reference` set to a folder written by
+//! `tools/mitsuba_reference.py` (`reference.exr`, the mean of `pass-<i>.exr`), that image
+//! is the reference instead, and its own error is estimated from two halves of its passes.
+//!
+//! **The mask** ([`reference_mask`]): pixels whose reference luminance is 3 or more (they
+//! see the light, and carry emission rather than transport) are left out of the RMSE,
+//! together with every pixel within 2 pixels of them, and a 2-pixel border of the image.
+//!
+//! **The runs.** The methods take turns at each budget (interleaved, so that a change of
+//! the machine's load falls on all of them), each budget `repeats` times with distinct
+//! seeds; a run's RMSE is the root of the mean squared error over its repeats.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -22,8 +30,9 @@ use serde_json::{Value, json};
 use super::Error;
 use crate::figures::output::{self, number};
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series};
-use crate::film::{Film, rmse};
-use crate::mlt::driver::{MltConfig, MutationMix, render_mlt};
+use crate::film::{Film, luminance, rmse};
+use crate::mlt::diagnosis::{Diagnosis, ErrorProbe};
+use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
 use crate::render::integrators::bdpt::render_bdpt_with;
 use crate::render::integrators::path_tracer::render_path_with;
 use crate::render::scene::Scene;
@@ -47,6 +56,11 @@ pub struct CompareConfig {
     pub bootstrap: usize,
     /// Mutations per pixel of the ablation runs (0: no ablation).
     pub ablation_mpp: f64,
+    /// A folder holding an independent reference (`reference.exr` and `pass-<i>.exr`),
+    /// used instead of the BDPT one.
+    pub mitsuba_reference: Option<std::path::PathBuf>,
+    /// Renders per method and budget, with distinct seeds.
+    pub repeats: usize,
 }
 
 /// One render of the series.
@@ -58,8 +72,13 @@ pub struct CompareRun {
     pub effort: f64,
     /// Wall-clock seconds.
     pub seconds: f64,
-    /// RMSE against the reference (mask applied).
+    /// RMSE against the reference (mask applied): the root of the mean squared error over
+    /// the repeats.
     pub rmse: f64,
+    /// The smallest and largest RMSE of the repeats.
+    pub rmse_range: (f64, f64),
+    /// The image's mean over its repeats' means (all pixels), per channel.
+    pub mean: [f64; 3],
     /// The image.
     pub film: Film,
 }
@@ -90,6 +109,76 @@ pub fn transport_mask(scene: &Scene) -> Vec<bool> {
     mask
 }
 
+/// Luminance at or above which a reference pixel counts as seeing the light.
+pub const BRIGHT: f64 = 3.0;
+
+/// The pixels the RMSE counts: those whose reference luminance is below [`BRIGHT`] and
+/// that lie more than 2 pixels (in x and y) from any pixel at or above it and from the
+/// image's edge.
+pub fn reference_mask(reference: &Film) -> Vec<bool> {
+    let (w, h) = (reference.width(), reference.height());
+    let px = reference.pixels();
+    let mut mask = vec![true; w * h];
+    for y in 0..h {
+        for x in 0..w {
+            if x < 2 || y < 2 || x + 2 >= w || y + 2 >= h {
+                mask[y * w + x] = false;
+            }
+            if luminance(px[y * w + x]) >= BRIGHT {
+                for yy in y.saturating_sub(2)..(y + 3).min(h) {
+                    for xx in x.saturating_sub(2)..(x + 3).min(w) {
+                        mask[yy * w + xx] = false;
+                    }
+                }
+            }
+        }
+    }
+    mask
+}
+
+/// The independent reference in `dir` and its own estimated RMSE (from the two halves of
+/// its passes; 0 if it has fewer than two).
+pub fn read_independent_reference(
+    dir: &Path,
+    scene: &Scene,
+) -> Result<(Film, Option<Film>, Option<Film>), Error> {
+    let (w, h) = (
+        scene.camera.width() as usize,
+        scene.camera.height() as usize,
+    );
+    let r = Film::read_exr(&dir.join("reference.exr"), w, h).map_err(|e| {
+        format!(
+            "{}: {e} (render it with tools/mitsuba_reference.py at {w} x {h})",
+            dir.display()
+        )
+    })?;
+    let mut passes = Vec::new();
+    for i in 0.. {
+        let p = dir.join(format!("pass-{i}.exr"));
+        if !p.is_file() {
+            break;
+        }
+        passes.push(Film::read_exr(&p, w, h)?);
+    }
+    if passes.len() < 2 {
+        return Ok((r, None, None));
+    }
+    let half = passes.len() / 2;
+    let mean = |fs: &[Film]| -> Result<Film, Error> {
+        let mut m = Film::new(w, h)?;
+        for f in fs {
+            m.merge(f)?;
+        }
+        m.scale(1.0 / fs.len() as f64);
+        Ok(m)
+    };
+    Ok((
+        r,
+        Some(mean(&passes[..half])?),
+        Some(mean(&passes[half..2 * half])?),
+    ))
+}
+
 /// The reference image and its own estimated RMSE (cached under `out`).
 pub fn reference(
     scene: &Scene,
@@ -97,6 +186,15 @@ pub fn reference(
     out: &Path,
     cancel: &AtomicBool,
 ) -> Result<(Film, f64), Error> {
+    if let Some(dir) = &cfg.mitsuba_reference {
+        let (r, a, b) = read_independent_reference(dir, scene)?;
+        let mask = reference_mask(&r);
+        let noise = match (a, b) {
+            (Some(a), Some(b)) => rmse(&a, &b, Some(&mask))? / 2.0,
+            _ => 0.0,
+        };
+        return Ok((r, noise));
+    }
     let (w, h) = (
         scene.camera.width() as usize,
         scene.camera.height() as usize,
@@ -129,8 +227,7 @@ pub fn reference(
         output::write_json(&pj, &key)?;
         (a.film, b.film)
     };
-    let mask = transport_mask(scene);
-    let noise = rmse(&a, &b, Some(&mask))? / 2.0;
+    let noise = rmse(&a, &b, Some(&reference_mask(&a)))? / 2.0;
     let mut r = a;
     r.merge(&b)?;
     r.scale(0.5);
@@ -187,25 +284,47 @@ pub fn compare(
     cancel: &AtomicBool,
 ) -> Result<(Vec<CompareRun>, String), Error> {
     let (reference, noise) = reference(scene, cfg, out, cancel)?;
-    let mask = transport_mask(scene);
+    let mask = reference_mask(&reference);
     let mut runs = Vec::new();
-    for (m, (method, first)) in METHODS.iter().enumerate() {
-        let mut effort = *first;
-        for i in 0.. {
-            let (film, seconds) =
-                render_one(scene, cfg, method, effort, (m * 100 + i) as u64, cancel)?;
-            let e = rmse(&film, &reference, Some(&mask))?;
+    // Each budget level in turn, every method still going at that level (interleaved).
+    let mut active: Vec<bool> = vec![true; METHODS.len()];
+    for i in 0.. {
+        if !active.iter().any(|&a| a) {
+            break;
+        }
+        for (m, (method, first)) in METHODS.iter().enumerate() {
+            if !active[m] {
+                continue;
+            }
+            let effort = first * 2f64.powi(i);
+            let mut films = Vec::new();
+            let (mut seconds, mut mse, mut range) = (0.0, 0.0, (f64::INFINITY, 0.0f64));
+            let mut mean = [0.0; 3];
+            let repeats = cfg.repeats.max(1);
+            for rep in 0..repeats {
+                let index = (m * 100 + i as usize) as u64 + 10_000 * rep as u64;
+                let (film, sec) = render_one(scene, cfg, method, effort, index, cancel)?;
+                let e = rmse(&film, &reference, Some(&mask))?;
+                seconds += sec / repeats as f64;
+                mse += e * e / repeats as f64;
+                range = (range.0.min(e), range.1.max(e));
+                for (c, v) in mean.iter_mut().zip(film.mean()) {
+                    *c += v / repeats as f64;
+                }
+                films.push(film);
+            }
             runs.push(CompareRun {
                 method,
                 effort,
                 seconds,
-                rmse: e,
-                film,
+                rmse: mse.sqrt(),
+                rmse_range: range,
+                mean,
+                film: films.swap_remove(0),
             });
             if seconds * 2.0 > cfg.max_seconds || effort > 1e6 {
-                break;
+                active[m] = false;
             }
-            effort *= 2.0;
         }
     }
     // The error-versus-time plot.
@@ -241,12 +360,19 @@ pub fn compare(
     }
     .write_svg_and_png(out, "rmse_vs_seconds")?;
     // The equal-time images: each method's run closest to the budget in log time.
+    let source = match &cfg.mitsuba_reference {
+        Some(_) => "independent (Mitsuba 3)".to_string(),
+        None => format!("BDPT {} spp", cfg.reference_spp),
+    };
     let mut report = format!(
-        "{}: reference BDPT {} spp (own RMSE {:.5}), {} pixels masked\n",
+        "{}: reference {source} (own RMSE {:.5}, mean [{:.4}, {:.4}, {:.4}]), {} pixels masked, {} repeats per budget\n",
         scene.name,
-        cfg.reference_spp,
         noise,
-        mask.iter().filter(|&&m| !m).count()
+        reference.mean()[0],
+        reference.mean()[1],
+        reference.mean()[2],
+        mask.iter().filter(|&&m| !m).count(),
+        cfg.repeats.max(1),
     );
     let mut equal = Vec::new();
     for (method, _) in METHODS {
@@ -258,11 +384,17 @@ pub fn compare(
         };
         r.film
             .write_png(&out.join(format!("equal_time_{method}.png")), 1.0)?;
+        error_image(&r.film, &reference, &mask)?
+            .write_png(&out.join(format!("equal_time_{method}_error.png")), 1.0)?;
         report.push_str(&format!(
-            "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5}\n",
-            r.effort, r.seconds, r.rmse
+            "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5} (repeats {:.5} to {:.5})\n",
+            r.effort, r.seconds, r.rmse, r.rmse_range.0, r.rmse_range.1
         ));
         equal.push(json!({"method": method, "effort": r.effort, "seconds": number(r.seconds), "rmse": number(r.rmse)}));
+    }
+    let diagnosis = diagnose_equal_time(scene, cfg, &runs, &reference, &mask, out, cancel)?;
+    if let Some(d) = &diagnosis {
+        report.push_str(&diagnosis_report(d));
     }
     reference.write_png(&out.join("reference.png"), 1.0)?;
     let ablation = ablation(scene, cfg, out, &reference, &mask, cancel)?;
@@ -279,8 +411,12 @@ pub fn compare(
         "scene": scene.name,
         "width": scene.camera.width(),
         "height": scene.camera.height(),
+        "reference": source,
         "reference_spp": cfg.reference_spp,
         "reference_rmse": number(noise),
+        "reference_mean": reference.mean().iter().map(|&m| number(m)).collect::<Vec<_>>(),
+        "repeats": cfg.repeats.max(1),
+        "diagnosis": diagnosis,
         "masked_pixels": mask.iter().filter(|&&m| !m).count(),
         "equal_time_seconds": cfg.equal_time,
         "equal_time": equal,
@@ -289,12 +425,169 @@ pub fn compare(
         "runs": runs.iter().map(|r| json!({
             "method": r.method, "effort": r.effort,
             "seconds": number(r.seconds), "rmse": number(r.rmse),
+            "rmse_range": [number(r.rmse_range.0), number(r.rmse_range.1)],
+            "mean": r.mean.iter().map(|&m| number(m)).collect::<Vec<_>>(),
         })).collect::<Vec<_>>(),
     });
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok((runs, report))
 }
 // ANCHOR_END: compare
+
+// ANCHOR: error_image
+/// The signed error of `film` against `reference` as a picture: red where the image is too
+/// bright, blue where it is too dark (luminance), scaled so that the 99th percentile of
+/// the kept pixels' absolute errors is full intensity; left-out pixels are grey.
+pub fn error_image(film: &Film, reference: &Film, mask: &[bool]) -> Result<Film, Error> {
+    let (w, h) = (film.width(), film.height());
+    let e: Vec<f64> = film
+        .pixels()
+        .iter()
+        .zip(reference.pixels())
+        .map(|(a, b)| luminance(*a) - luminance(*b))
+        .collect();
+    let mut kept: Vec<f64> = e
+        .iter()
+        .zip(mask)
+        .filter(|(_, m)| **m)
+        .map(|(v, _)| v.abs())
+        .collect();
+    kept.sort_by(f64::total_cmp);
+    let top = kept
+        .get(kept.len().saturating_sub(1) * 99 / 100)
+        .copied()
+        .filter(|t| *t > 0.0)
+        .unwrap_or(1.0);
+    Ok(Film::from_fn(w, h, |x, y| {
+        let i = y * w + x;
+        if !mask[i] {
+            return [0.2; 3];
+        }
+        let v = (e[i] / top).clamp(-1.0, 1.0);
+        if v >= 0.0 {
+            [v, 0.0, 0.0]
+        } else {
+            [0.0, 0.0, -v]
+        }
+    })?)
+}
+// ANCHOR_END: error_image
+
+/// Renders the equal-time MLT run again (same seed and effort, so the same image) with a
+/// probe that finds where its error comes from; writes its per-class error images'
+/// source, and returns the diagnosis as JSON (`None` if there was no MLT run).
+fn diagnose_equal_time(
+    scene: &Scene,
+    cfg: &CompareConfig,
+    runs: &[CompareRun],
+    reference: &Film,
+    mask: &[bool],
+    out: &Path,
+    cancel: &AtomicBool,
+) -> Result<Option<Value>, Error> {
+    let Some((m, r)) = METHODS
+        .iter()
+        .position(|(name, _)| *name == "mlt")
+        .and_then(|m| {
+            runs.iter()
+                .enumerate()
+                .filter(|(_, r)| r.method == "mlt")
+                .min_by(|a, b| {
+                    let d = |r: &CompareRun| (r.seconds / cfg.equal_time).ln().abs();
+                    d(a.1).total_cmp(&d(b.1))
+                })
+                .map(|(_, r)| (m, r))
+        })
+    else {
+        return Ok(None);
+    };
+    let level = (r.effort / METHODS[m].1).log2().round() as u64;
+    let seed = cfg.seed + m as u64 * 100 + level;
+    let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
+    let mlt = MltConfig {
+        chains: cfg.chains,
+        bootstrap: cfg.bootstrap,
+        mix: cfg.mix,
+        ..MltConfig::new((r.effort * pixels) as u64, seed)
+    };
+    let probe = ErrorProbe {
+        reference: reference.pixels().to_vec(),
+        mask: mask.to_vec(),
+    };
+    let rendered =
+        render_mlt_with(scene, &mlt, Some(&probe), &|_| {}, cancel).map_err(|e| e.to_string())?;
+    let d = rendered.diagnosis.expect("a probe gives a diagnosis");
+    rendered
+        .film
+        .write_png(&out.join("diagnosed_mlt.png"), 1.0)?;
+    error_image(&rendered.film, reference, mask)?
+        .write_png(&out.join("diagnosed_mlt_error.png"), 1.0)?;
+    Ok(Some(diagnosis_json(&d, r.effort)))
+}
+
+/// The diagnosis as `summary.json` holds it: the classes with at least 0.1% of the image or
+/// of the error, the 10 chains with the largest error terms, and the shares of the worst
+/// 1% of chains and pixels.
+pub fn diagnosis_json(d: &Diagnosis, effort: f64) -> Value {
+    json!({
+        "mutations_per_pixel": effort,
+        "squared_error": number(d.squared_error),
+        "worst_1_percent_of_chains_share": number(d.worst_chains_share),
+        "worst_1_percent_of_pixels_share": number(d.worst_pixels_share),
+        "classes": d.classes.iter().filter(|c| c.image_share >= 1e-3 || c.error_share >= 1e-3).map(|c| json!({
+            "class": c.name,
+            "image_share": number(c.image_share),
+            "error_share": number(c.error_share),
+            "mutations": c.mutations.iter().map(|(n, s)| json!({
+                "name": n,
+                "proposals": s.proposals,
+                "not_applicable": s.not_applicable,
+                "acceptance_when_applicable": number(s.accepted as f64 / (s.proposals - s.not_applicable).max(1) as f64),
+            })).collect::<Vec<_>>(),
+        })).collect::<Vec<_>>(),
+        "worst_chains": d.chains.iter().take(10).map(|(c, share)| json!({
+            "chain": c.chain,
+            "error_share": number(*share),
+            "steps": c.steps,
+            "acceptance_rate": number(c.accepted as f64 / c.steps.max(1) as f64),
+            "start_class": crate::mlt::diagnosis::class_name(c.start_class),
+            "main_class": crate::mlt::diagnosis::class_name(c.main_class),
+        })).collect::<Vec<_>>(),
+    })
+}
+
+/// The diagnosis as lines of the report.
+fn diagnosis_report(d: &Value) -> String {
+    let mut s = format!(
+        "  where MLT's error comes from ({} mutations per pixel): worst 1% of chains {:.1}%, worst 1% of pixels {:.1}% of the squared error\n",
+        d["mutations_per_pixel"],
+        100.0 * d["worst_1_percent_of_chains_share"].as_f64().unwrap_or(0.0),
+        100.0 * d["worst_1_percent_of_pixels_share"].as_f64().unwrap_or(0.0),
+    );
+    for c in d["classes"].as_array().into_iter().flatten().take(8) {
+        let acc: Vec<String> = c["mutations"]
+            .as_array()
+            .into_iter()
+            .flatten()
+            .filter(|m| m["proposals"].as_u64() > m["not_applicable"].as_u64())
+            .map(|m| {
+                format!(
+                    "{} {:.2}",
+                    m["name"].as_str().unwrap_or("?"),
+                    m["acceptance_when_applicable"].as_f64().unwrap_or(0.0)
+                )
+            })
+            .collect();
+        s.push_str(&format!(
+            "    {:<20} {:5.1}% of the image, {:5.1}% of the error; acceptance: {}\n",
+            c["class"].as_str().unwrap_or("?"),
+            100.0 * c["image_share"].as_f64().unwrap_or(0.0),
+            100.0 * c["error_share"].as_f64().unwrap_or(0.0),
+            acc.join(", ")
+        ));
+    }
+    s
+}
 
 /// The mixes of the ablation: the default mix, each of its mutations left out, the
 /// bidirectional mutation alone, and the default mix with the multi-chain perturbation.

@@ -3,6 +3,7 @@
 
 pub mod bidirectional;
 pub mod caustic;
+pub mod large_step;
 pub mod lens;
 pub mod lens_subpath;
 pub mod multi_chain;
