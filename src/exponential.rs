@@ -49,7 +49,7 @@ fn check_range(what: &str, unit: &str, lo: f64, hi: f64) -> Result<(), String> {
 // ANCHOR: log_uniform
 /// Log-uniform size on [lo, hi]: hi · exp(−ln(hi / lo) ξ) for ξ in [0, 1).
 #[inline]
-fn log_uniform(lo: f64, hi: f64, xi: f64) -> f64 {
+pub fn log_uniform(lo: f64, hi: f64, xi: f64) -> f64 {
     // Clamp: rounding must never leave [lo, hi]
     (hi * (-(hi / lo).ln() * xi).exp()).clamp(lo, hi)
 }
@@ -58,7 +58,7 @@ fn log_uniform(lo: f64, hi: f64, xi: f64) -> f64 {
 /// is the point mass at lo, which has no density: the result is 0 everywhere (see
 /// [`ExponentialPerturbation::radius_pdf`]).
 #[inline]
-fn log_uniform_pdf(lo: f64, hi: f64, s: f64) -> f64 {
+pub fn log_uniform_pdf(lo: f64, hi: f64, s: f64) -> f64 {
     if lo == hi || !(lo..=hi).contains(&s) {
         0.0
     } else {
@@ -70,7 +70,7 @@ fn log_uniform_pdf(lo: f64, hi: f64, s: f64) -> f64 {
 /// P(size ≤ s) of a log-uniform size on [lo, hi]: ln(s / lo) / ln(hi / lo), a unit step at
 /// lo when lo = hi.
 #[inline]
-fn log_uniform_cdf(lo: f64, hi: f64, s: f64) -> f64 {
+pub fn log_uniform_cdf(lo: f64, hi: f64, s: f64) -> f64 {
     if s < lo {
         0.0
     } else if s >= hi {

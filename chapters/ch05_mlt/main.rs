@@ -12,6 +12,7 @@ use metropolis::app::cli::{CommonArgs, parse_count, parse_positive, parse_size, 
 use metropolis::app::experiments::ch05::{self, Integrator};
 use metropolis::app::experiments::ch05_compare::{self, CompareConfig};
 use metropolis::mlt::driver::MutationMix;
+use metropolis::mlt::primary_sample::SmallStep;
 
 /// A number of chains: 1 to 1,000,000.
 fn parse_chains(s: &str) -> Result<usize, String> {
@@ -47,6 +48,24 @@ fn parse_weight(s: &str) -> Result<f64, String> {
     }
 }
 
+/// A probability: a number in [0, 1].
+fn parse_probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("'{s}' is not a probability (a number from 0 to 1)")),
+    }
+}
+
+/// A small-step offset: a number in (0, 0.5].
+fn parse_step(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(d) if d > 0.0 && d <= 0.5 => Ok(d),
+        _ => Err(format!(
+            "'{s}' is not a small-step offset (a number above 0 and at most 0.5)"
+        )),
+    }
+}
+
 /// The light transport algorithm.
 #[derive(Clone, Copy, ValueEnum)]
 enum IntegratorArg {
@@ -56,6 +75,10 @@ enum IntegratorArg {
     Bdpt,
     /// Metropolis light transport (Veach and Guibas), the default.
     Mlt,
+    /// Primary-sample-space MLT on BDPT (Kelemen et al.).
+    Pssmlt,
+    /// Multiplexed primary-sample-space MLT, chains per path depth (Hachisuka et al.).
+    Mmlt,
 }
 
 /// Chapter 5: render an OBJ scene by Metropolis light transport, or by path tracing or BDPT.
@@ -135,6 +158,18 @@ struct Args {
     #[arg(long)]
     plain_recording: bool,
 
+    /// PSSMLT and MMLT: the probability of a large step (all numbers drawn afresh).
+    #[arg(long, default_value = "0.3", value_parser = parse_probability)]
+    p_large: f64,
+
+    /// PSSMLT and MMLT: the smallest offset of a small step.
+    #[arg(long, default_value = "0.0009765625", value_parser = parse_step)]
+    small_step_min: f64,
+
+    /// PSSMLT and MMLT: the largest offset of a small step (at most 0.5).
+    #[arg(long, default_value = "0.015625", value_parser = parse_step)]
+    small_step_max: f64,
+
     /// Compare path tracing, BDPT and MLT instead of one render: each at doubling budgets,
     /// RMSE against a cached BDPT reference, the error-versus-time plot and equal-time images.
     #[arg(long)]
@@ -194,6 +229,8 @@ fn main() {
             IntegratorArg::Path => Integrator::Path,
             IntegratorArg::Bdpt => Integrator::Bdpt,
             IntegratorArg::Mlt => Integrator::Mlt,
+            IntegratorArg::Pssmlt => Integrator::Pssmlt,
+            IntegratorArg::Mmlt => Integrator::Mmlt,
         },
         mutations_per_pixel: args.mutations_per_pixel,
         chains: args.chains,
@@ -209,6 +246,14 @@ fn main() {
             stratified: args.stratified,
         },
         expected_values: !args.plain_recording,
+        p_large: args.p_large,
+        small_step: match SmallStep::new(args.small_step_min, args.small_step_max) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: --small-step-min/--small-step-max: {e}");
+                std::process::exit(2);
+            }
+        },
         ..ch05::Config::new(args.common.seed)
     };
     let scene = match ch05::load_scene(&cfg) {

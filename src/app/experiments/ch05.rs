@@ -13,11 +13,15 @@ use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
 use crate::figures::output::{self, number};
+use crate::mcmc::chain::MutationStats;
 use crate::mcmc::recording::Recording;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt};
+use crate::mlt::primary_sample::SmallStep;
+use crate::mlt::pssmlt::{PssConfig, PssRender, render_mmlt, render_pssmlt};
 use crate::render::integrators::bdpt::render_bdpt_with;
 use crate::render::integrators::path_tracer::{Render, render_path_with};
 use crate::render::scene::{Scene, SceneDescription};
+use crate::stats::autocorr::Iat;
 
 /// The integrators of chapter 5.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,6 +32,10 @@ pub enum Integrator {
     Bdpt,
     /// Metropolis light transport.
     Mlt,
+    /// Primary-sample-space MLT on BDPT (Kelemen et al.).
+    Pssmlt,
+    /// Multiplexed primary-sample-space MLT (Hachisuka et al.).
+    Mmlt,
 }
 
 impl Integrator {
@@ -37,6 +45,8 @@ impl Integrator {
             Integrator::Path => "path",
             Integrator::Bdpt => "bdpt",
             Integrator::Mlt => "mlt",
+            Integrator::Pssmlt => "pssmlt",
+            Integrator::Mmlt => "mmlt",
         }
     }
 }
@@ -71,6 +81,10 @@ pub struct Config {
     pub mix: MutationMix,
     /// MLT: expected-values recording (true) or plain recording.
     pub expected_values: bool,
+    /// PSSMLT and MMLT: the probability of a large step.
+    pub p_large: f64,
+    /// PSSMLT and MMLT: the small step's sizes.
+    pub small_step: SmallStep,
 }
 
 impl Config {
@@ -92,6 +106,8 @@ impl Config {
             direct_spp: None,
             mix: MutationMix::default(),
             expected_values: true,
+            p_large: PssConfig::new(0, 0).p_large,
+            small_step: SmallStep::KELEMEN,
         }
     }
 
@@ -158,7 +174,7 @@ pub fn load_scene(cfg: &Config) -> Result<Scene, Error> {
 /// Units of progress `run` reports for `scene` (samples, or mutations for MLT).
 pub fn work(scene: &Scene, cfg: &Config) -> u64 {
     match cfg.integrator {
-        Integrator::Mlt => cfg.mutations(scene),
+        Integrator::Mlt | Integrator::Pssmlt | Integrator::Mmlt => cfg.mutations(scene),
         _ => scene.camera.width() as u64 * scene.camera.height() as u64 * cfg.spp as u64,
     }
 }
@@ -198,25 +214,7 @@ pub fn run(
                 ..MltConfig::new(cfg.mutations(scene), cfg.seed)
             };
             let r = render_mlt(scene, &mlt, progress, cancel).map_err(|e| e.to_string())?;
-            let acceptance: serde_json::Map<String, Value> = r
-                .stats
-                .iter()
-                .map(|(name, s)| (name.clone(), number(s.acceptance_rate())))
-                .collect();
-            let per_mutation: Vec<Value> = r
-                .stats
-                .iter()
-                .map(|(name, s)| {
-                    json!({
-                        "name": name,
-                        "proposals": s.proposals,
-                        "accepted": s.accepted,
-                        "not_applicable": s.impossible,
-                        "zero_contribution": s.zero,
-                        "acceptance_rate": number(s.acceptance_rate()),
-                    })
-                })
-                .collect();
+            let (acceptance, per_mutation) = mutation_stats(&r.stats);
             mlt_summary = Some((
                 r.mutations,
                 json!({
@@ -232,20 +230,39 @@ pub fn run(
                     "immobile_chains": r.immobile_chains,
                     "unstarted_chains": r.unstarted_chains,
                     "no_light": r.no_light,
-                    "diagnostics": r.diagnostics.iter().map(|d| match d {
-                        Some(iat) => json!({
-                            "statistic": "lands in the top half",
-                            "tau": number(iat.tau),
-                            "ess": number(iat.ess()),
-                            "steps": iat.n,
-                            "reliable": iat.reliable(),
-                        }),
-                        None => Value::Null,
-                    }).collect::<Vec<_>>(),
+                    "diagnostics": diagnostics(&r.diagnostics, "lands in the top half"),
                     "separate_direct": cfg.direct_spp,
                     "expected_values": cfg.expected_values,
                 }),
             ));
+            Render {
+                film: r.film,
+                rays: r.rays,
+                samples: r.mutations,
+                complete: r.complete,
+            }
+        }
+        Integrator::Pssmlt | Integrator::Mmlt => {
+            let pss = PssConfig {
+                chains: cfg.chains,
+                bootstrap: cfg.bootstrap,
+                max_depth: cfg.max_depth,
+                p_large: cfg.p_large,
+                small: cfg.small_step,
+                recording: if cfg.expected_values {
+                    Recording::ExpectedValues
+                } else {
+                    Recording::Plain
+                },
+                ..PssConfig::new(cfg.mutations(scene), cfg.seed)
+            };
+            let render = if cfg.integrator == Integrator::Pssmlt {
+                render_pssmlt
+            } else {
+                render_mmlt
+            };
+            let r = render(scene, &pss, progress, cancel).map_err(|e| e.to_string())?;
+            mlt_summary = Some((r.mutations, pss_summary(&r, cfg)));
             Render {
                 film: r.film,
                 rays: r.rays,
@@ -313,6 +330,9 @@ pub fn run(
         mean[2],
     ));
     if let Some((_, extra)) = &mlt_summary {
+        if extra["b"].as_f64() == Some(0.0) {
+            report.push_str("  no bootstrap path carried light: b = 0, the image is black\n");
+        }
         let taus: Vec<String> = extra["diagnostics"]
             .as_array()
             .into_iter()
@@ -354,6 +374,12 @@ pub fn run(
                 m["zero_contribution"],
             ));
         }
+        if let Some(z) = extra.get("zero_contribution_proposals") {
+            report.push_str(&format!(
+                "  proposals without light: {z}; non-finite targets: {} proposals, {} bootstrap samples\n",
+                extra["invalid_proposals"], extra["bootstrap_invalid"],
+            ));
+        }
     }
     if !render.complete {
         report.push_str(&format!(
@@ -369,3 +395,82 @@ pub fn run(
     })
 }
 // ANCHOR_END: run
+
+/// The integrated autocorrelation times of `statistic` in the first chains, as
+/// `summary.json` reports them (`null` where it could not be estimated).
+fn diagnostics(d: &[Option<Iat>], statistic: &str) -> Vec<Value> {
+    d.iter()
+        .map(|d| match d {
+            Some(iat) => json!({
+                "statistic": statistic,
+                "tau": number(iat.tau),
+                "ess": number(iat.ess()),
+                "steps": iat.n,
+                "reliable": iat.reliable(),
+            }),
+            None => Value::Null,
+        })
+        .collect()
+}
+
+/// A chain's counts per mutation as `summary.json` reports them: the acceptance rate of
+/// each, and each one's counts.
+fn mutation_stats(
+    stats: &[(String, MutationStats)],
+) -> (serde_json::Map<String, Value>, Vec<Value>) {
+    let acceptance = stats
+        .iter()
+        .map(|(name, s)| (name.clone(), number(s.acceptance_rate())))
+        .collect();
+    let per_mutation = stats
+        .iter()
+        .map(|(name, s)| {
+            json!({
+                "name": name,
+                "proposals": s.proposals,
+                "accepted": s.accepted,
+                "invalid": s.invalid,
+                "not_applicable": s.impossible,
+                "zero_contribution": s.zero,
+                "acceptance_rate": number(s.acceptance_rate()),
+            })
+        })
+        .collect();
+    (acceptance, per_mutation)
+}
+
+/// The `summary.json` fields of a PSSMLT or MMLT render.
+fn pss_summary(r: &PssRender, cfg: &Config) -> Value {
+    let (acceptance, per_mutation) = mutation_stats(&r.stats);
+    json!({
+        "mutations": r.mutations,
+        "mutations_per_pixel": cfg.mutations_per_pixel,
+        "chains": r.parts.iter().map(|p| p.chains).sum::<u64>(),
+        "bootstrap": cfg.bootstrap,
+        "bootstrap_samples": r.bootstrap,
+        "bootstrap_seconds": number(r.bootstrap_seconds),
+        "b_beyond_max_depth": number(r.b_beyond),
+        "b_without_start": number(r.b_without_start),
+        "b": number(r.b),
+        "b_std_error": number(r.b_std_error),
+        "p_large": cfg.p_large,
+        "small_step": [cfg.small_step.s1, cfg.small_step.s2],
+        "acceptance_rate": acceptance,
+        "per_mutation": per_mutation,
+        "parts": r.parts.iter().filter(|p| p.b > 0.0).map(|p| json!({
+            "name": p.name,
+            "b": number(p.b),
+            "b_std_error": number(p.b_std_error),
+            "chains": p.chains,
+            "mutations": p.mutations,
+        })).collect::<Vec<_>>(),
+        "parts_without_light": r.parts.iter().filter(|p| p.b <= 0.0).count(),
+        "zero_contribution_proposals": r.stats.iter().map(|(_, s)| s.zero).sum::<u64>(),
+        "invalid_proposals": r.stats.iter().map(|(_, s)| s.invalid).sum::<u64>(),
+        "bootstrap_invalid": r.bootstrap_invalid,
+        "bootstrap_zero": r.bootstrap_zero,
+        "stuck_chains": r.stuck_chains,
+        "diagnostics": diagnostics(&r.diagnostics, "share in the top half"),
+        "expected_values": cfg.expected_values,
+    })
+}

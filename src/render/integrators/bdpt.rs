@@ -387,6 +387,9 @@ pub fn mis_weight(
 }
 // ANCHOR_END: mis_weight
 
+/// Receives a strategy `(s, t)`, its unweighted contribution and its MIS weight.
+pub type StrategyVisit<'v> = dyn FnMut((usize, usize), &Contribution, f64) + 'v;
+
 /// The bidirectional path tracer for one scene.
 #[derive(Clone, Debug)]
 pub struct Bdpt<'a> {
@@ -456,8 +459,20 @@ impl<'a> Bdpt<'a> {
     /// image point the camera subpath went through) and hands each weighted light-tracing
     /// contribution to `splat` with its image point.
     pub fn connect_all(&self, paths: &Subpaths, splat: &mut dyn FnMut(f64, f64, DVec3)) -> DVec3 {
-        let (scene, cam) = (self.scene, &self.scene.camera);
         let mut l = DVec3::ZERO;
+        self.for_each_strategy(paths, &mut |_, c, w| match c.image_point {
+            Some((u, v)) => splat(u, v, c.l * w),
+            None => l += c.l * w,
+        });
+        l
+    }
+    // ANCHOR_END: connect_all
+
+    /// Hands every strategy `(s, t)` of the two subpaths with a nonzero contribution (within
+    /// `max_depth`, in the order `t = 1, 2, …`, then `s = 0, 1, …`) to `visit`, with its
+    /// unweighted contribution and its MIS weight.
+    pub fn for_each_strategy(&self, paths: &Subpaths, visit: &mut StrategyVisit) {
+        let (scene, cam) = (self.scene, &self.scene.camera);
         for t in 1..=paths.camera.len() {
             for s in 0..=paths.light.len() {
                 if s + t < 2 || self.max_depth.is_some_and(|d| s + t > d as usize + 2) {
@@ -467,16 +482,10 @@ impl<'a> Bdpt<'a> {
                 let Some(c) = connect(scene, cam, zs, ys) else {
                     continue;
                 };
-                let w = mis_weight(scene, &self.lights, cam, zs, ys);
-                match c.image_point {
-                    Some((u, v)) => splat(u, v, c.l * w),
-                    None => l += c.l * w,
-                }
+                visit((s, t), &c, mis_weight(scene, &self.lights, cam, zs, ys));
             }
         }
-        l
     }
-    // ANCHOR_END: connect_all
 }
 
 /// The image is cut into this many bands of rows, each with its own splat film (so memory

@@ -1,0 +1,504 @@
+//! Primary-sample-space MLT: the small and large steps on the unit hypercube (stationarity,
+//! the small step's offset density and its symmetry, each with a deliberately wrong variant
+//! that must fail), PSSMLT and MMLT images against the path tracer, and the extremes.
+
+use std::sync::atomic::AtomicBool;
+
+use metropolis::film::{Film, luminance};
+use metropolis::mcmc::chain::{Chain, Mutation, Target, Transition};
+use metropolis::mcmc::recording::Discard;
+use metropolis::mlt::primary_sample::{
+    CAMERA_STREAM, CONNECTION_STREAM, LIGHT_STREAM, PrimarySample, PssMutation, STREAMS, SmallStep,
+    offset_cdf, perturb, pss_mutations, wrap,
+};
+use metropolis::rng::{self, Rng, RngExt, Sampler, uniform};
+use metropolis::stats::gof;
+
+// ---------------------------------------------------------------------------------------
+// The hypercube targets
+
+/// The density of each camera number of a hypercube target.
+#[derive(Clone, Copy, Debug)]
+enum Density {
+    /// 1 on [0, 1).
+    Uniform,
+    /// 2u on [0, 1).
+    Linear,
+}
+
+impl Density {
+    fn f(self, u: f64) -> f64 {
+        match self {
+            Density::Uniform => 1.0,
+            Density::Linear => 2.0 * u,
+        }
+    }
+
+    fn cdf(self, u: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        match self {
+            Density::Uniform => u,
+            Density::Linear => u * u,
+        }
+    }
+
+    /// An exact sample by inversion.
+    fn sample(self, xi: f64) -> f64 {
+        match self {
+            Density::Uniform => xi,
+            Density::Linear => xi.sqrt(),
+        }
+    }
+}
+
+/// Camera numbers a hypercube target reads.
+const DIMS: usize = 3;
+
+/// A target on the hypercube: `DIMS` camera numbers with density `g` each, and one light
+/// number with density 2u that is read only when the first camera number is below 1/2 (so
+/// that the chain must add and forget numbers as it moves).
+struct Hypercube(Density);
+
+impl Target<PrimarySample> for Hypercube {
+    fn f(&self, x: &PrimarySample) -> f64 {
+        let c = x.values(CAMERA_STREAM);
+        if c.len() != DIMS {
+            return 0.0;
+        }
+        let mut f: f64 = c.iter().map(|&u| self.0.f(u)).product();
+        if c[0] < 0.5 {
+            f *= x.values(LIGHT_STREAM).first().map_or(0.0, |&u| 2.0 * u);
+        }
+        f
+    }
+
+    fn eval(&self, y: &mut PrimarySample) -> f64 {
+        let mut s = y.stream(CAMERA_STREAM);
+        let c0 = s.next_1d();
+        (1..DIMS).for_each(|_| {
+            s.next_1d();
+        });
+        drop(s);
+        let mut s = y.stream(LIGHT_STREAM);
+        if c0 < 0.5 {
+            s.next_1d();
+        }
+        drop(s);
+        self.f(y)
+    }
+}
+
+impl Hypercube {
+    /// An exact sample of the target.
+    fn sample(&self, rng: &mut Rng) -> PrimarySample {
+        let c: Vec<f64> = (0..DIMS).map(|_| self.0.sample(uniform(rng))).collect();
+        let l: Vec<f64> = if c[0] < 0.5 {
+            vec![uniform(rng).sqrt()]
+        } else {
+            Vec::new()
+        };
+        PrimarySample::with_values([&c, &l, &[]], rng::stream(rng.random(), 0))
+    }
+}
+
+/// One perturbation of one number, for the hand-made variants below.
+type Kernel = fn(f64, [f64; 2]) -> f64;
+
+/// A small step built from `kernel`: every number perturbed by it.
+struct KernelStep(Kernel);
+
+impl Mutation<PrimarySample> for KernelStep {
+    fn name(&self) -> &str {
+        "kernel step"
+    }
+
+    fn propose(&self, x: &PrimarySample, y: &mut PrimarySample, rng: &mut Rng) -> Transition {
+        let moved: Vec<Vec<f64>> = (0..STREAMS)
+            .map(|k| {
+                x.values(k)
+                    .iter()
+                    .map(|&v| (self.0)(v, [uniform(rng), uniform(rng)]))
+                    .collect()
+            })
+            .collect();
+        *y = PrimarySample::with_values(
+            [&moved[0], &moved[1], &moved[2]],
+            rng::stream(rng.random(), 0),
+        );
+        Transition::Symmetric
+    }
+}
+
+const S1: f64 = SmallStep::KELEMEN.s1;
+const S2: f64 = SmallStep::KELEMEN.s2;
+
+/// The library's perturbation with Kelemen's sizes.
+fn right(x: f64, u: [f64; 2]) -> f64 {
+    perturb(x, u, S1, S2)
+}
+
+/// Wrong: clamped into [0, 1) at the ends instead of wrapped round the torus.
+fn clamped(x: f64, u: [f64; 2]) -> f64 {
+    let d = S2 * (S1 / S2).powf(u[0]);
+    let y = if u[1] < 0.5 { x + d } else { x - d };
+    y.clamp(0.0, 1.0 - f64::EPSILON)
+}
+
+/// Wrong: moves up with probability 0.6.
+fn biased(x: f64, u: [f64; 2]) -> f64 {
+    let d = S2 * (S1 / S2).powf(u[0]);
+    wrap(if u[1] < 0.6 { x + d } else { x - d })
+}
+
+/// Wrong: steps grow with the number (from half to one and a half times Kelemen's).
+fn scaled(x: f64, u: [f64; 2]) -> f64 {
+    let d = (0.5 + x) * S2 * (S1 / S2).powf(u[0]);
+    wrap(if u[1] < 0.5 { x + d } else { x - d })
+}
+
+/// Starts `n` chains of `mutations` from exact samples of the target, takes `steps` steps
+/// with each and returns the KS p-values of the final states against the target's
+/// marginals (KS and chi-square): each camera number, and the light number among states
+/// that read it.
+fn stationarity<M: Mutation<PrimarySample>>(
+    density: Density,
+    mutations: Vec<(f64, M)>,
+    steps: usize,
+    n: usize,
+    seed: u64,
+) -> Vec<f64> {
+    let target = Hypercube(density);
+    let mut rng = rng::stream(seed, 0);
+    let x0 = target.sample(&mut rng);
+    let mut chain = Chain::new(Hypercube(density), mutations, x0, rng).unwrap();
+    let mut coords: Vec<Vec<f64>> = vec![Vec::new(); DIMS + 1];
+    let mut starts = rng::stream(seed, 1);
+    for _ in 0..n {
+        chain.reset(target.sample(&mut starts)).unwrap();
+        for _ in 0..steps {
+            chain.step(&mut Discard);
+        }
+        let x = chain.state();
+        for (i, &c) in x.values(CAMERA_STREAM).iter().enumerate() {
+            coords[i].push(c);
+        }
+        if let Some(&l) = x.values(LIGHT_STREAM).first() {
+            assert!(x.values(CAMERA_STREAM)[0] < 0.5, "a light number kept");
+            coords[DIMS].push(l);
+        }
+        assert!(x.values(CONNECTION_STREAM).is_empty());
+    }
+    // Per number: KS, and chi-square over 512 bins of equal width (which sees mass piled
+    // up at the ends, where KS has little power)
+    const BINS: usize = 512;
+    let mut p = Vec::new();
+    for (i, c) in coords.iter().enumerate() {
+        let d = if i < DIMS { density } else { Density::Linear };
+        p.push(gof::ks(c, |u| d.cdf(u)).unwrap().p_value);
+        let mut observed = vec![0.0; BINS];
+        for &u in c {
+            observed[((u * BINS as f64) as usize).min(BINS - 1)] += 1.0;
+        }
+        let probs: Vec<f64> = (0..BINS)
+            .map(|b| d.cdf((b + 1) as f64 / BINS as f64) - d.cdf(b as f64 / BINS as f64))
+            .collect();
+        p.push(
+            gof::chi_square(&observed, &probs, c.len() as f64)
+                .unwrap()
+                .p_value,
+        );
+    }
+    p
+}
+
+/// 50,000 chains of 10 steps each, for every target and mix: all 8 × 6 p-values above
+/// 1e-3 / 48 (a false-alarm rate of at most 1e-3 in all, Bonferroni).
+#[test]
+fn small_and_large_steps_leave_the_hypercube_targets_stationary() {
+    let small = SmallStep::KELEMEN;
+    let mut k = 0;
+    for density in [Density::Uniform, Density::Linear] {
+        for p_large in [0.0, 0.3, 1.0] {
+            k += 1;
+            let p = stationarity(density, pss_mutations(small, p_large), 10, 50_000, 40 + k);
+            println!("{density:?}, p_large {p_large}: KS p-values {p:?}");
+            for (i, p) in p.iter().enumerate() {
+                assert!(
+                    *p > 1e-3 / 48.0,
+                    "{density:?}, p_large {p_large}: number {i} not stationary (p = {p})"
+                );
+            }
+        }
+    }
+}
+
+/// The same check catches the wrong steps: clamping at the ends piles numbers up at 0 and
+/// 1 (on the uniform target), a bias in the sign drifts them upwards (on the linear one; on
+/// the uniform target any translation of the torus is stationary, so it needs a non-uniform
+/// one). The hand-made right kernel passes where they fail.
+#[test]
+fn wrong_small_steps_are_not_stationary() {
+    let min_p = |density, kernel: Kernel, seed| {
+        let p = stationarity(density, vec![(1.0, KernelStep(kernel))], 10, 50_000, seed);
+        p.iter().copied().fold(1.0, f64::min)
+    };
+    let (ok, clamp) = (
+        min_p(Density::Uniform, right, 60),
+        min_p(Density::Uniform, clamped, 61),
+    );
+    let (ok_linear, bias) = (
+        min_p(Density::Linear, right, 62),
+        min_p(Density::Linear, biased, 63),
+    );
+    println!(
+        "smallest p: right {ok:.3e} / {ok_linear:.3e}, clamped {clamp:.3e}, biased {bias:.3e}"
+    );
+    assert!(ok > 1e-3 / 16.0 && ok_linear > 1e-3 / 16.0);
+    assert!(clamp < 1e-9, "the clamped step passed: p = {clamp}");
+    assert!(bias < 1e-9, "the sign-biased step passed: p = {bias}");
+}
+
+/// The shortest signed distance round the torus from `x` to `y`.
+fn offset(x: f64, y: f64) -> f64 {
+    let d = (y - x).rem_euclid(1.0);
+    if d > 0.5 { d - 1.0 } else { d }
+}
+
+/// The offsets `kernel` adds to 200,000 uniform numbers, against the density the small step
+/// assumes (log-uniform size, either sign): KS p-value.
+fn offset_p_value(kernel: Kernel, seed: u64) -> f64 {
+    let mut rng = rng::stream(seed, 0);
+    let d: Vec<f64> = (0..200_000)
+        .map(|_| {
+            let x = uniform(&mut rng);
+            offset(x, kernel(x, [uniform(&mut rng), uniform(&mut rng)]))
+        })
+        .collect();
+    gof::ks(&d, |d| offset_cdf(d, S1, S2)).unwrap().p_value
+}
+
+/// Bowker's test of symmetry of the pairs (x, y = kernel(x)) for uniform x, binned on a
+/// 32 × 32 grid of the torus: under a symmetric kernel, T(x → y) = T(y → x) and the counts
+/// of cells (i, j) and (j, i) differ only by chance. Returns the p-value.
+fn symmetry_p_value(kernel: Kernel, seed: u64) -> f64 {
+    const BINS: usize = 32;
+    let mut counts = vec![[0u64; BINS]; BINS];
+    let mut rng = rng::stream(seed, 0);
+    for _ in 0..1_000_000 {
+        let x = uniform(&mut rng);
+        let y = kernel(x, [uniform(&mut rng), uniform(&mut rng)]);
+        let bin = |u: f64| ((u * BINS as f64) as usize).min(BINS - 1);
+        counts[bin(x)][bin(y)] += 1;
+    }
+    let (mut stat, mut dof) = (0.0, 0);
+    for (i, row) in counts.iter().enumerate() {
+        for (j, column) in counts.iter().enumerate().skip(i + 1) {
+            let (a, b) = (row[j] as f64, column[i] as f64);
+            if a + b > 0.0 {
+                stat += (a - b).powi(2) / (a + b);
+                dof += 1;
+            }
+        }
+    }
+    gof::chi_square_p_value(stat, dof).unwrap()
+}
+
+/// The small step's transition density: its offsets have the density it assumes, and the
+/// pairs it makes are symmetric. A sign-biased step fails both; a step whose size grows with
+/// the number fails both (its offsets are no longer log-uniform on [s1, s2], and moves from
+/// small numbers up are more likely than the moves back). Each right-variant check has a
+/// false-alarm rate of 1e-3; the wrong ones must be rejected beyond 1e-9.
+#[test]
+fn the_small_step_has_a_symmetric_transition_density() {
+    let (ok_d, ok_s) = (offset_p_value(right, 70), symmetry_p_value(right, 71));
+    println!("right: offset p = {ok_d:.3e}, symmetry p = {ok_s:.3e}");
+    assert!(ok_d > 1e-3 && ok_s > 1e-3);
+    for (name, kernel) in [("biased", biased as Kernel), ("scaled", scaled as Kernel)] {
+        let (d, s) = (offset_p_value(kernel, 72), symmetry_p_value(kernel, 73));
+        println!("{name}: offset p = {d:.3e}, symmetry p = {s:.3e}");
+        assert!(d < 1e-9, "{name}: offsets look right (p = {d})");
+        assert!(s < 1e-9, "{name}: pairs look symmetric (p = {s})");
+    }
+    // The library's step and the hand-made one agree number for number
+    let mut a = rng::stream(74, 0);
+    let x = PrimarySample::with_values([&[0.1, 0.99], &[0.5], &[]], rng::stream(1, 1));
+    let mut y = x.clone();
+    let mut b = a.clone();
+    SmallStep::KELEMEN.propose(&x, &mut y, &mut a);
+    let expect: Vec<f64> = [0.1, 0.99, 0.5]
+        .iter()
+        .map(|&v| right(v, [uniform(&mut b), uniform(&mut b)]))
+        .collect();
+    assert_eq!(y.values(CAMERA_STREAM), &expect[..2]);
+    assert_eq!(y.values(LIGHT_STREAM), &expect[2..]);
+    let _: PssMutation = PssMutation::Small(SmallStep::KELEMEN);
+}
+
+// ---------------------------------------------------------------------------------------
+// Images
+
+use metropolis::mlt::pssmlt::{
+    BEstimate, Integrand, Multiplexed, PssConfig, PssRender, Splat, render_mmlt, render_pss,
+    render_pssmlt,
+};
+use metropolis::render::integrators::bdpt::{Bdpt, Subpaths};
+use metropolis::render::integrators::path_tracer::render_path;
+use metropolis::render::scene::Scene;
+
+/// Per run, the mean luminance of each region of a `g × g` grid.
+fn regions(film: &Film, g: usize) -> Vec<f64> {
+    let (w, h) = (film.width(), film.height());
+    let mut sums = vec![0.0; g * g];
+    for (i, p) in film.pixels().iter().enumerate() {
+        let (px, py) = (i % w, i / w);
+        sums[(py * g / h) * g + px * g / w] += luminance(*p);
+    }
+    sums.iter()
+        .map(|s| s * (g * g) as f64 / (w * h) as f64)
+        .collect()
+}
+
+/// Per region: the mean over the runs and its standard error.
+fn mean_and_se(runs: &[Vec<f64>]) -> Vec<(f64, f64)> {
+    let n = runs.len() as f64;
+    (0..runs[0].len())
+        .map(|r| {
+            let m = runs.iter().map(|v| v[r]).sum::<f64>() / n;
+            let var = runs.iter().map(|v| (v[r] - m).powi(2)).sum::<f64>() / (n - 1.0);
+            (m, (var / n).sqrt())
+        })
+        .collect()
+}
+
+/// The z-scores of `a` against `b`: the image mean and the 9 regions of a 3 × 3 grid.
+fn z_scores(a: &[Film], b: &[Film]) -> Vec<f64> {
+    let per = |films: &[Film]| {
+        let runs: Vec<Vec<f64>> = films
+            .iter()
+            .map(|f| {
+                let mut v = regions(f, 1);
+                v.extend(regions(f, 3));
+                v
+            })
+            .collect();
+        mean_and_se(&runs)
+    };
+    let (a, b) = (per(a), per(b));
+    let worst = a.iter().map(|(m, se)| se / m).fold(0.0, f64::max);
+    println!("  largest relative standard error of a region: {worst:.4}");
+    a.iter()
+        .zip(&b)
+        .map(|(a, b)| (a.0 - b.0) / (a.1.powi(2) + b.1.powi(2)).sqrt())
+        .collect()
+}
+
+const SIDE: u32 = 24;
+const RUNS: u64 = 10;
+
+fn cornell() -> Scene {
+    Scene::cornell_box([SIDE, SIDE]).unwrap()
+}
+
+fn config(mpp: u64, seed: u64) -> PssConfig {
+    PssConfig {
+        chains: 64,
+        bootstrap: 20_000,
+        ..PssConfig::new(mpp * (SIDE * SIDE) as u64, seed)
+    }
+}
+
+/// Multiplexed MLT with pbrt-v4's bootstrap (each depth's b from its own uniform points)
+/// and, if `count` is false, without the factor `d + 2` (the inverse probability of the
+/// strategy): a right and a wrong variant.
+struct PerDepthBootstrap<'a> {
+    inner: Multiplexed<'a>,
+    count: bool,
+}
+
+impl Integrand for PerDepthBootstrap<'_> {
+    fn parts(&self) -> usize {
+        self.inner.parts()
+    }
+    fn part_name(&self, p: usize) -> String {
+        self.inner.part_name(p)
+    }
+    fn evaluate(&self, p: usize, x: &mut PrimarySample, paths: &mut Subpaths, s: &mut Vec<Splat>) {
+        self.inner.evaluate(p, x, paths, s);
+        if !self.count {
+            for splat in s.iter_mut() {
+                splat.l /= (p + 2) as f64;
+            }
+        }
+    }
+    fn estimate_b(&self, _: usize, _: u64) -> Option<BEstimate> {
+        None
+    }
+}
+
+/// Student's t bound for `RUNS - 1` degrees of freedom at a two-sided false-alarm rate of
+/// 1e-3 per image, Bonferroni over its 10 comparisons.
+fn bound() -> f64 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let t = StudentsT::new(0.0, 1.0, (RUNS - 1) as f64).unwrap();
+    t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0)
+}
+
+/// PSSMLT, MMLT and MMLT with pbrt-v4's per-depth bootstrap agree with the path tracer on
+/// the Cornell box, in the image mean and each ninth of the image; MMLT without the
+/// strategy count (with that bootstrap: without it, the factor cancels) is rejected.
+#[test]
+fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
+    let scene = cornell();
+    let never = AtomicBool::new(false);
+    let path: Vec<Film> = (0..RUNS)
+        .map(|i| render_path(&scene, 64, None, 900 + i, &|_| {}))
+        .collect();
+    let films = |f: &dyn Fn(u64) -> PssRender| -> Vec<Film> {
+        (0..RUNS)
+            .map(|i| {
+                let r = f(i);
+                assert!(r.film.check_finite().is_ok());
+                assert!(r.complete && r.b_without_start == 0.0);
+                r.film
+            })
+            .collect()
+    };
+    let pssmlt = films(&|i| render_pssmlt(&scene, &config(64, 100 + i), &|_| {}, &never).unwrap());
+    let mmlt = films(&|i| render_mmlt(&scene, &config(256, 200 + i), &|_| {}, &never).unwrap());
+    let per_depth = |count: bool| {
+        films(&|i| {
+            let cfg = PssConfig {
+                max_depth: Some(20),
+                ..config(256, 300 + i)
+            };
+            let integrand = PerDepthBootstrap {
+                inner: Multiplexed {
+                    bdpt: Bdpt::new(&scene, None, cfg.seed),
+                    max_depth: 20,
+                },
+                count,
+            };
+            render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap()
+        })
+    };
+    let (pbrt, uncounted) = (per_depth(true), per_depth(false));
+    let bound = bound();
+    for (name, films) in [
+        ("pssmlt", &pssmlt),
+        ("mmlt", &mmlt),
+        ("mmlt, per-depth b", &pbrt),
+    ] {
+        let z = z_scores(films, &path);
+        println!("{name}: z = {z:.2?} (bound {bound:.2})");
+        assert!(
+            z.iter().all(|z| z.abs() < bound),
+            "{name} disagrees: {z:.2?}"
+        );
+    }
+    let z = z_scores(&uncounted, &path);
+    println!("mmlt without the strategy count: z = {z:.2?}");
+    assert!(
+        z[0] < -bound,
+        "the missing strategy count went unnoticed: {z:.2?}"
+    );
+}
