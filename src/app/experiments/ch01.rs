@@ -139,7 +139,6 @@ fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
                 .filter(|s| s.recording == rec)
                 .map(|s| s.fraction_a)
                 .collect(),
-            errors: None,
         })
         .collect();
     let bars = BarChart {

@@ -673,7 +673,6 @@ fn ablation(
             .iter()
             .map(|r| r["rmse"].as_f64().unwrap_or(f64::NAN))
             .collect(),
-        errors: None,
     }];
     BarChart {
         title: &format!(
