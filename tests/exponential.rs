@@ -250,3 +250,19 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
         .unwrap();
     assert!(e.contains("diagnostics"), "{e}");
 }
+
+#[test]
+fn fixed_step_sizes_are_matched_with_a_relative_tolerance() {
+    // A fixed length or time step puts every offset on one circle or at one |dt|; rounding
+    // may move it by a few ulps, relatively, whatever the size
+    for size in [1e-6, 1.0, 1e6] {
+        let m = ExponentialPerturbation::new(size, size, size, size).unwrap();
+        let near = size * (1.0 + 1e-12);
+        let far = size * (1.0 + 1e-7);
+        let density = 1.0 / (2.0 * std::f64::consts::PI * size) * 0.5;
+        assert_eq!(m.offset_density(near, 0.0, size), density, "{size}");
+        assert_eq!(m.offset_density(size, 0.0, -near), density, "{size}");
+        assert_eq!(m.offset_density(far, 0.0, size), 0.0, "{size}");
+        assert_eq!(m.offset_density(size, 0.0, far), 0.0, "{size}");
+    }
+}
