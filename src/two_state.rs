@@ -184,6 +184,10 @@ pub fn chain(
     c
 }
 
+/// The most states of a trajectory [`run`] keeps: enough for its autocorrelation time, and
+/// 32 MB however many steps the chain makes.
+pub const MAX_TRACE: u64 = 1 << 22;
+
 /// One chain's result: the fraction of time in a and the indicator trace for diagnostics.
 pub struct Run {
     /// Recorded weight in a over total, per checkpoint (cumulative), with the step count.
@@ -192,14 +196,16 @@ pub struct Run {
     pub fraction_a: f64,
     /// Accepted over proposed.
     pub acceptance_rate: f64,
-    /// 1.0 where the chain was in a after step i, else 0.0 (the plain trajectory).
+    /// 1.0 where the chain was in a after step i, else 0.0 (the plain trajectory), for the
+    /// first [`MAX_TRACE`] steps.
     pub trace: Vec<f64>,
 }
 
 /// Runs a chain for `steps` steps, started from the stationary distribution itself (x0 = a
 /// with probability 0.9) so that there is no start-up bias, recording the cumulative
 /// fraction in a at each of `checkpoints` (step counts, ascending) together with the
-/// elapsed seconds. Keeps the state trajectory if `keep_trace`.
+/// elapsed seconds. Keeps the state trajectory (its first [`MAX_TRACE`] states) if
+/// `keep_trace`.
 pub fn run(
     m: &TwoStateProposal,
     recording: Recording,
@@ -215,13 +221,14 @@ pub fn run(
     };
     let mut c = chain(m, x0, recording, rng);
     let mut tally = Tally::new(|x: &State| x.index(), 2);
-    let mut trace = Vec::with_capacity(if keep_trace { steps as usize } else { 0 });
+    let kept = if keep_trace { steps.min(MAX_TRACE) } else { 0 };
+    let mut trace = Vec::with_capacity(kept as usize);
     let mut out = Vec::with_capacity(checkpoints.len());
     let mut next = checkpoints.iter().copied().peekable();
     let start = std::time::Instant::now();
     for i in 1..=steps {
         c.step(&mut tally);
-        if keep_trace {
+        if i <= kept {
             trace.push(if *c.state() == State::A { 1.0 } else { 0.0 });
         }
         while next.peek() == Some(&i) {

@@ -70,7 +70,11 @@ fn main() {
             "ch05".into(),
         ]
     } else {
-        args.chapters
+        // Each chapter once, in the order first named
+        let mut names = args.chapters;
+        let mut seen = std::collections::HashSet::new();
+        names.retain(|n| seen.insert(n.clone()));
+        names
     };
     let (mut passed, mut total) = (0, 0);
     for name in &names {

@@ -95,22 +95,27 @@ impl CommonArgs {
     // ANCHOR_END: run_chapter
 }
 
+/// The largest count a flag takes: 1e15 (at a billion a second, twelve days of work; larger
+/// counts are typing errors, and their products with other counts must not overflow).
+pub const MAX_COUNT: u64 = 1_000_000_000_000_000;
+
 /// Parses a count such as `10000`, `1e7` or `300_000` (a clap value parser), rejecting zero,
-/// fractions, negative and non-finite values with a message.
+/// fractions, negative and non-finite values and counts above [`MAX_COUNT`] with a message.
 pub fn parse_count(s: &str) -> Result<u64, String> {
     let t = s.trim().replace('_', "");
+    let bad = || format!("'{s}' must be a whole number between 1 and 1e15");
     if let Ok(n) = t.parse::<u64>() {
-        return if n == 0 {
-            Err("must be at least 1".into())
-        } else {
-            Ok(n)
+        return match n {
+            0 => Err("must be at least 1".into()),
+            n if n > MAX_COUNT => Err(bad()),
+            n => Ok(n),
         };
     }
     let x: f64 = t
         .parse()
         .map_err(|_| format!("'{s}' is not a number of steps (e.g. 10000 or 1e7)"))?;
-    if !x.is_finite() || x < 1.0 || x.fract() != 0.0 || x > 1e15 {
-        return Err(format!("'{s}' must be a whole number between 1 and 1e15"));
+    if !x.is_finite() || x < 1.0 || x.fract() != 0.0 || x > MAX_COUNT as f64 {
+        return Err(bad());
     }
     Ok(x as u64)
 }
@@ -166,7 +171,19 @@ mod tests {
         assert_eq!(parse_count("10000"), Ok(10000));
         assert_eq!(parse_count("1e7"), Ok(10_000_000));
         assert_eq!(parse_count("300_000"), Ok(300_000));
-        for bad in ["0", "-5", "1.5", "abc", "nan", "inf", "1e30"] {
+        assert_eq!(parse_count("1e15"), Ok(MAX_COUNT));
+        assert_eq!(parse_count("1000000000000000"), Ok(MAX_COUNT));
+        for bad in [
+            "0",
+            "-5",
+            "1.5",
+            "abc",
+            "nan",
+            "inf",
+            "1e30",
+            "1000000000000001",
+            "18446744073709551615",
+        ] {
             assert!(parse_count(bad).is_err(), "{bad}");
         }
         assert!(parse_probability("1.1").is_err());

@@ -28,11 +28,24 @@
 //! warned about and read as Lambertian. Ignored without a warning: `Ka`, `Ns`, `sharpness`
 //! and the other colour/illumination fields of the format. Texture maps (`map_Kd`, `bump`,
 //! ...) are not used: an existing texture file gives a warning, a missing one an error.
-//! Numbers that do not parse, are not finite or are negative are errors.
+//! Numbers that do not parse, are not finite or are negative are errors, and so are values
+//! that cannot be rendered: a reflectance (`Kd` of a diffuse surface, `Ks` of a mirror)
+//! above 1, and an emitted radiance outside what an image of 32-bit floats holds with room
+//! to spare (each `Ke` value 0 or within [`MIN_RADIANCE`, `MAX_RADIANCE`]). A diffuse
+//! reflectance of exactly 1 is allowed with a warning: a closed scene of such surfaces has
+//! unbounded radiance.
 
 use std::fmt;
 
 use crate::film::Rgb;
+
+/// The largest emitted radiance a material may have: far below the largest 32-bit float
+/// (3.4e38), which an EXR pixel holds, so that a pixel lit by many bounces still fits.
+pub const MAX_RADIANCE: f64 = 1e30;
+
+/// The smallest non-zero emitted radiance a material may have: far above the smallest
+/// normal 32-bit float (1.2e-38), so that its image is not rounded to black.
+pub const MIN_RADIANCE: f64 = 1e-30;
 
 /// How a surface scatters light.
 #[derive(Clone, Debug, PartialEq)]
@@ -128,8 +141,9 @@ const TEXTURES: &[&str] = &[
 struct Raw {
     name: String,
     line: usize,
-    kd: Option<Rgb>,
-    ks: Option<Rgb>,
+    /// Each colour with the line it was read from.
+    kd: Option<(Rgb, usize)>,
+    ks: Option<(Rgb, usize)>,
     ke: Option<Rgb>,
     ni: Option<f64>,
     transparent: bool,
@@ -138,11 +152,11 @@ struct Raw {
 
 // ANCHOR: mtl_mapping
 impl Raw {
-    /// The material these fields describe (see the module documentation).
-    fn finish(self, file: &str, warnings: &mut Vec<Warning>) -> Material {
-        let lambertian = Surface::Lambertian {
-            reflectance: self.kd.unwrap_or([0.8; 3]),
-        };
+    /// The material these fields describe (see the module documentation); an error if its
+    /// reflectance is above 1.
+    fn finish(self, file: &str, warnings: &mut Vec<Warning>) -> Result<Material, String> {
+        let kd = self.kd.map_or([0.8; 3], |(c, _)| c);
+        let lambertian = Surface::Lambertian { reflectance: kd };
         let eta = self.ni.unwrap_or(1.5);
         let dielectric = Surface::Dielectric { eta };
         let glassy = self.transparent && eta > 1.0;
@@ -150,7 +164,7 @@ impl Raw {
             None | Some((0..=2, _)) if glassy => dielectric,
             None | Some((0..=2, _)) => lambertian,
             Some((3 | 5 | 8, _)) => Surface::Mirror {
-                reflectance: self.ks.unwrap_or([1.0; 3]),
+                reflectance: self.ks.map_or([1.0; 3], |(c, _)| c),
             },
             Some((4 | 6 | 7 | 9, _)) => dielectric,
             Some((n, line)) => {
@@ -165,6 +179,39 @@ impl Raw {
                 lambertian
             }
         };
+        // A surface cannot reflect more light than arrives
+        let (field, reflectance) = match &surface {
+            Surface::Lambertian { reflectance } => ("Kd", reflectance),
+            Surface::Mirror { reflectance } => ("Ks", reflectance),
+            Surface::Dielectric { .. } => ("", &[0.0; 3]),
+        };
+        let line = match field {
+            "Kd" => self.kd.map(|(_, l)| l),
+            _ => self.ks.map(|(_, l)| l),
+        };
+        if reflectance.iter().any(|&r| r > 1.0) {
+            return Err(format!(
+                "{file}:{}: material '{}': {field} {} {} {} reflects more light than arrives; \
+                 a reflectance is at most 1",
+                line.unwrap_or(self.line),
+                self.name,
+                reflectance[0],
+                reflectance[1],
+                reflectance[2]
+            ));
+        }
+        if field == "Kd" && reflectance.contains(&1.0) {
+            warnings.push(Warning {
+                file: file.into(),
+                line: line.or(Some(self.line)),
+                message: format!(
+                    "material '{}': Kd 1 reflects all light of a channel; in a closed scene of \
+                     such surfaces the radiance is unbounded, and paths end only by Russian \
+                     roulette's cap",
+                    self.name
+                ),
+            });
+        }
         if let Surface::Dielectric { eta } = surface
             && eta <= 0.0
         {
@@ -176,17 +223,17 @@ impl Raw {
                     self.name
                 ),
             });
-            return Material {
+            return Ok(Material {
                 name: self.name,
                 surface: Surface::Dielectric { eta: 1.5 },
                 emission: self.ke.unwrap_or([0.0; 3]),
-            };
+            });
         }
-        Material {
+        Ok(Material {
             name: self.name,
             surface,
             emission: self.ke.unwrap_or([0.0; 3]),
-        }
+        })
     }
 }
 // ANCHOR_END: mtl_mapping
@@ -252,7 +299,7 @@ pub fn parse_mtl(
         };
         if key == "newmtl" {
             if let Some(m) = current.take() {
-                done.push(m.finish(file, warnings));
+                done.push(m.finish(file, warnings)?);
             }
             let name = content.trim_start()[6..].trim().to_string();
             if name.is_empty() {
@@ -275,9 +322,22 @@ pub fn parse_mtl(
             return Err(format!("{file}:{line}: '{key}' before any 'newmtl'"));
         };
         match key {
-            "Kd" => m.kd = Some(numbers::<3>(rest, key, file, line)?),
-            "Ks" => m.ks = Some(numbers::<3>(rest, key, file, line)?),
-            "Ke" => m.ke = Some(numbers::<3>(rest, key, file, line)?),
+            "Kd" => m.kd = Some((numbers::<3>(rest, key, file, line)?, line)),
+            "Ks" => m.ks = Some((numbers::<3>(rest, key, file, line)?, line)),
+            "Ke" => {
+                let ke = numbers::<3>(rest, key, file, line)?;
+                if ke
+                    .iter()
+                    .any(|&e| e != 0.0 && !(MIN_RADIANCE..=MAX_RADIANCE).contains(&e))
+                {
+                    return Err(format!(
+                        "{file}:{line}: 'Ke {}': each emitted radiance must be 0 or within \
+                         {MIN_RADIANCE:e} to {MAX_RADIANCE:e}, what an image can hold",
+                        rest.join(" ")
+                    ));
+                }
+                m.ke = Some(ke);
+            }
             "Tf" => {
                 m.transparent |= numbers::<3>(rest, key, file, line)?
                     .iter()
@@ -316,7 +376,7 @@ pub fn parse_mtl(
         }
     }
     if let Some(m) = current.take() {
-        done.push(m.finish(file, warnings));
+        done.push(m.finish(file, warnings)?);
     }
     Ok(done)
 }
@@ -370,13 +430,22 @@ mod tests {
 
     #[test]
     fn unknown_fields_and_illum_values_warn_with_file_and_line() {
-        let (r, w) = parse("newmtl a\nKd 1 1 1\nfrobnicate 3\nillum 11\nmap_Kd here.png\n");
+        let (r, w) = parse("newmtl a\nKd 0.5 1 1\nfrobnicate 3\nillum 11\nmap_Kd here.png\n");
         assert_eq!(
             r.unwrap()[0].surface,
             Surface::Lambertian {
-                reflectance: [1.0; 3]
+                reflectance: [0.5, 1.0, 1.0]
             }
         );
+        // Kd 1 itself: allowed, with a warning of its own (read when the material ends)
+        let kd_one = w.iter().position(|w| w.message.contains("reflects all"));
+        let w: Vec<Warning> = w
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| Some(*i) != kd_one)
+            .map(|(_, w)| w.clone())
+            .collect();
+        assert!(kd_one.is_some());
         let lines: Vec<Option<usize>> = w.iter().map(|w| w.line).collect();
         assert_eq!(lines, vec![Some(3), Some(5), Some(4)]);
         assert!(w.iter().all(|w| w.file == "t.mtl"));
@@ -395,6 +464,13 @@ mod tests {
             ("newmtl a\nillum two\n", 2),
             ("newmtl a\nmap_Kd gone.png\n", 2),
             ("newmtl\n", 1),
+            // Values that cannot be rendered
+            ("newmtl a\nKd 2 2 2\n", 2),
+            ("newmtl a\n\nKd 0.5 0.5 1.0001\n", 3),
+            ("newmtl a\nKs 1.5 1 1\nillum 3\n", 2),
+            ("newmtl a\nKe 1e39 1 1\n", 2),
+            ("newmtl a\nKe 1e308 1 1\n", 2),
+            ("newmtl a\nKe 1e-320 0 0\n", 2),
         ] {
             let err = parse(text).0.unwrap_err();
             assert!(
@@ -402,5 +478,18 @@ mod tests {
                 "{text:?}: {err}"
             );
         }
+    }
+
+    #[test]
+    fn reflectances_of_one_and_radiances_at_the_limits_are_read() {
+        let (r, w) = parse("newmtl a\nKd 0.5 0.5 0.5\nKs 3 3 3\nKe 1e30 1e-30 0\nillum 1\n");
+        // Ks is not used by a diffuse surface: its value does not matter
+        assert_eq!(r.unwrap()[0].emission, [1e30, 1e-30, 0.0]);
+        assert!(w.is_empty(), "{w:?}");
+        let (r, w) = parse("newmtl a\nKs 1 1 1\nillum 3\nnewmtl b\nKd 1 0.5 0.5\n");
+        assert_eq!(r.unwrap().len(), 2);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert_eq!(w[0].line, Some(5));
+        assert!(w[0].message.contains("'b'"), "{}", w[0]);
     }
 }

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::render::geometry::bvh::{Bvh, Hit};
 use crate::render::geometry::camera::Camera;
-use crate::render::geometry::ray::Ray;
+use crate::render::geometry::ray::{MAX_COORDINATE, Ray};
 use crate::render::geometry::triangle::Triangle;
 use crate::render::material::{Material, Warning, parse_mtl};
 
@@ -431,6 +431,13 @@ fn scan_obj(
                 if coords.iter().any(|c| !c.is_finite()) {
                     return Err(format!(
                         "{label}:{line}: vertex coordinate is not finite (NaN or infinite): '{}'",
+                        raw.trim()
+                    ));
+                }
+                if coords.iter().any(|c| c.abs() > MAX_COORDINATE) {
+                    return Err(format!(
+                        "{label}:{line}: vertex coordinate beyond ±{MAX_COORDINATE:e}, the range \
+                         the renderer computes in: '{}'",
                         raw.trim()
                     ));
                 }

@@ -32,7 +32,7 @@ pub struct Outcome {
 
 /// Units of progress `run` reports in total.
 pub fn work(cfg: &Config) -> u64 {
-    2 * 3 * cfg.chains as u64 * cfg.steps
+    (2 * 3 * cfg.chains as u64).saturating_mul(cfg.steps)
 }
 
 /// Runs the chapter and writes `summary.json` and its figures into `out`.

@@ -66,7 +66,7 @@ fn histogram_runs(cfg: &Config) -> Vec<(Strategy, u64)> {
 /// Units of progress `run` reports in total.
 pub fn work(cfg: &Config) -> u64 {
     let hist: u64 = histogram_runs(cfg).iter().map(|(_, n)| 2 * n).sum();
-    hist + 3 * cfg.repeats as u64 * cfg.max_steps
+    hist.saturating_add((3 * cfg.repeats as u64).saturating_mul(cfg.max_steps))
 }
 
 fn mode_slug(r: Recording) -> &'static str {

@@ -105,14 +105,14 @@ pub(crate) const NOT_APPLICABLE: Transition = Transition::Densities {
 
 impl<'a> LensPerturbation<'a> {
     /// The perturbation with Veach's defaults: `r1 = 0.1` pixel, `r2` = 5% of the image
-    /// diagonal.
+    /// diagonal (but at least `r1`: on an image of a pixel or two every step is 0.1 pixel).
     pub fn new(space: &'a PathSpace<'a>) -> LensPerturbation<'a> {
         let cam = &space.scene.camera;
         let diagonal = (cam.width() as f64).hypot(cam.height() as f64);
         LensPerturbation {
             space,
             r1: 0.1,
-            r2: 0.05 * diagonal,
+            r2: (0.05 * diagonal).max(0.1),
             lobes: Lobes::Forced,
         }
     }

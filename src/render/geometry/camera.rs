@@ -17,7 +17,7 @@
 
 use glam::DVec3;
 
-use crate::render::geometry::ray::Ray;
+use crate::render::geometry::ray::{MAX_COORDINATE, Ray};
 
 /// A pinhole perspective camera with an image of `width × height` pixels.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,6 +47,15 @@ impl Camera {
     ) -> Result<Camera, String> {
         if !(origin.is_finite() && look_at.is_finite() && up.is_finite()) {
             return Err("camera: origin, look-at and up must be finite".into());
+        }
+        for (name, p) in [("origin", origin), ("look-at point", look_at), ("up", up)] {
+            if p.abs().max_element() > MAX_COORDINATE {
+                return Err(format!(
+                    "camera: {name} [{:e}, {:e}, {:e}] has a coordinate beyond ±{MAX_COORDINATE:e}, \
+                     the range the renderer computes in",
+                    p.x, p.y, p.z
+                ));
+            }
         }
         if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
             return Err(format!(

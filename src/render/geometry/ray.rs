@@ -8,6 +8,11 @@
 
 use glam::DVec3;
 
+/// The largest coordinate (in absolute value) of a point in a scene: far enough from the
+/// largest `f64` that the renderer's products of coordinates (areas, squared distances,
+/// the intersection test's determinants) stay finite.
+pub const MAX_COORDINATE: f64 = 1e30;
+
 /// A ray `origin + t * direction`, `t > 0`. The direction need not be unit length, but the
 /// constructors used by the renderer give unit directions, so `t` is a distance.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -143,7 +143,8 @@ pub fn generate_camera_subpath(
     path.clear();
     let max_vertices = max_depth.map(|d| d as usize + 2);
     if let Some(m) = max_vertices {
-        path.reserve(m);
+        // Room for the whole walk, unless a huge bound makes that a waste
+        path.reserve(m.min(256));
     }
     let ray = camera.generate_ray(u, v);
     path.push(Vertex::camera(camera.origin()));
@@ -165,7 +166,8 @@ pub fn generate_light_subpath(
     path.clear();
     let max_vertices = max_depth.map(|d| d as usize + 1);
     if let Some(m) = max_vertices {
-        path.reserve(m);
+        // Room for the whole walk, unless a huge bound makes that a waste
+        path.reserve(m.min(256));
     }
     // 1. A point on a light: throughput Le / pdf_A.
     let [u0, u1] = sampler.next_2d();
