@@ -48,7 +48,8 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use metropolis::film::{self, Film};
-use metropolis::render::integrators::path_tracer::render_path_with;
+use metropolis::render::integrators::image_render::render;
+use metropolis::render::integrators::path_tracer::PathTracer;
 use metropolis::render::scene::Scene;
 
 /// Image side.
@@ -71,7 +72,8 @@ const REF_BUDGET_SECONDS: f64 = 180.0;
 /// A render of `spp` samples per pixel with `seed`: the film, seconds and rays traced.
 fn timed_render(scene: &Scene, spp: usize, seed: u64) -> (Film, f64, u64) {
     let start = Instant::now();
-    let render = render_path_with(scene, spp, None, seed, &|_| {}, &AtomicBool::new(false));
+    let tracer = PathTracer::new(scene, None, seed);
+    let render = render(&tracer, spp, &|_| {}, &AtomicBool::new(false));
     let seconds = start.elapsed().as_secs_f64();
     assert!(render.complete, "nothing cancels this render");
     (render.film, seconds, render.rays)

@@ -81,6 +81,11 @@ impl Film {
         })
     }
 
+    /// The memory a film of `width × height` pixels takes, in bytes.
+    pub fn bytes(width: usize, height: usize) -> u64 {
+        (width as u64 * height as u64).saturating_mul(std::mem::size_of::<Rgb>() as u64)
+    }
+
     /// A film whose pixel `(px, py)` is `f(px, py)`.
     pub fn from_fn(
         width: usize,
@@ -259,32 +264,29 @@ impl Film {
     }
     // ANCHOR_END: to_srgb8
 
-    /// Writes the film as an 8-bit sRGB PNG (see [`Film::to_srgb8`]), atomically.
-    pub fn write_png(&self, path: &Path, exposure: f64) -> Result<(), FilmError> {
-        let bytes = self
-            .to_srgb8(exposure)
-            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))?;
+    /// The image as a PNG file's bytes: 8-bit sRGB of each value times `2^exposure` (see
+    /// [`Film::to_srgb8`]).
+    pub fn encode_png(&self, exposure: f64) -> Result<Vec<u8>, FilmError> {
+        let bytes = self.to_srgb8(exposure)?;
         let image = image::RgbImage::from_raw(self.width as u32, self.height as u32, bytes)
             .ok_or_else(|| error("internal: PNG buffer size mismatch"))?;
         let mut png = Vec::new();
         image
             .write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| error(format!("cannot encode {}: {e}", path.display())))?;
-        write_atomic(path, &png).map_err(|e| error(e.to_string()))
+            .map_err(|e| error(e.to_string()))?;
+        Ok(png)
     }
 
-    /// Writes the film as a linear RGB `f32` OpenEXR file, atomically. Values beyond the
-    /// range of `f32` are refused, as are NaN and infinite pixels.
-    pub fn write_exr(&self, path: &Path) -> Result<(), FilmError> {
-        let fail =
-            |e: &dyn std::fmt::Display| error(format!("cannot write {}: {e}", path.display()));
-        self.check_finite().map_err(|e| fail(&e))?;
+    /// The image as an OpenEXR file's bytes: linear `f32` RGB. An error names the first
+    /// pixel that is not finite or does not fit in `f32`.
+    pub fn encode_exr(&self) -> Result<Vec<u8>, FilmError> {
+        self.check_finite()?;
         let mut data = Vec::with_capacity(3 * self.pixels.len());
         for (i, p) in self.pixels.iter().enumerate() {
             for &c in p {
                 let x = c as f32;
                 if !x.is_finite() {
-                    return Err(fail(&format!(
+                    return Err(error(format!(
                         "pixel ({}, {}) = {c} does not fit in f32",
                         i % self.width,
                         i / self.width
@@ -298,7 +300,23 @@ impl Film {
         let mut exr = Vec::new();
         image
             .write_to(&mut Cursor::new(&mut exr), image::ImageFormat::OpenExr)
-            .map_err(|e| fail(&e))?;
+            .map_err(|e| error(e.to_string()))?;
+        Ok(exr)
+    }
+
+    /// Writes [`Film::encode_png`] to `path`, atomically.
+    pub fn write_png(&self, path: &Path, exposure: f64) -> Result<(), FilmError> {
+        let png = self
+            .encode_png(exposure)
+            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))?;
+        write_atomic(path, &png).map_err(|e| error(e.to_string()))
+    }
+
+    /// Writes [`Film::encode_exr`] to `path`, atomically.
+    pub fn write_exr(&self, path: &Path) -> Result<(), FilmError> {
+        let exr = self
+            .encode_exr()
+            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))?;
         write_atomic(path, &exr).map_err(|e| error(e.to_string()))
     }
 

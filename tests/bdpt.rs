@@ -2,13 +2,16 @@
 //! strategy alone is unbiased (it agrees with the MIS combination), BDPT and the path
 //! tracer agree on the Cornell box (diffuse, and with a mirror and a glass box), the furnace
 //! box gives `Le / (1 - rho)` at every pixel, the render loop sums exactly what the samples
-//! give, and the image does not depend on the number of threads.
+//! give in whole-image passes, and the image does not depend on the number of threads.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::DVec3;
 use metropolis::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
     render_bdpt,
 };
+use metropolis::render::integrators::image_render::{PixelIntegrator, Render, render};
 use metropolis::render::integrators::path_tracer::PathTracer;
 use metropolis::render::light::LightSampler;
 use metropolis::render::scene::Scene;
@@ -16,7 +19,7 @@ use metropolis::rng::{self, uniform};
 use rayon::prelude::*;
 
 mod scenes_for_tests;
-use scenes_for_tests::{LE, RHO, furnace, specular_cornell};
+use scenes_for_tests::{LE, RHO, furnace, furnace_with, specular_cornell};
 
 /// The image mean and its standard error per channel from `spp` BDPT samples per pixel.
 /// A sample's total (its pixel's estimate plus all its splats) is an independent estimate
@@ -66,10 +69,9 @@ fn path_image_mean(tracer: &PathTracer, spp: usize) -> (DVec3, DVec3) {
         .into_par_iter()
         .map(|py| {
             let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
-            let mut rays = 0;
             for px in 0..w {
                 for s in 0..spp {
-                    let l = tracer.pixel_sample(px, py, s, &mut rays);
+                    let l = tracer.pixel_sample(px, py, s);
                     sum += l;
                     sum2 += l * l;
                 }
@@ -309,4 +311,85 @@ fn bdpt_and_the_path_tracer_agree_on_the_glass_sphere_and_door_ajar_scenes() {
     let bdpt = bdpt_image_mean(&Bdpt::new(&door, None, 53), 512);
     let path = path_image_mean(&PathTracer::new(&shipped("door-ajar", 8), None, 54), 8192);
     assert_agree("door ajar", bdpt, path);
+}
+
+/// Renders `spp` samples per pixel with `integrator`, cancelled once `stop_after` samples
+/// per pixel are done.
+fn render_cancelled_after<I: PixelIntegrator>(
+    integrator: &I,
+    spp: usize,
+    stop_after: u64,
+) -> Render {
+    let (w, h) = integrator.resolution();
+    let cancel = AtomicBool::new(false);
+    let done = AtomicU64::new(0);
+    let progress = |n: u64| {
+        let total = done.fetch_add(n, Ordering::Relaxed) + n;
+        if total >= stop_after * (w * h) as u64 {
+            cancel.store(true, Ordering::Relaxed);
+        }
+    };
+    render(integrator, spp, &progress, &cancel)
+}
+
+#[test]
+fn a_render_stopped_after_k_passes_is_the_render_of_k_samples() {
+    // Whole-image passes: stopped after pass k, every pixel has k samples, bit for bit the
+    // image of a k-sample render (both integrators; BDPT's splats are scaled by the samples
+    // taken)
+    let scene = Scene::cornell_box([12, 10]).unwrap();
+    let bdpt = Bdpt::new(&scene, None, 5);
+    let path = PathTracer::new(&scene, None, 6);
+    for k in [1, 3] {
+        let cut = render_cancelled_after(&bdpt, 64, k);
+        assert!(!cut.complete);
+        assert_eq!((cut.spp_done, cut.samples), (k as usize, k * 120));
+        assert_eq!(
+            cut.film,
+            render(&bdpt, k as usize, &|_| {}, &AtomicBool::new(false)).film
+        );
+        let cut = render_cancelled_after(&path, 64, k);
+        assert_eq!(cut.spp_done, k as usize);
+        assert_eq!(
+            cut.film,
+            render(&path, k as usize, &|_| {}, &AtomicBool::new(false)).film
+        );
+    }
+    // Stopped within the first pass: the pixels done have one sample, the others none
+    let cut = render_cancelled_after(&bdpt, 64, 0);
+    assert!(cut.samples > 0 && cut.samples < 120, "{}", cut.samples);
+    assert_eq!(cut.spp_done, 0);
+    cut.film.check_finite().unwrap();
+}
+
+#[test]
+fn a_furnace_at_the_roulette_cap_gives_le_over_one_minus_rho() {
+    // Albedo 0.99: the walks keep every channel of beta at most 0.99, as the cap; paths
+    // last about 100 bounces. Albedo 0.992: the cap binds, the weights grow as
+    // (0.992 / 0.99)^k while the walk survives with 0.99^k, and the variance stays finite
+    // (0.992^2 < 0.99). Each check at 5 standard errors (false alarm about 6e-7, normal
+    // approximation), with the power check that the error is under 5% of the answer (10%
+    // for BDPT, whose 256 samples of ~100-bounce subpaths take seconds: a walk that forgot
+    // to divide by its survival probability would be off by half).
+    for rho in [0.99, 0.992] {
+        let exact = 1.0 / (1.0 - rho);
+        let path = path_image_mean(
+            &PathTracer::new(&furnace_with(4, [rho; 3], [1.0; 3]), None, 71),
+            256,
+        );
+        let bdpt = bdpt_image_mean(
+            &Bdpt::new(&furnace_with(4, [rho; 3], [1.0; 3]), None, 72),
+            16,
+        );
+        for (name, (mean, se), power) in [("path", path, 0.05), ("bdpt", bdpt, 0.1)] {
+            println!("{name} at {rho}: {} ± {} (exact {exact})", mean.x, se.x);
+            assert!(se.x < power * exact, "{name} at {rho}: se {}", se.x);
+            assert!(
+                (mean.x - exact).abs() < 5.0 * se.x,
+                "{name} at {rho}: {} vs {exact} (se {})",
+                mean.x,
+                se.x
+            );
+        }
+    }
 }

@@ -691,7 +691,8 @@ fn ch05_ctrl_c_stops_the_render_and_still_writes_the_image() {
         .unwrap();
     assert!(kill.success());
     let o = child.wait_with_output().unwrap();
-    assert!(o.status.success(), "{:?}", o.status);
+    // The shell's status for SIGINT, after the image is written
+    assert_eq!(o.status.code(), Some(130), "{:?}", o.status);
     assert!(String::from_utf8_lossy(&o.stdout).contains("interrupted"));
     let s = read_summary(&out);
     assert_eq!(s["interrupted"], true);

@@ -6,7 +6,8 @@ use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
 use metropolis::app::experiments::ch05;
-use metropolis::render::integrators::path_tracer::{PathTracer, render_path, render_path_with};
+use metropolis::render::integrators::image_render::render;
+use metropolis::render::integrators::path_tracer::{PathTracer, render_path};
 use metropolis::render::scene::{Scene, SceneDescription};
 
 mod scenes_for_tests;
@@ -23,14 +24,14 @@ fn the_furnace_box_gives_le_over_one_minus_rho_at_every_pixel() {
     let tracer = PathTracer::new(&scene, None, 77);
     let exact: Vec<f64> = (0..3).map(|c| LE[c] / (1.0 - RHO[c])).collect();
     let n = 400;
-    let mut rays = 0;
+    let rays0 = metropolis::render::scene::rays_on_this_thread();
     let (mut pooled_sum, mut pooled_var) = (DVec3::ZERO, DVec3::ZERO);
     let pixels = 36.0;
     for py in 0..6 {
         for px in 0..6 {
             let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
             for s in 0..n {
-                let l = tracer.pixel_sample(px, py, s, &mut rays);
+                let l = tracer.pixel_sample(px, py, s);
                 sum += l;
                 sum2 += l * l;
             }
@@ -64,7 +65,7 @@ fn the_furnace_box_gives_le_over_one_minus_rho_at_every_pixel() {
             se[c]
         );
     }
-    assert!(rays > 36 * n as u64);
+    assert!(metropolis::render::scene::rays_on_this_thread() - rays0 > 36 * n as u64);
 }
 
 #[test]
@@ -139,7 +140,7 @@ fn a_camera_inside_a_closed_box_sees_a_finite_black_image() {
 }
 
 #[test]
-fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
+fn a_render_cancelled_before_it_starts_writes_nothing() {
     let out = std::env::temp_dir().join(format!("metropolis-ch05-cancel-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
@@ -147,53 +148,42 @@ fn a_render_cancelled_before_it_starts_writes_an_empty_image() {
         width: Some(8),
         height: Some(6),
         spp: 4,
-        integrator: ch05::Integrator::Path,
+        bootstrap: 500,
+        chains: 4,
         ..ch05::Config::new(1)
     };
     let scene = ch05::load_scene(&cfg).unwrap();
-    let cancel = AtomicBool::new(true);
-    let outcome = ch05::run(&cfg, &scene, &out, &|_| {}, &cancel).unwrap();
-    assert!(!outcome.render.complete);
-    assert_eq!(outcome.render.samples, 0);
-    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
-    assert_eq!(outcome.summary["interrupted"], true);
-    assert!(out.join("image.png").is_file() && out.join("image.exr").is_file());
+    // Path tracing, BDPT, and MLT stopped in its bootstrap: no sample, no image
+    for integrator in [
+        ch05::Integrator::Path,
+        ch05::Integrator::Bdpt,
+        ch05::Integrator::Mlt,
+    ] {
+        let cfg = ch05::Config {
+            integrator,
+            ..cfg.clone()
+        };
+        let e = ch05::run(&cfg, &scene, &out, &|_| {}, &AtomicBool::new(true))
+            .err()
+            .unwrap();
+        assert!(e.to_string().contains("nothing written"), "{e}");
+        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0);
+    }
     // Not cancelled: complete, every sample taken.
-    let done = render_path_with(&scene, 2, None, 1, &|_| {}, &AtomicBool::new(false));
+    let tracer = PathTracer::new(&scene, None, 1);
+    let done = render(&tracer, 2, &|_| {}, &AtomicBool::new(false));
     assert!(done.complete);
-    assert_eq!(done.samples, 8 * 6 * 2);
-    // BDPT stopped before it starts writes an empty image too
-    let bdpt = ch05::Config {
-        integrator: ch05::Integrator::Bdpt,
-        ..cfg.clone()
-    };
-    let outcome = ch05::run(&bdpt, &scene, &out, &|_| {}, &AtomicBool::new(true)).unwrap();
-    assert!(!outcome.render.complete);
-    assert_eq!(outcome.render.samples, 0);
-    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
-    // MLT stopped before its chains start: the bootstrap runs, no mutation is made.
-    let mlt = ch05::Config {
-        integrator: ch05::Integrator::Mlt,
-        bootstrap: 500,
-        chains: 4,
-        ..cfg.clone()
-    };
-    let outcome = ch05::run(&mlt, &scene, &out, &|_| {}, &AtomicBool::new(true)).unwrap();
-    assert!(!outcome.render.complete);
-    assert_eq!(outcome.render.samples, 0);
-    assert!(outcome.render.film.pixels().iter().all(|p| *p == [0.0; 3]));
-    assert_eq!(outcome.summary["interrupted"], true);
+    assert_eq!((done.samples, done.spp_done), (8 * 6 * 2, 2));
     std::fs::remove_dir_all(&out).unwrap();
 }
 
 /// The image mean and its standard error per channel, from `spp` samples per pixel.
 fn image_mean(tracer: &PathTracer, size: usize, spp: usize) -> (DVec3, DVec3) {
     let (mut sum, mut sum2) = (DVec3::ZERO, DVec3::ZERO);
-    let mut rays = 0;
     for py in 0..size {
         for px in 0..size {
             for s in 0..spp {
-                let l = tracer.pixel_sample(px, py, s, &mut rays);
+                let l = tracer.pixel_sample(px, py, s);
                 sum += l;
                 sum2 += l * l;
             }

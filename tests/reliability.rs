@@ -109,6 +109,68 @@ const SMALL_MLT: [&str; 6] = [
     "8",
 ];
 
+/// Renders the box scene `mtl` at 2 samples per pixel (a small MLT budget) with `extra`
+/// flags, by each integrator, each within a minute and 4 GiB: (integrator, its output,
+/// its summary if it wrote one).
+fn render_box(
+    name: &str,
+    mtl: &str,
+    extra: &[&str],
+) -> Vec<(String, Output, Option<serde_json::Value>)> {
+    let scene = box_scene(name, mtl);
+    let out = out_dir(name);
+    let mut runs = Vec::new();
+    for integrator in ["path", "bdpt", "mlt"] {
+        let mut args = vec!["--scene", scene.to_str().unwrap(), "--spp", "2"];
+        args.extend(["--integrator", integrator, "--quiet"]);
+        args.extend(SMALL_MLT);
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = run_limited(CH05, &args, 60.0, 4);
+        let summary = out
+            .join("summary.json")
+            .is_file()
+            .then(|| read_summary(&out));
+        runs.push((integrator.to_string(), o, summary));
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&scene);
+    runs
+}
+
+#[test]
+fn a_closed_box_of_albedo_one_ends_in_bounded_time_with_a_warning() {
+    // Radiance Le / (1 - 1) is infinite: no estimate converges, but every path must end.
+    for (integrator, o, summary) in render_box("white", "Kd 1 1 1\nKe 1 1 1\n", &[]) {
+        assert!(o.status.success(), "{integrator}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains("warning") && err.contains("reflects all"),
+            "{integrator}: {err}"
+        );
+        let s = summary.unwrap();
+        assert!(!s["warnings"].as_array().unwrap().is_empty(), "{s}");
+    }
+}
+
+#[test]
+fn a_closed_mirror_box_neither_hangs_nor_exhausts_memory() {
+    // Perfect mirrors everywhere: every walk keeps its throughput one. Unbounded (Russian
+    // roulette) and with a deep --max-depth (the MLT bootstrap's walks are unbounded then).
+    let mirror = "Ks 1 1 1\nKe 1 1 1\nillum 3\n";
+    for extra in [&[][..], &["--max-depth", "300"]] {
+        for (integrator, o, _) in render_box("mirror", mirror, extra) {
+            // A finished render, or a clean refusal; never an abort
+            let code = o.status.code();
+            assert!(
+                code == Some(0) || code == Some(1),
+                "{integrator} {extra:?}: {o:?}"
+            );
+            assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+        }
+    }
+}
+
 #[test]
 fn a_one_pixel_image_renders_with_mlt_and_compares() {
     let out = out_dir("1x1");
@@ -122,8 +184,15 @@ fn a_one_pixel_image_renders_with_mlt_and_compares() {
     let mut compare = args.clone();
     compare.extend(["--compare", "--reference-spp", "16", "--max-seconds", "0.2"]);
     compare.extend(["--equal-time", "0.1", "--ablation-mpp", "4"]);
+    // The comparison runs, or is refused with a message (its measuring mask may select no
+    // pixel of a one-pixel image); never a panic
     let o = run_limited(CH05, &compare, 120.0, 4);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let code = o.status.code();
+    assert!(code == Some(0) || code == Some(1), "{o:?}");
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    if code == Some(1) {
+        assert!(stderr(&o).starts_with("error: "), "{}", stderr(&o));
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 
@@ -163,6 +232,19 @@ fn a_huge_step_count_is_refused_or_runs_without_preallocating() {
     );
     assert!(!o.status.success());
     let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn an_image_too_large_for_the_memory_is_refused_before_allocating() {
+    let out = out_dir("huge");
+    let args = ["--width", "16384", "--height", "16384", "--quiet", "--out"];
+    let mut args = args.to_vec();
+    args.push(out.to_str().unwrap());
+    let o = run_limited(CH05, &args, 20.0, 8);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    let err = stderr(&o);
+    assert!(err.contains("needs") && err.contains("GB"), "{err}");
+    assert!(!out.exists(), "an empty folder was left");
 }
 
 /// A finished small path-traced render in `out`, as an earlier run left it.
@@ -232,6 +314,182 @@ fn reflectance_above_one_is_an_error_at_load_naming_the_field() {
     }
 }
 
+#[cfg(target_os = "linux")]
+#[test]
+fn an_output_folder_that_cannot_be_written_is_an_error_before_the_render() {
+    // /proc is a folder in which no file can be made, even by root.
+    let o = run_limited(
+        CH05,
+        &[
+            "--integrator",
+            "path",
+            "--spp",
+            "1000000",
+            "--quiet",
+            "--out",
+            "/proc",
+        ],
+        10.0,
+        4,
+    );
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(stderr(&o).contains("/proc"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_budget_that_rounds_to_zero_mutations_is_an_error() {
+    let out = out_dir("mpp");
+    let o = run_limited(
+        CH05,
+        &[
+            "--mutations-per-pixel",
+            "1e-9",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--quiet",
+            "--out",
+        ]
+        .iter()
+        .copied()
+        .chain([out.to_str().unwrap()])
+        .collect::<Vec<_>>(),
+        30.0,
+        4,
+    );
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(
+        stderr(&o).contains("--mutations-per-pixel"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}
+
+/// Starts a long render into `out`, sends `sig` after `after_ms`, and returns its output
+/// and how long it took to end after the signal.
+fn interrupt(args: &[&str], out: &Path, sig: &str, after_ms: u64) -> (Output, Duration) {
+    let mut args = args.to_vec();
+    args.extend(["--quiet", "--out", out.to_str().unwrap()]);
+    let child = spawn(CH05, &args);
+    std::thread::sleep(Duration::from_millis(after_ms));
+    signal(&child, sig);
+    let start = Instant::now();
+    let o = wait_within(child, 10.0, &format!("{args:?} after {sig}"));
+    (o, start.elapsed())
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_and_sigint_stop_the_render_write_it_and_exit_143_and_130() {
+    let args = ["--integrator", "path", "--width", "16", "--height", "16"];
+    let mut args = args.to_vec();
+    args.extend(["--spp", "1000000"]);
+    for (sig, code) in [("-TERM", 143), ("-INT", 130)] {
+        let out = out_dir(&format!("sig{code}"));
+        let (o, latency) = interrupt(&args, &out, sig, 1000);
+        assert_eq!(o.status.code(), Some(code), "{sig}: {}", stderr(&o));
+        assert!(latency < Duration::from_secs(1), "{sig}: {latency:?}");
+        let s = read_summary(&out);
+        assert_eq!(s["interrupted"], true);
+        assert!(s["spp_done"].as_u64().unwrap() >= 1, "{s}");
+        assert!(out.join("image.png").is_file() && out.join("image.exr").is_file());
+        let _ = std::fs::remove_dir_all(&out);
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn sigint_during_the_bootstrap_ends_the_run_within_a_second() {
+    let out = out_dir("boot");
+    let (o, latency) = interrupt(
+        &["--bootstrap", "1000000000", "--width", "8", "--height", "8"],
+        &out,
+        "-INT",
+        1000,
+    );
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(latency < Duration::from_secs(1), "{latency:?}");
+    // No image was made: nothing is written, and no empty folder is left
+    assert!(
+        !out.exists(),
+        "{:?}",
+        std::fs::read_dir(&out).map(|d| d.count())
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn an_interrupted_bdpt_render_is_the_image_with_fewer_samples() {
+    let size = ["--width", "32", "--height", "32"];
+    let reference = out_dir("bdpt-full");
+    let o = Command::new(CH05)
+        .args(["--integrator", "bdpt", "--spp", "4", "--quiet", "--out"])
+        .arg(&reference)
+        .args(size)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let full: Vec<f64> = read_summary(&reference)["mean_radiance"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| m.as_f64().unwrap())
+        .collect();
+    let out = out_dir("bdpt-cut");
+    let mut args = vec!["--integrator", "bdpt", "--spp", "100000"];
+    args.extend(size);
+    let (o, _) = interrupt(&args, &out, "-INT", 1500);
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    let s = read_summary(&out);
+    assert!(s["spp_done"].as_u64().unwrap() >= 1, "{s}");
+    // Every pixel has its samples: the mean is the scene's (the partial image of a
+    // row-by-row render was ~70% of it), within the noise of a few samples per pixel
+    for (c, m) in s["mean_radiance"].as_array().unwrap().iter().enumerate() {
+        let m = m.as_f64().unwrap();
+        assert!(
+            (m / full[c] - 1.0).abs() < 0.15,
+            "channel {c}: {m} vs {}",
+            full[c]
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_dir_all(&reference);
+}
+
+#[cfg(unix)]
+#[test]
+fn a_killed_run_leaves_no_summary_of_another_run_and_its_temp_files_are_cleaned() {
+    let out = out_dir("kill9");
+    earlier_run(&out);
+    // What a run killed while writing leaves behind
+    // (process 4194399 cannot exist: ids stop at 2^22)
+    for stale in [".image.png.tmp-4194399-0", ".image.exr.tmp-4194399-x3Yz"] {
+        std::fs::write(out.join(stale), b"half a file").unwrap();
+    }
+    let mut args = vec!["--integrator", "path", "--width", "16", "--height", "16"];
+    args.extend([
+        "--spp",
+        "1000000",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let child = spawn(CH05, &args);
+    std::thread::sleep(Duration::from_millis(1000));
+    signal(&child, "-KILL");
+    let _ = child.wait_with_output().unwrap();
+    // The earlier run's summary no longer sits beside this run's (partial) files
+    assert!(!out.join("summary.json").exists());
+    let names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn checking_a_chapter_twice_checks_it_once() {
     let o = Command::new(env!("CARGO_BIN_EXE_exercises"))
@@ -287,4 +545,33 @@ fn coordinates_beyond_the_renderable_range_are_rejected_for_that_reason() {
         "{err}"
     );
     let _ = std::fs::remove_dir_all(&scene);
+}
+
+#[test]
+fn a_chapter_that_fails_leaves_no_folder_behind() {
+    let out = out_dir("ch03-fail");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch03_motion_blur"))
+        .args([
+            "--width", "4", "--height", "4", "--spp", "1", "--chains", "100000",
+        ])
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(!out.exists(), "an empty folder was left");
+    // ch04 at one pixel: works, or is refused leaving nothing behind
+    let out = out_dir("ch04-1x1");
+    let o = Command::new(env!("CARGO_BIN_EXE_ch04_exponential"))
+        .args(["--width", "1", "--height", "1", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    if o.status.success() {
+        read_summary(&out);
+    } else {
+        assert_eq!(o.status.code(), Some(1), "{o:?}");
+        assert!(!out.exists(), "a partial folder was left");
+    }
+    let _ = std::fs::remove_dir_all(&out);
 }

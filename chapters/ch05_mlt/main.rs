@@ -1,16 +1,16 @@
 //! Chapter 5: Metropolis light transport on path space. Renders the embedded Cornell box (or
 //! `--scene`) with MLT (or the path tracing and BDPT references) and writes `image.png`,
 //! `image.exr` and `summary.json`.
-//! Ctrl-C stops the render and still writes the image of the samples taken.
+//! Ctrl-C (or SIGTERM) stops the render and still writes the image of the samples taken,
+//! then exits with status 130 (143).
 //!
 //!     cargo run --release --bin ch05_mlt -- --help
-
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, ValueEnum};
 use metropolis::app::cli::{CommonArgs, parse_count, parse_positive, parse_size, parse_spp};
 use metropolis::app::experiments::ch05::{self, Integrator};
 use metropolis::app::experiments::ch05_compare::{self, CompareConfig};
+use metropolis::app::signals::Interrupt;
 use metropolis::mlt::driver::MutationMix;
 use metropolis::mlt::primary_sample::SmallStep;
 
@@ -214,9 +214,6 @@ struct Args {
     height: Option<usize>,
 }
 
-/// Set by Ctrl-C; the renderer checks it before each row.
-static CANCEL: AtomicBool = AtomicBool::new(false);
-
 fn main() {
     let args = Args::parse();
     let cfg = ch05::Config {
@@ -256,7 +253,8 @@ fn main() {
         },
         ..ch05::Config::new(args.common.seed)
     };
-    let scene = match ch05::load_scene(&cfg) {
+    // Everything that can be refused is refused before the output folder is touched
+    let scene = match ch05::load_scene(&cfg).and_then(|s| ch05::check(&cfg, &s).map(|_| s)) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -266,9 +264,12 @@ fn main() {
     for w in &scene.warnings {
         eprintln!("{w}");
     }
-    if let Err(e) = ctrlc::set_handler(|| CANCEL.store(true, Ordering::Relaxed)) {
+    // Ctrl-C and SIGTERM stop the render, which then writes what it has
+    let interrupt = Interrupt::install().unwrap_or_else(|e| {
         eprintln!("warning: cannot catch Ctrl-C ({e}); it will stop without writing");
-    }
+        Interrupt::default()
+    });
+    let cancel = interrupt.flag();
     if args.compare {
         let compare = CompareConfig {
             seed: args.common.seed,
@@ -282,13 +283,15 @@ fn main() {
             mitsuba_reference: args.mitsuba_reference.clone(),
             repeats: args.repeats,
         };
-        args.common.run_chapter("ch05_mlt", 0, |out, _| {
-            Ok(ch05_compare::compare(&scene, &compare, out, &CANCEL)?.1)
-        });
+        args.common
+            .run_interruptible("ch05_mlt", 0, &interrupt, |out, _| {
+                Ok(ch05_compare::compare(&scene, &compare, out, cancel)?.1)
+            });
         return;
     }
+    let work = ch05::work(&scene, &cfg);
     args.common
-        .run_chapter("ch05_mlt", ch05::work(&scene, &cfg), |out, progress| {
-            Ok(ch05::run(&cfg, &scene, out, progress, &CANCEL)?.report)
+        .run_interruptible("ch05_mlt", work, &interrupt, |out, progress| {
+            Ok(ch05::run(&cfg, &scene, out, progress, cancel)?.report)
         });
 }

@@ -5,9 +5,12 @@
 //! has `--seed` (fixed by default, so outputs are reproducible) and `--out` (by default
 //! `out/<binary name>/`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::app::signals::Interrupt;
+use crate::figures::output::{OutputDir, SUMMARY};
 
 /// The default seed of every chapter: outputs are reproducible unless `--seed` changes it.
 pub const DEFAULT_SEED: u64 = 2026;
@@ -33,14 +36,11 @@ pub struct CommonArgs {
 }
 
 impl CommonArgs {
-    /// The output folder, created if needed.
-    pub fn out_dir(&self, binary: &str) -> Result<PathBuf, crate::figures::output::OutputError> {
-        let dir = self
-            .out
+    /// The output folder: `--out`, or `out/<binary>/`.
+    pub fn out_path(&self, binary: &str) -> PathBuf {
+        self.out
             .clone()
-            .unwrap_or_else(|| PathBuf::from("out").join(binary));
-        crate::figures::output::create_dir(&dir)?;
-        Ok(dir)
+            .unwrap_or_else(|| PathBuf::from("out").join(binary))
     }
 
     /// A progress bar of `len` units with a message; hidden with `--quiet` (indicatif also
@@ -65,34 +65,72 @@ pub type Error = Box<dyn std::error::Error + Send + Sync>;
 
 impl CommonArgs {
     // ANCHOR: run_chapter
-    /// Runs a chapter's work the way every binary does: makes the output folder
-    /// (`out/<binary>/` by default), shows a progress bar of `work` units, calls `job` with
-    /// the folder and a progress callback, prints the report it returns and where
-    /// `summary.json` went. On any error it prints the message and exits with status 1.
+    /// Runs a chapter's work the way every binary does: opens the output folder
+    /// (`out/<binary>/` by default; see [`OutputDir::open`]), shows a progress bar of `work`
+    /// units, calls `job` with the folder and a progress callback, prints the report it
+    /// returns and where `summary.json` went. On an error it prints the message, takes back
+    /// what the run wrote ([`OutputDir::discard`]) and exits with status 1.
     pub fn run_chapter(
         &self,
         binary: &str,
         work: u64,
-        job: impl FnOnce(&std::path::Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
+        job: impl FnOnce(&Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
     ) {
-        let result = (|| -> Result<(), Error> {
-            let out = self.out_dir(binary)?;
-            let bar = self.progress(work, binary);
-            let report = job(&out, &|n| bar.inc(n))?;
-            bar.finish_and_clear();
-            // A closed stdout (`| head`) is not an error of the chapter: its outputs are written.
-            use std::io::Write;
-            let mut stdout = std::io::stdout().lock();
-            let _ = write!(stdout, "{report}");
-            let _ = writeln!(stdout, "wrote {}", out.join("summary.json").display());
-            Ok(())
-        })();
-        if let Err(e) = result {
-            eprintln!("error: {e}");
-            std::process::exit(1);
-        }
+        self.run_job(binary, work, None, job);
+    }
+
+    /// [`CommonArgs::run_chapter`] for a job that a signal can stop (`interrupt`'s flag):
+    /// once it returns, the binary exits with the signal's status (130 for SIGINT, 143 for
+    /// SIGTERM), after writing what the job kept.
+    pub fn run_interruptible(
+        &self,
+        binary: &str,
+        work: u64,
+        interrupt: &Interrupt,
+        job: impl FnOnce(&Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
+    ) {
+        self.run_job(binary, work, Some(interrupt), job);
     }
     // ANCHOR_END: run_chapter
+
+    fn run_job(
+        &self,
+        binary: &str,
+        work: u64,
+        interrupt: Option<&Interrupt>,
+        job: impl FnOnce(&Path, &(dyn Fn(u64) + Sync)) -> Result<String, Error>,
+    ) {
+        let out = match OutputDir::open(&self.out_path(binary)) {
+            Ok(out) => out,
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+        };
+        let bar = self.progress(work, binary);
+        let result = job(out.path(), &|n| bar.inc(n));
+        bar.finish_and_clear();
+        let signal = interrupt.and_then(Interrupt::exit_status);
+        match result {
+            Ok(report) => {
+                // A closed stdout (`| head`) is not an error of the chapter: its outputs are
+                // written.
+                use std::io::Write;
+                let mut stdout = std::io::stdout().lock();
+                let _ = write!(stdout, "{report}");
+                let _ = writeln!(stdout, "wrote {}", out.path().join(SUMMARY).display());
+                if let Some(status) = signal {
+                    let _ = stdout.flush();
+                    std::process::exit(status);
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                out.discard();
+                std::process::exit(signal.unwrap_or(1));
+            }
+        }
+    }
 }
 
 /// The largest count a flag takes: 1e15 (at a billion a second, twelve days of work; larger

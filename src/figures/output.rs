@@ -1,7 +1,11 @@
 //! Writing results: atomic files, output folders, `summary.json` and CSV tables.
 //!
 //! Every file is first written in full to a temporary name in the same folder and then
-//! renamed over the target, so a reader (or a crash, or Ctrl-C) never sees half a file.
+//! renamed over the target (the `tempfile` crate makes the temporary file and removes it
+//! on an error), so a reader (or a crash, or Ctrl-C) never sees half a file. A run's folder
+//! is opened as an [`OutputDir`]: a summary found in a folder always describes the files
+//! beside it, a killed run's temporary files are cleared by the next, and a run that fails
+//! takes back what it wrote.
 
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
@@ -31,34 +35,137 @@ fn err(path: &Path, e: impl std::fmt::Display) -> OutputError {
 }
 
 // ANCHOR: write_atomic
-/// Writes `bytes` to `path` atomically: a temporary file in the same folder, flushed to
-/// disk, then renamed over `path`.
+/// Writes `bytes` to `path` atomically: a temporary file in the same folder (named after
+/// `path` and this process, so that a later run can tell a leftover of a killed one),
+/// flushed to disk, then renamed over `path`. On an error the temporary file is removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
     };
     let name = path
         .file_name()
         .ok_or_else(|| err(path, "not a file name"))?
         .to_string_lossy();
-    // A name unique to this process and call, so concurrent writers never share a temp file
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-    let tmp = dir.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
     let result = (|| -> io::Result<()> {
-        let mut file = std::fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
+        let mut tmp = tempfile::Builder::new()
+            .prefix(&format!(".{name}{TEMP_MARK}{}-", std::process::id()))
+            .tempfile_in(dir)?;
+        tmp.write_all(bytes)?;
+        tmp.as_file().sync_all()?;
+        tmp.persist(path).map_err(|e| e.error)?;
+        Ok(())
     })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(err(path, e));
-    }
+    result.map_err(|e| err(path, e))?;
+    written().push(path.to_path_buf());
     Ok(())
 }
 // ANCHOR_END: write_atomic
+
+/// What marks a temporary file of [`write_atomic`]: `.<name>.tmp-<process id>-...`.
+const TEMP_MARK: &str = ".tmp-";
+
+/// The files this process has written (through [`write_atomic`]), so that a run that fails
+/// can take them back.
+fn written() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    static WRITTEN: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    WRITTEN.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Marks `path` (written by this run) as a cache for later runs: [`OutputDir::discard`]
+/// keeps it.
+pub fn keep(path: &Path) {
+    written().retain(|p| p != path);
+}
+
+/// The summary file of a run: written last, so that it always describes the files beside it.
+pub const SUMMARY: &str = "summary.json";
+
+// ANCHOR: output_dir
+/// A run's output folder. Opening it makes sure the run can write there before any work,
+/// clears what killed runs left (temporary files) and the previous run's summary (so
+/// that the summary found in a folder always describes the files beside it: a run writes
+/// its own last).
+#[derive(Debug)]
+pub struct OutputDir {
+    path: PathBuf,
+    created: bool,
+}
+
+impl OutputDir {
+    /// Opens `dir` for a run, creating it (and its parents) if needed.
+    pub fn open(dir: &Path) -> Result<OutputDir, OutputError> {
+        let created = !dir.exists();
+        create_dir(dir)?;
+        let out = OutputDir {
+            path: dir.to_path_buf(),
+            created,
+        };
+        // 1. A file can be made here.
+        let probe = tempfile::Builder::new()
+            .prefix(&format!(".probe{TEMP_MARK}{}-", std::process::id()))
+            .tempfile_in(dir);
+        if let Err(e) = probe {
+            out.discard();
+            return Err(err(dir, format!("cannot make files in it: {e}")));
+        }
+        // 2. What killed runs left, and the previous run's summary.
+        for entry in std::fs::read_dir(dir).map_err(|e| err(dir, e))? {
+            let entry = entry.map_err(|e| err(dir, e))?;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if is_stale_temp(&name) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+        let summary = dir.join(SUMMARY);
+        match std::fs::remove_file(&summary) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(err(&summary, e)),
+            _ => {}
+        }
+        Ok(out)
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Takes back what this run wrote into the folder after an error (caches marked with
+    /// [`keep`] stay), and the folder itself if this run made it and it is empty now.
+    pub fn discard(self) {
+        let mine: Vec<PathBuf> = written()
+            .iter()
+            .filter(|p| p.starts_with(&self.path))
+            .cloned()
+            .collect();
+        for p in mine {
+            let _ = std::fs::remove_file(p);
+        }
+        if self.created {
+            // Only succeeds if the folder is empty
+            let _ = std::fs::remove_dir(&self.path);
+        }
+    }
+}
+// ANCHOR_END: output_dir
+
+/// Whether `name` is a temporary file of [`write_atomic`] whose process no longer runs.
+fn is_stale_temp(name: &str) -> bool {
+    let Some((_, rest)) = name.strip_prefix('.').and_then(|n| n.split_once(TEMP_MARK)) else {
+        return false;
+    };
+    let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+        return false;
+    };
+    pid != std::process::id() && !process_runs(pid)
+}
+
+/// Whether a process with this id runs (on systems without `/proc`: assumed so, and its
+/// files are left alone).
+fn process_runs(pid: u32) -> bool {
+    let proc = Path::new("/proc");
+    !proc.is_dir() || proc.join(pid.to_string()).exists()
+}
 
 /// Creates `dir` (and its parents) if needed.
 pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
@@ -158,6 +265,61 @@ mod tests {
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
         std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn opening_a_folder_clears_the_last_summary_and_the_temp_files_of_killed_runs() {
+        let d = temp_dir("open");
+        // Process 4194399 cannot exist (ids stop at 2^22); process 1 always runs
+        let stale = [".image.png.tmp-4194399-0", ".image.exr.tmp-4194399-abc123"];
+        let alive = ".image.png.tmp-1-0";
+        for name in stale
+            .iter()
+            .chain([&alive, &".hidden", &"image.png", &SUMMARY])
+        {
+            std::fs::write(d.join(name), b"x").unwrap();
+        }
+        let out = OutputDir::open(&d).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(&d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        let mut expected = vec![".hidden", alive, "image.png"];
+        if !Path::new("/proc").is_dir() {
+            expected.extend(stale);
+        }
+        expected.sort();
+        assert_eq!(left, expected);
+        assert_eq!(out.path(), d);
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_failed_run_takes_back_its_files_and_the_folder_it_made() {
+        let d = temp_dir("discard");
+        std::fs::write(d.join("earlier.txt"), b"x").unwrap();
+        let out = OutputDir::open(&d).unwrap();
+        write_atomic(&d.join("a.txt"), b"a").unwrap();
+        write_atomic(&d.join("cache.txt"), b"c").unwrap();
+        keep(&d.join("cache.txt"));
+        out.discard();
+        assert!(!d.join("a.txt").exists());
+        assert!(d.join("cache.txt").is_file() && d.join("earlier.txt").is_file());
+        // A folder the run made goes too, once empty
+        let new = d.join("new");
+        let out = OutputDir::open(&new).unwrap();
+        write_atomic(&new.join("b.txt"), b"b").unwrap();
+        out.discard();
+        assert!(!new.exists());
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_folder_where_no_file_can_be_made_is_refused_on_opening() {
+        let e = OutputDir::open(Path::new("/proc")).unwrap_err();
+        assert!(e.to_string().contains("/proc"), "{e}");
     }
 
     #[test]

@@ -21,8 +21,9 @@ use crate::mlt::mutations::lens_subpath::LensSubpath;
 use crate::mlt::mutations::multi_chain::MultiChainPerturbation;
 use crate::mlt::path_space::{LightPath, MAX_VERTICES, PathSpace};
 use crate::render::integrators::bdpt::{
-    connect, generate_camera_subpath, generate_light_subpath, mis_weight,
+    Bdpt, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
+use crate::render::integrators::image_render;
 use crate::render::scene::Scene;
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Rng, uniform};
@@ -189,6 +190,18 @@ impl Bootstrap {
     /// Runs `n` BDPT samples (in parallel; the result does not depend on the threads).
     /// Paths of fewer than `min_edges` edges are not counted in `b`.
     pub fn run(space: &PathSpace, n: usize, seed: u64, min_edges: usize) -> Bootstrap {
+        Bootstrap::run_with(space, n, seed, min_edges, &AtomicBool::new(false))
+            .expect("nothing cancels it")
+    }
+
+    /// [`Bootstrap::run`], stopped by `cancel` (checked before every sample): `None` then.
+    pub fn run_with(
+        space: &PathSpace,
+        n: usize,
+        seed: u64,
+        min_edges: usize,
+        cancel: &AtomicBool,
+    ) -> Option<Bootstrap> {
         // Chunks of samples in index order, each summing its strategies' weights in turn:
         // the sums do not depend on the threads.
         const CHUNK: usize = 1024;
@@ -199,6 +212,9 @@ impl Bootstrap {
                 let mut strategies = Vec::new();
                 let totals = (c * CHUNK..((c + 1) * CHUNK).min(n))
                     .map(|i| {
+                        if cancel.load(Ordering::Relaxed) {
+                            return None;
+                        }
                         let mut total = 0.0;
                         bootstrap_sample(
                             space,
@@ -216,12 +232,12 @@ impl Bootstrap {
                                 strategies[j] += w;
                             },
                         );
-                        total
+                        Some(total)
                     })
-                    .collect();
-                (totals, strategies)
+                    .collect::<Option<_>>()?;
+                Some((totals, strategies))
             })
-            .collect();
+            .collect::<Option<_>>()?;
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let mut cdf = Vec::with_capacity(n);
         let mut strategies: Vec<f64> = Vec::new();
@@ -241,7 +257,7 @@ impl Bootstrap {
         let nf = n.max(1) as f64;
         let b = sum.value() / nf;
         let var = (sum2.value() / nf - b * b).max(0.0) * nf / (nf - 1.0).max(1.0);
-        Bootstrap {
+        Some(Bootstrap {
             samples: n,
             b,
             b_std_error: (var / nf).sqrt(),
@@ -249,7 +265,7 @@ impl Bootstrap {
             cdf,
             seed,
             min_edges,
-        }
+        })
     }
 
     /// The large step's strategy probabilities: the strategies' shares of `b` with a
@@ -499,6 +515,25 @@ pub const DIAGNOSED_CHAINS: usize = 4;
 /// The chains are dealt to this many groups, each with its own film.
 const GROUPS: usize = 16;
 
+/// The most states of a diagnosed chain whose statistic is kept (8 bytes each).
+const MAX_SERIES: usize = 1 << 20;
+
+/// The memory an MLT render of `cfg` on a `width × height` image takes at its peak, in
+/// bytes: the groups' films and the final one, the bootstrap's weights and running sums,
+/// the diagnosed chains' series, and the separate direct lighting's render (made first,
+/// its image kept while the chains run).
+pub fn memory(width: usize, height: usize, cfg: &MltConfig) -> u64 {
+    let film = Film::bytes(width, height);
+    let films = (GROUPS.min(cfg.chains) as u64 + 1) * film;
+    let per_chain = cfg.mutations / cfg.chains.max(1) as u64 + 1;
+    let series = DIAGNOSED_CHAINS as u64 * per_chain.min(MAX_SERIES as u64) * 8;
+    let (direct, kept) = match cfg.direct_spp {
+        Some(_) => (image_render::memory(width, height, true), film),
+        None => (0, 0),
+    };
+    direct.max(films + series + kept) + 16 * cfg.bootstrap as u64
+}
+
 /// Splats into the film and into the diagnosis' tally.
 struct TallyRecorder<'f> {
     film: &'f mut Film,
@@ -547,6 +582,9 @@ pub fn render_mlt_with(
             cfg.chains, cfg.bootstrap
         )));
     }
+    if cfg.mutations == 0 {
+        return Err(MltError("MLT needs at least one mutation, got 0".into()));
+    }
     let m = &cfg.mix;
     let weights = [
         m.bidirectional,
@@ -579,8 +617,39 @@ pub fn render_mlt_with(
             w * h
         )));
     }
-    // 1. The bootstrap: b and the chains' starting paths.
-    let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, min_edges);
+    // A render stopped by `cancel` before it has an image of the whole scene
+    let nothing = |rays: u64| MltRender {
+        film: Film::new(w, h).expect("the camera's size is a valid film size"),
+        b: f64::NAN,
+        b_std_error: f64::NAN,
+        mutations: 0,
+        stats: Vec::new(),
+        stuck_chains: 0,
+        immobile_chains: 0,
+        unstarted_chains: 0,
+        no_light: false,
+        rays,
+        diagnostics: Vec::new(),
+        diagnosis: None,
+        complete: false,
+    };
+    // 1. The direct lighting, if it is left out of the chains: a whole pass at least.
+    let direct = match cfg.direct_spp {
+        Some(spp) => {
+            let bdpt = Bdpt::new(scene, Some(1), cfg.seed);
+            let direct = image_render::render(&bdpt, spp, &|_| {}, cancel);
+            if direct.spp_done == 0 {
+                return Ok(nothing(direct.rays));
+            }
+            Some(direct)
+        }
+        None => None,
+    };
+    // 2. The bootstrap: b and the chains' starting paths.
+    let Some(boot) = Bootstrap::run_with(&space, cfg.bootstrap, cfg.seed, min_edges, cancel) else {
+        let rays = crate::render::scene::rays_on_this_thread() - rays_at_start;
+        return Ok(nothing(rays + direct.map_or(0, |d| d.rays)));
+    };
     let table = boot.strategy_table(&space);
     let names: Vec<String> = mutations(&space, &cfg.mix, 0, table.as_ref())
         .iter()
@@ -594,7 +663,7 @@ pub fn render_mlt_with(
     let extra = cfg.mutations % cfg.chains as u64;
     let scale_planned = boot.b * (w * h) as f64 / cfg.mutations.max(1) as f64;
     let ref_term = probe.map_or(0.0, |p| reference_term(p, cfg.chains));
-    // 2. Run the chains, group by group.
+    // 3. Run the chains, group by group.
     struct Group {
         film: Film,
         stats: Vec<MutationStats>,
@@ -666,7 +735,7 @@ pub fn render_mlt_with(
                             let after: u64 = ch.stats().iter().map(|s| s.impossible).sum();
                             tally.step(code, st.mutation, st.accepted, after > before);
                             moved += u64::from(st.accepted);
-                            if chain < DIAGNOSED_CHAINS {
+                            if chain < DIAGNOSED_CHAINS && series.len() < MAX_SERIES {
                                 series.push(f64::from(u8::from(ch.state().image.1 < top)));
                             }
                         }
@@ -677,7 +746,9 @@ pub fn render_mlt_with(
                         if chain < DIAGNOSED_CHAINS {
                             for _ in 0..batch {
                                 ch.step(&mut rec);
-                                series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                                if series.len() < MAX_SERIES {
+                                    series.push(f64::from(u8::from(ch.state().image.1 < top)));
+                                }
                             }
                         } else {
                             ch.run(batch, &mut rec);
@@ -717,7 +788,7 @@ pub fn render_mlt_with(
             Ok(out)
         })
         .collect::<Result<_, _>>()?;
-    // 3. Merge in group order and scale by b P / N.
+    // 4. Merge in group order and scale by b P / N.
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
     let mut stats = vec![MutationStats::default(); names.len()];
     let (mut done, mut skipped) = (0, 0);
@@ -747,16 +818,9 @@ pub fn render_mlt_with(
         0.0
     };
     film.scale(scale);
-    // 4. The direct lighting, if it is left out of the chains.
-    if let Some(spp) = cfg.direct_spp {
-        let direct = crate::render::integrators::bdpt::render_bdpt_with(
-            scene,
-            spp,
-            Some(1),
-            cfg.seed,
-            &|_| {},
-            cancel,
-        );
+    // 5. The direct lighting added.
+    let direct_complete = direct.as_ref().is_none_or(|d| d.complete);
+    if let Some(direct) = direct {
         film.merge(&direct.film).expect("same size");
         rays += direct.rays;
     }
@@ -781,7 +845,7 @@ pub fn render_mlt_with(
             diagnostics.into_iter().map(|d| d.1).collect()
         },
         diagnosis,
-        complete: done + skipped == planned && !cancel.load(Ordering::Relaxed),
+        complete: done + skipped == planned && direct_complete && !cancel.load(Ordering::Relaxed),
     })
 }
 // ANCHOR_END: render_mlt

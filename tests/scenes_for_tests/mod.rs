@@ -46,6 +46,11 @@ pub fn inward_cube_obj() -> String {
 
 /// The furnace box at `size` × `size` pixels, the camera inside it.
 pub fn furnace(size: u32) -> Scene {
+    furnace_with(size, RHO, LE)
+}
+
+/// The furnace box with reflectance `rho` and emitted radiance `le` on every wall.
+pub fn furnace_with(size: u32, rho: [f64; 3], le: [f64; 3]) -> Scene {
     let mut d = Scene::cornell_box_description();
     d.obj = "furnace.obj".into();
     d.resolution = [size, size];
@@ -54,7 +59,7 @@ pub fn furnace(size: u32) -> Scene {
     d.camera.fov_degrees = 100.0;
     let mtl = format!(
         "newmtl wall\nKd {} {} {}\nKe {} {} {}\n",
-        RHO[0], RHO[1], RHO[2], LE[0], LE[1], LE[2]
+        rho[0], rho[1], rho[2], le[0], le[1], le[2]
     );
     let obj = inward_cube_obj();
     Scene::from_memory(

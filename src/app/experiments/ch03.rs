@@ -108,7 +108,7 @@ pub fn check_budgets(cfg: &Config) -> Result<(), Error> {
         .unwrap_or(1);
     let total = smallest as u64 * px;
     let (bootstrap, _) = split_budget(total, cfg.chains);
-    let room = total - bootstrap as u64;
+    let room = total.saturating_sub(bootstrap as u64);
     if (cfg.chains as u64) > room {
         return Err(format!(
             "--chains {} is more than the {room} mutations left at {smallest} spp \
@@ -231,6 +231,8 @@ pub fn reference(
     }
     let film = render_stratified(scene, cfg.reference_spp, render_seed(cfg.seed, 0))?;
     film.write_exr(&path)?;
+    // A cache for later runs, kept even if this one fails
+    output::keep(&path);
     progress(units);
     Ok((film, false))
 }

@@ -12,14 +12,17 @@ use std::time::Instant;
 use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
+use crate::app::memory;
 use crate::figures::output::{self, number};
 use crate::mcmc::chain::MutationStats;
 use crate::mcmc::recording::Recording;
+use crate::mlt::driver;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt};
 use crate::mlt::primary_sample::SmallStep;
 use crate::mlt::pssmlt::{PssConfig, PssRender, render_mmlt, render_pssmlt};
-use crate::render::integrators::bdpt::render_bdpt_with;
-use crate::render::integrators::path_tracer::{Render, render_path_with};
+use crate::render::integrators::bdpt::Bdpt;
+use crate::render::integrators::image_render::{self, Render, render};
+use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, SceneDescription};
 use crate::stats::autocorr::Iat;
 
@@ -171,6 +174,59 @@ pub fn load_scene(cfg: &Config) -> Result<Scene, Error> {
     Ok(scene)
 }
 
+/// The MLT settings `cfg` gives for `scene`.
+fn mlt_config(cfg: &Config, scene: &Scene) -> MltConfig {
+    MltConfig {
+        chains: cfg.chains,
+        bootstrap: cfg.bootstrap,
+        max_depth: cfg.max_depth,
+        mix: cfg.mix,
+        recording: if cfg.expected_values {
+            Recording::ExpectedValues
+        } else {
+            Recording::Plain
+        },
+        direct_spp: cfg.direct_spp,
+        ..MltConfig::new(cfg.mutations(scene), cfg.seed)
+    }
+}
+
+/// The memory a render of `scene` as `cfg` says takes at its peak, in bytes.
+pub fn memory_needed(cfg: &Config, scene: &Scene) -> u64 {
+    let (w, h) = (
+        scene.camera.width() as usize,
+        scene.camera.height() as usize,
+    );
+    match cfg.integrator {
+        Integrator::Path => image_render::memory(w, h, false),
+        Integrator::Bdpt => image_render::memory(w, h, true),
+        // Primary-sample MLT has the same films and bootstrap as MLT
+        Integrator::Mlt | Integrator::Pssmlt | Integrator::Mmlt => {
+            driver::memory(w, h, &mlt_config(cfg, scene))
+        }
+    }
+}
+
+/// Checks, before any work, that `cfg` can render `scene`: an MLT budget of at least one
+/// mutation, and the memory the render needs.
+pub fn check(cfg: &Config, scene: &Scene) -> Result<(), Error> {
+    let (w, h) = (scene.camera.width(), scene.camera.height());
+    let chains = matches!(
+        cfg.integrator,
+        Integrator::Mlt | Integrator::Pssmlt | Integrator::Mmlt
+    );
+    if chains && cfg.mutations(scene) == 0 {
+        return Err(format!(
+            "--mutations-per-pixel {} gives no mutation at all on {w} x {h} pixels",
+            cfg.mutations_per_pixel
+        )
+        .into());
+    }
+    let what = format!("a {w} x {h} {} render", cfg.integrator.name());
+    memory::check(memory_needed(cfg, scene), &what)?;
+    Ok(())
+}
+
 /// Units of progress `run` reports for `scene` (samples, or mutations for MLT).
 pub fn work(scene: &Scene, cfg: &Config) -> u64 {
     match cfg.integrator {
@@ -180,9 +236,11 @@ pub fn work(scene: &Scene, cfg: &Config) -> u64 {
 }
 
 // ANCHOR: run
-/// Renders `scene` as `cfg` says and writes `image.png`, `image.exr` and `summary.json` to
-/// `out`. If `cancel` is set during (or before) the render, the image it has so far is
-/// written (each row the mean of the samples it got) and the summary says `interrupted`.
+/// Renders `scene` as `cfg` says and writes `image.png`, `image.exr` and then
+/// `summary.json` to `out`. If `cancel` is set during the render, the image it has so far
+/// is written (each pixel the mean of the samples it got, `spp_done` whole passes at
+/// least) and the summary says `interrupted`; stopped before the first sample, nothing is
+/// written and the result is an error.
 pub fn run(
     cfg: &Config,
     scene: &Scene,
@@ -194,25 +252,15 @@ pub fn run(
     let mut mlt_summary = None;
     let render = match cfg.integrator {
         Integrator::Path => {
-            render_path_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+            let tracer = PathTracer::new(scene, cfg.max_depth, cfg.seed);
+            render(&tracer, cfg.spp, progress, cancel)
         }
         Integrator::Bdpt => {
-            render_bdpt_with(scene, cfg.spp, cfg.max_depth, cfg.seed, progress, cancel)
+            let bdpt = Bdpt::new(scene, cfg.max_depth, cfg.seed);
+            render(&bdpt, cfg.spp, progress, cancel)
         }
         Integrator::Mlt => {
-            let mlt = MltConfig {
-                chains: cfg.chains,
-                bootstrap: cfg.bootstrap,
-                max_depth: cfg.max_depth,
-                mix: cfg.mix,
-                recording: if cfg.expected_values {
-                    Recording::ExpectedValues
-                } else {
-                    Recording::Plain
-                },
-                direct_spp: cfg.direct_spp,
-                ..MltConfig::new(cfg.mutations(scene), cfg.seed)
-            };
+            let mlt = mlt_config(cfg, scene);
             let r = render_mlt(scene, &mlt, progress, cancel).map_err(|e| e.to_string())?;
             let (acceptance, per_mutation) = mutation_stats(&r.stats);
             mlt_summary = Some((
@@ -239,6 +287,7 @@ pub fn run(
                 film: r.film,
                 rays: r.rays,
                 samples: r.mutations,
+                spp_done: 0,
                 complete: r.complete,
             }
         }
@@ -267,14 +316,22 @@ pub fn run(
                 film: r.film,
                 rays: r.rays,
                 samples: r.mutations,
+                spp_done: 0,
                 complete: r.complete,
             }
         }
     };
     let seconds = start.elapsed().as_secs_f64();
-    render.film.check_finite()?;
-    render.film.write_png(&out.join("image.png"), 1.0)?;
-    render.film.write_exr(&out.join("image.exr"))?;
+    if !render.complete && render.samples == 0 {
+        return Err("interrupted before the first sample: nothing written".into());
+    }
+    // Both images made before either is written: a value no image can hold is an error
+    // that leaves the folder as it was
+    let fail = |e: crate::film::FilmError| format!("cannot write the image: {e}");
+    let png = render.film.encode_png(1.0).map_err(fail)?;
+    let exr = render.film.encode_exr().map_err(fail)?;
+    output::write_atomic(&out.join("image.png"), &png)?;
+    output::write_atomic(&out.join("image.exr"), &exr)?;
     let rays_per_second = render.rays as f64 / seconds.max(1e-9);
     let mean = render.film.mean();
     let mut summary = json!({
@@ -287,6 +344,7 @@ pub fn run(
         "spp": cfg.spp,
         "max_depth": cfg.max_depth,
         "samples": render.samples,
+        "spp_done": render.spp_done,
         "interrupted": !render.complete,
         "rays": render.rays,
         "seconds": number(seconds),
@@ -300,6 +358,7 @@ pub fn run(
             if let (Value::Object(m), Value::Object(e)) = (&mut summary, extra) {
                 m.remove("spp");
                 m.remove("samples");
+                m.remove("spp_done");
                 m.extend(e.clone());
                 m.insert(
                     "mutations_per_second".into(),

@@ -33,8 +33,9 @@ use crate::figures::plot::{BarChart, BarGroup, LineChart, Series};
 use crate::film::{Film, luminance, rmse};
 use crate::mlt::diagnosis::{Diagnosis, ErrorProbe};
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
-use crate::render::integrators::bdpt::render_bdpt_with;
-use crate::render::integrators::path_tracer::render_path_with;
+use crate::render::integrators::bdpt::Bdpt;
+use crate::render::integrators::image_render::render;
+use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::Scene;
 
 /// What the comparison runs.
@@ -217,14 +218,18 @@ pub fn reference(
     } else {
         let half = (cfg.reference_spp / 2).max(1);
         let seed = cfg.seed ^ 0x5EED_0000_0000;
-        let a = render_bdpt_with(scene, half, None, seed, &|_| {}, cancel);
-        let b = render_bdpt_with(scene, half, None, seed + 1, &|_| {}, cancel);
+        let a = render(&Bdpt::new(scene, None, seed), half, &|_| {}, cancel);
+        let b = render(&Bdpt::new(scene, None, seed + 1), half, &|_| {}, cancel);
         if !(a.complete && b.complete) {
             return Err("the reference render was interrupted".into());
         }
         a.film.write_exr(&pa)?;
         b.film.write_exr(&pb)?;
         output::write_json(&pj, &key)?;
+        // A cache for later runs, kept even if this one fails
+        for p in [&pa, &pb, &pj] {
+            output::keep(p);
+        }
         (a.film, b.film)
     };
     let noise = rmse(&a, &b, Some(&reference_mask(&a)))? / 2.0;
@@ -246,8 +251,24 @@ fn render_one(
     let seed = cfg.seed + index;
     let start = Instant::now();
     let film = match method {
-        "path" => render_path_with(scene, effort as usize, None, seed, &|_| {}, cancel).film,
-        "bdpt" => render_bdpt_with(scene, effort as usize, None, seed, &|_| {}, cancel).film,
+        "path" => {
+            let r = render(
+                &PathTracer::new(scene, None, seed),
+                effort as usize,
+                &|_| {},
+                cancel,
+            );
+            r.film
+        }
+        "bdpt" => {
+            render(
+                &Bdpt::new(scene, None, seed),
+                effort as usize,
+                &|_| {},
+                cancel,
+            )
+            .film
+        }
         _ => {
             let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
             let mlt = MltConfig {
@@ -262,6 +283,10 @@ fn render_one(
                 .film
         }
     };
+    // A series measured on interrupted renders would be wrong: no comparison then
+    if cancel.load(std::sync::atomic::Ordering::Relaxed) {
+        return Err("interrupted: the comparison is not written".into());
+    }
     Ok((film, start.elapsed().as_secs_f64()))
 }
 

@@ -8,16 +8,16 @@
 //! paths throughput one. Book: chapter 5, *Sampling f from both ends*.
 
 use std::f64::consts::PI;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
-use rayon::prelude::*;
 
 use crate::film::Film;
 use crate::render::bsdf;
 use crate::render::geometry::camera::Camera;
 use crate::render::geometry::ray::{Ray, offset_origin};
-use crate::render::integrators::path_tracer::{ROULETTE_START, Render};
+use crate::render::integrators::image_render::{self, PixelIntegrator};
+use crate::render::integrators::roulette;
 use crate::render::light::{LightSampler, emitted};
 use crate::render::material::Material;
 use crate::render::scene::Scene;
@@ -55,8 +55,8 @@ fn material_of<'s>(scene: &'s Scene, v: &Vertex) -> Option<&'s Material> {
 // ANCHOR: random_walk
 /// Extends `path` (whose last vertex sent `ray` with solid-angle density `pdf_dir` and has
 /// throughput `beta` after that choice) by a random walk until it leaves the scene, a
-/// scattering fails, Russian roulette ends it (`max_vertices = None`) or it has
-/// `max_vertices` vertices. Each new vertex gets its `pdf_fwd`; as each next direction is
+/// scattering fails, Russian roulette ends it (`max_vertices = None`, [`roulette`]) or it
+/// has `max_vertices` vertices. Each new vertex gets its `pdf_fwd`; as each next direction is
 /// drawn, the vertex before gets its `pdf_rev`. Each bounce draws two numbers from
 /// `sampler` for its direction and, once Russian roulette starts, one more for it.
 fn random_walk(
@@ -118,12 +118,8 @@ fn random_walk(
         ray = Ray::new(offset_origin(v.p, n, bs.wi), bs.wi);
         bounces += 1;
         // 3. Russian roulette for unbounded paths.
-        if max_vertices.is_none() && bounces >= ROULETTE_START {
-            let q = beta.max_element().min(1.0);
-            if sampler.next_1d() >= q {
-                break;
-            }
-            beta /= q;
+        if max_vertices.is_none() && !roulette::survives(&mut beta, bounces, sampler) {
+            break;
         }
     }
 }
@@ -490,14 +486,38 @@ impl<'a> Bdpt<'a> {
     }
 }
 
-/// The image is cut into this many bands of rows, each with its own splat film (so memory
-/// is this many images), merged in band order: the image does not depend on the number of
-/// threads.
-const BANDS: usize = 16;
+impl PixelIntegrator for Bdpt<'_> {
+    type Scratch = Subpaths;
 
-// ANCHOR: render_bdpt
+    fn resolution(&self) -> (usize, usize) {
+        let cam = &self.scene.camera;
+        (cam.width() as usize, cam.height() as usize)
+    }
+
+    fn splats(&self) -> bool {
+        true
+    }
+
+    fn evaluate_pixel_sample(
+        &self,
+        px: usize,
+        py: usize,
+        sample: usize,
+        paths: &mut Subpaths,
+        splats: &mut Film,
+    ) -> DVec3 {
+        self.sample(px, py, sample, paths, &mut |u, v, l| {
+            splats.splat(u, v, l.to_array(), 1.0);
+        })
+    }
+}
+
 /// Renders `scene` by bidirectional path tracing with `spp` samples per pixel and paths of
-/// at most `max_depth` bounces (`None`: unbounded); see [`render_bdpt_with`].
+/// at most `max_depth` bounces (`None`: unbounded); `progress` is called with the samples
+/// done.
+///
+/// # Panics
+/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a side.
 pub fn render_bdpt(
     scene: &Scene,
     spp: usize,
@@ -505,101 +525,9 @@ pub fn render_bdpt(
     seed: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Film {
-    render_bdpt_with(
-        scene,
-        spp,
-        max_depth,
-        seed,
-        progress,
-        &AtomicBool::new(false),
-    )
-    .film
-}
-
-/// Renders in parallel over bands of rows. `progress` is called with the number of samples
-/// done after each row. Each band splats its light-tracing contributions into its own film;
-/// they are merged in band order. A pixel's own strategies are divided by `spp`, the splats
-/// by the samples taken per pixel of the image (each sample draws one light subpath), so an
-/// image stopped early by `cancel` (checked before each row) is still the right brightness
-/// where it was rendered.
-///
-/// # Panics
-/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a side.
-pub fn render_bdpt_with(
-    scene: &Scene,
-    spp: usize,
-    max_depth: Option<u32>,
-    seed: u64,
-    progress: &(dyn Fn(u64) + Sync),
-    cancel: &AtomicBool,
-) -> Render {
     let bdpt = Bdpt::new(scene, max_depth, seed);
-    let (w, h) = (
-        scene.camera.width() as usize,
-        scene.camera.height() as usize,
-    );
-    let band_rows = h.div_ceil(BANDS);
-    // Per band: own estimates, splats, rows done, rays traced
-    type Band = (Vec<DVec3>, Film, usize, u64);
-    let bands: Vec<Band> = (0..h.div_ceil(band_rows))
-        .into_par_iter()
-        .map(|band| {
-            let rays0 = crate::render::scene::rays_on_this_thread();
-            let rows = band * band_rows..((band + 1) * band_rows).min(h);
-            let mut own = vec![DVec3::ZERO; rows.len() * w];
-            let mut splats = Film::new(w, h).expect("the camera's size is a valid film size");
-            let mut paths = Subpaths::default();
-            let mut done = 0;
-            for (k, py) in rows.enumerate() {
-                if cancel.load(Ordering::Relaxed) {
-                    break;
-                }
-                for px in 0..w {
-                    for sample in 0..spp {
-                        own[k * w + px] +=
-                            bdpt.sample(px, py, sample, &mut paths, &mut |u, v, l| {
-                                splats.splat(u, v, l.to_array(), 1.0);
-                            });
-                    }
-                }
-                done += 1;
-                progress((w * spp) as u64);
-            }
-            (
-                own,
-                splats,
-                done,
-                crate::render::scene::rays_on_this_thread() - rays0,
-            )
-        })
-        .collect();
-    let rows_done: usize = bands.iter().map(|b| b.2).sum();
-    let samples = (rows_done * w * spp) as u64;
-    let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
-    for (_, splats, _, _) in &bands {
-        film.merge(splats).expect("same size");
-    }
-    // Splats: one light subpath per sample taken, spread over all pixels
-    film.scale(if samples > 0 {
-        (w * h) as f64 / samples as f64
-    } else {
-        0.0
-    });
-    for (band, (own, _, done, _)) in bands.iter().enumerate() {
-        for (i, l) in own.iter().take(done * w).enumerate() {
-            let (px, py) = (i % w, band * band_rows + i / w);
-            film.add(px, py, l.to_array(), 1.0 / spp.max(1) as f64)
-                .expect("inside the image");
-        }
-    }
-    Render {
-        film,
-        rays: bands.iter().map(|b| b.3).sum(),
-        samples,
-        complete: rows_done == h,
-    }
+    image_render::render(&bdpt, spp, progress, &AtomicBool::new(false)).film
 }
-// ANCHOR_END: render_bdpt
 
 #[cfg(test)]
 mod tests {

@@ -1,24 +1,23 @@
 //! Unidirectional path tracing: the reference renderer of chapter 5.
 //!
 //! Next-event estimation and BSDF sampling at every non-specular vertex, combined by the power
-//! heuristic; Russian roulette from the fourth vertex (or an optional maximum depth). Sample s
-//! of a pixel uses its own random stream, so images do not depend on the number of threads.
+//! heuristic; Russian roulette ([`roulette`]) from the fourth vertex (or an optional maximum
+//! depth). Sample s of a pixel uses its own random stream, so images do not depend on the
+//! number of threads; the render loop is [`image_render::render`].
 //! Book: chapter 5, *Sampling f with a path tracer*.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use glam::DVec3;
-use rayon::prelude::*;
 
 use crate::film::Film;
 use crate::render::bsdf;
 use crate::render::geometry::ray::{Ray, offset_origin};
+use crate::render::integrators::image_render::{self, PixelIntegrator};
+use crate::render::integrators::roulette;
 use crate::render::light::{LightSampler, area_to_solid_angle, emitted};
 use crate::render::scene::Scene;
 use crate::rng::{self, Rng, uniform};
-
-/// Vertices a path has before Russian roulette starts.
-pub const ROULETTE_START: u32 = 3;
 
 /// The path tracer for one scene: its light sampler and settings.
 #[derive(Clone, Debug)]
@@ -61,18 +60,18 @@ impl<'a> PathTracer<'a> {
     }
 
     /// One radiance estimate for pixel `(px, py)` (a uniform point in the pixel, box filter)
-    /// from its stream number `sample`; `rays` counts the rays traced.
-    pub fn pixel_sample(&self, px: usize, py: usize, sample: usize, rays: &mut u64) -> DVec3 {
+    /// from its stream number `sample`.
+    pub fn pixel_sample(&self, px: usize, py: usize, sample: usize) -> DVec3 {
         let mut rng = self.stream(px, py, sample);
         let u = px as f64 + uniform(&mut rng);
         let v = py as f64 + uniform(&mut rng);
         let ray = self.scene.camera.generate_ray(u, v);
-        self.li(ray, &mut rng, rays)
+        self.li(ray, &mut rng)
     }
 
     // ANCHOR: li
     /// The radiance arriving along `ray` (unit direction), estimated with one path.
-    pub fn li(&self, mut ray: Ray, rng: &mut Rng, rays: &mut u64) -> DVec3 {
+    pub fn li(&self, mut ray: Ray, rng: &mut Rng) -> DVec3 {
         let scene = self.scene;
         let mut radiance = DVec3::ZERO;
         let mut beta = DVec3::ONE;
@@ -80,11 +79,7 @@ impl<'a> PathTracer<'a> {
         // The previous bounce: was it specular, and its BSDF density (solid angle).
         let mut specular_bounce = true;
         let mut pdf_bsdf = 0.0;
-        loop {
-            *rays += 1;
-            let Some(hit) = scene.intersect(&ray, f64::INFINITY) else {
-                break;
-            };
+        while let Some(hit) = scene.intersect(&ray, f64::INFINITY) {
             let triangle = scene.triangle(&hit);
             let material = scene.material(triangle);
             let p = ray.at(hit.t);
@@ -121,7 +116,6 @@ impl<'a> PathTracer<'a> {
                 };
                 if f != DVec3::ZERO && le != DVec3::ZERO {
                     let origin = offset_origin(p, n, wi);
-                    *rays += 1;
                     // Unnormalised direction: t = 1 is the light point; stop just short.
                     let shadow = Ray::new(origin, ls.p - origin);
                     if !scene.occluded(&shadow, 1.0 - 1e-6) {
@@ -144,12 +138,8 @@ impl<'a> PathTracer<'a> {
             ray = Ray::new(offset_origin(p, n, bs.wi), bs.wi);
             depth += 1;
             // 4. Russian roulette (only for unbounded paths).
-            if self.max_depth.is_none() && depth >= ROULETTE_START {
-                let q = beta.max_element().min(1.0);
-                if uniform(rng) >= q {
-                    break;
-                }
-                beta /= q;
+            if self.max_depth.is_none() && !roulette::survives(&mut beta, depth, rng) {
+                break;
             }
         }
         radiance
@@ -157,20 +147,36 @@ impl<'a> PathTracer<'a> {
     // ANCHOR_END: li
 }
 
-/// A finished (or interrupted) render.
-#[derive(Clone, Debug)]
-pub struct Render {
-    /// The image: per pixel the mean of the samples its row got.
-    pub film: Film,
-    /// Rays traced (camera, bounce and shadow rays).
-    pub rays: u64,
-    /// Samples taken, over all pixels.
-    pub samples: u64,
-    /// False if the cancel flag stopped the render early.
-    pub complete: bool,
+impl PixelIntegrator for PathTracer<'_> {
+    type Scratch = ();
+
+    fn resolution(&self) -> (usize, usize) {
+        let cam = &self.scene.camera;
+        (cam.width() as usize, cam.height() as usize)
+    }
+
+    fn splats(&self) -> bool {
+        false
+    }
+
+    fn evaluate_pixel_sample(
+        &self,
+        px: usize,
+        py: usize,
+        sample: usize,
+        _: &mut (),
+        _: &mut Film,
+    ) -> DVec3 {
+        self.pixel_sample(px, py, sample)
+    }
 }
 
-/// Renders `scene` with `spp` samples per pixel; see [`render_path_with`].
+/// Renders `scene` with `spp` samples per pixel and paths of at most `max_depth` bounces
+/// (`None`: unbounded); `progress` is called with the samples done.
+///
+/// # Panics
+/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a
+/// side (callers taking sizes from users check first, as chapter 5's `load_scene` does).
 pub fn render_path(
     scene: &Scene,
     spp: usize,
@@ -178,75 +184,6 @@ pub fn render_path(
     seed: u64,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Film {
-    render_path_with(
-        scene,
-        spp,
-        max_depth,
-        seed,
-        progress,
-        &AtomicBool::new(false),
-    )
-    .film
-}
-
-// ANCHOR: render_path
-/// Renders `scene` with `spp` samples per pixel, paths of at most `max_depth` bounces
-/// (`None`: unbounded), in parallel over rows. `progress` is called with the number of
-/// samples done after each row of each pass. If `cancel` becomes true, the rows not yet
-/// started are skipped and each pixel is the mean of the samples its row got (zero if none).
-///
-/// # Panics
-/// If the camera's image is larger than [`film::MAX_SIDE`](crate::film::MAX_SIDE) on a
-/// side (callers taking sizes from users check first, as chapter 5's `load_scene` does).
-pub fn render_path_with(
-    scene: &Scene,
-    spp: usize,
-    max_depth: Option<u32>,
-    seed: u64,
-    progress: &(dyn Fn(u64) + Sync),
-    cancel: &AtomicBool,
-) -> Render {
     let tracer = PathTracer::new(scene, max_depth, seed);
-    let (w, h) = (
-        scene.camera.width() as usize,
-        scene.camera.height() as usize,
-    );
-    let mut rows: Vec<(Vec<DVec3>, u64)> = vec![(vec![DVec3::ZERO; w], 0); h];
-    let rays = AtomicU64::new(0);
-    let mut complete = true;
-    for sample in 0..spp {
-        if cancel.load(Ordering::Relaxed) {
-            complete = false;
-            break;
-        }
-        rows.par_iter_mut()
-            .enumerate()
-            .for_each(|(py, (row, count))| {
-                if cancel.load(Ordering::Relaxed) {
-                    return;
-                }
-                let mut local = 0u64;
-                for (px, sum) in row.iter_mut().enumerate() {
-                    *sum += tracer.pixel_sample(px, py, sample, &mut local);
-                }
-                *count += 1;
-                rays.fetch_add(local, Ordering::Relaxed);
-                progress(w as u64);
-            });
-    }
-    complete &= rows.iter().all(|(_, c)| *c == spp as u64);
-    let samples = rows.iter().map(|(_, c)| c * w as u64).sum();
-    let film = Film::from_fn(w, h, |x, y| {
-        let (row, count) = &rows[y];
-        let mean = row[x] / (*count).max(1) as f64;
-        mean.to_array()
-    })
-    .expect("the camera's size is a valid film size");
-    Render {
-        film,
-        rays: rays.into_inner(),
-        samples,
-        complete,
-    }
+    image_render::render(&tracer, spp, progress, &AtomicBool::new(false)).film
 }
-// ANCHOR_END: render_path
