@@ -821,3 +821,38 @@ fn ch05_counts_stuck_and_immobile_chains_zero_proposals_and_no_light_in_its_summ
     std::fs::remove_dir_all(&out).unwrap();
     std::fs::remove_dir_all(&scene).unwrap();
 }
+
+/// On a scene where few bootstrap samples carry light (the door-ajar scene), the summary
+/// says how many chains ran of those asked for, and why: the bootstrap's light-carrying and
+/// effective samples.
+#[test]
+fn ch05_reports_the_chains_the_bootstrap_leaves() {
+    let out = out_dir("ch05-chain-cap");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/door-ajar");
+    let args = [
+        "--scene",
+        scene,
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--chains",
+        "512",
+        "--bootstrap",
+        "2000",
+        "--mutations-per-pixel",
+        "4",
+    ];
+    let s = run_ch05(&args, &out);
+    let (run, asked) = (
+        s["chains"].as_u64().unwrap(),
+        s["chains_requested"].as_u64(),
+    );
+    assert_eq!(asked, Some(512));
+    let light = s["bootstrap_light_samples"].as_u64().unwrap();
+    let effective = s["bootstrap_effective_samples"].as_f64().unwrap();
+    assert!(light > 0 && light < 2000, "{s}");
+    assert!(effective > 0.0 && effective <= light as f64, "{s}");
+    assert_eq!(run, (4.0 * effective).ceil() as u64, "{s}");
+    assert!(run < 512, "{s}");
+}

@@ -408,3 +408,57 @@ fn mlt_renders_a_scene_lit_only_through_a_mirror() {
     }
     assert!(lit >= 4, "only {lit} lit regions");
 }
+
+/// The chains are capped by the bootstrap's effective number of samples: on the door-ajar
+/// scene, lit through a gap, few bootstrap samples carry light and the render runs fewer
+/// chains than asked (four per effective sample); on the Cornell box, with the same
+/// bootstrap, all of them. Either image keeps the bootstrap's brightness.
+#[test]
+fn few_light_carrying_bootstrap_samples_give_fewer_chains() {
+    use metropolis::mlt::driver::{Bootstrap, CHAINS_PER_EFFECTIVE_SAMPLE};
+    let asked = 512;
+    let mut chains = Vec::new();
+    for name in ["door-ajar", "cornell-box"] {
+        let scene = scene(name, 16);
+        let cfg = MltConfig {
+            bootstrap: 2_000,
+            chains: asked,
+            ..MltConfig::new(16 * 16 * 16, 5)
+        };
+        let r = render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
+        let space = PathSpace::new(&scene, None);
+        let boot = Bootstrap::run(&space, cfg.bootstrap, cfg.seed, 0);
+        assert_eq!(r.bootstrap_light_samples, boot.light_samples);
+        assert!(boot.light_samples > 0 && boot.light_samples <= cfg.bootstrap);
+        assert!(boot.effective_samples <= boot.light_samples as f64 + 1e-9);
+        let cap = (boot.effective_samples * CHAINS_PER_EFFECTIVE_SAMPLE).ceil() as usize;
+        assert_eq!(r.chains, cap.min(asked), "{name}");
+        assert_eq!(r.mutations, cfg.mutations, "{name}: every mutation made");
+        assert!(
+            (luminance(r.film.mean()) - r.b).abs() < 1e-9 * r.b,
+            "{name}"
+        );
+        println!(
+            "{name}: {} light-carrying samples, {:.1} effective, {} chains",
+            boot.light_samples, boot.effective_samples, r.chains
+        );
+        chains.push(r.chains);
+    }
+    assert!(chains[0] < asked / 2, "door-ajar: {chains:?}");
+    assert_eq!(chains[1], asked, "Cornell box: {chains:?}");
+}
+
+/// The effective number of samples lies between one and the number of light-carrying
+/// samples, and the chain count it caps is at least one.
+#[test]
+fn the_effective_number_of_bootstrap_samples_counts_equally_bright_ones() {
+    use metropolis::mlt::driver::Bootstrap;
+    let scene = scene("cornell-box", 8);
+    let space = PathSpace::new(&scene, None);
+    let boot = Bootstrap::run(&space, 500, 1, 0);
+    let (n, ess) = (boot.light_samples as f64, boot.effective_samples);
+    assert!(ess > 1.0 && ess <= n + 1e-9, "{ess} of {n}");
+    assert_eq!(boot.chains(1), 1);
+    assert!(boot.chains(usize::MAX) >= 1);
+    assert!(boot.chains(usize::MAX) <= (4.0 * ess).ceil() as usize);
+}

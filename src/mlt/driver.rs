@@ -127,6 +127,11 @@ pub struct Bootstrap {
     pub b: f64,
     /// Its standard error.
     pub b_std_error: f64,
+    /// The samples that carried light (total weight above zero).
+    pub light_samples: usize,
+    /// The samples' effective number, `(Σ w)² / Σ w²` of their total weights `w`: how many
+    /// equally bright samples would give `b` the same relative error.
+    pub effective_samples: f64,
     /// The weight per strategy `(k, s)` (indexed by [`strategy_index`]), summed over the
     /// samples and divided by their number: each strategy's share of `b`.
     pub strategies: Vec<f64>,
@@ -135,6 +140,9 @@ pub struct Bootstrap {
     seed: u64,
     min_edges: usize,
 }
+
+/// The most chains per effective bootstrap sample ([`Bootstrap::chains`]).
+pub const CHAINS_PER_EFFECTIVE_SAMPLE: f64 = 4.0;
 
 /// A salt that keeps the bootstrap's streams apart from the chains'.
 const BOOTSTRAP_STREAMS: u64 = 1 << 40;
@@ -241,8 +249,10 @@ impl Bootstrap {
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let mut cdf = Vec::with_capacity(n);
         let mut strategies: Vec<f64> = Vec::new();
+        let mut light_samples = 0;
         for (totals, st) in &chunks {
             for &w in totals {
+                light_samples += usize::from(w > 0.0);
                 sum.add(w);
                 sum2.add(w * w);
                 cdf.push(sum.value());
@@ -257,16 +267,38 @@ impl Bootstrap {
         let nf = n.max(1) as f64;
         let b = sum.value() / nf;
         let var = (sum2.value() / nf - b * b).max(0.0) * nf / (nf - 1.0).max(1.0);
+        let effective_samples = if sum2.value() > 0.0 {
+            sum.value() * sum.value() / sum2.value()
+        } else {
+            0.0
+        };
         Some(Bootstrap {
             samples: n,
             b,
             b_std_error: (var / nf).sqrt(),
+            light_samples,
+            effective_samples,
             strategies: strategies.iter().map(|w| w / nf).collect(),
             cdf,
             seed,
             min_edges,
         })
     }
+
+    // ANCHOR: chain_cap
+    /// How many of `requested` chains to run (at least one): no more than
+    /// [`CHAINS_PER_EFFECTIVE_SAMPLE`] per effective sample. Chains drawn from a few bright
+    /// samples start on the same paths; short, they stay near them and splat the same
+    /// blotches, where fewer, longer chains would move away.
+    pub fn chains(&self, requested: usize) -> usize {
+        let cap = (self.effective_samples * CHAINS_PER_EFFECTIVE_SAMPLE).ceil();
+        if cap.is_finite() && cap < requested as f64 {
+            (cap as usize).max(1)
+        } else {
+            requested.max(1)
+        }
+    }
+    // ANCHOR_END: chain_cap
 
     /// The large step's strategy probabilities: the strategies' shares of `b` with a
     /// uniform floor of [`UNIFORM_SHARE`] (see [`StrategyTable::new`]).
@@ -513,6 +545,13 @@ pub struct MltRender {
     pub mutations: u64,
     /// Per mutation: its name and counts, summed over the chains.
     pub stats: Vec<(String, MutationStats)>,
+    /// The chains run: [`MltConfig::chains`] at most, fewer if the bootstrap found fewer
+    /// light-carrying samples to start them from ([`Bootstrap::chains`]).
+    pub chains: usize,
+    /// The bootstrap's samples that carried light.
+    pub bootstrap_light_samples: usize,
+    /// The bootstrap's effective number of samples ([`Bootstrap::effective_samples`]).
+    pub bootstrap_effective_samples: f64,
     /// Chains whose proposals were all rejected.
     pub stuck_chains: usize,
     /// Chains none of whose mutations applied to their path at any step (a path no
@@ -553,7 +592,8 @@ const MAX_SERIES: usize = 1 << 20;
 pub fn memory(width: usize, height: usize, cfg: &MltConfig) -> u64 {
     let film = Film::bytes(width, height);
     let films = (GROUPS.min(cfg.chains) as u64 + 1) * film;
-    let per_chain = cfg.mutations / cfg.chains.max(1) as u64 + 1;
+    // The bootstrap may leave fewer chains, each then longer
+    let per_chain = cfg.mutations + 1;
     let series = DIAGNOSED_CHAINS as u64 * per_chain.min(MAX_SERIES as u64) * 8;
     let (direct, kept) = match cfg.direct_spp {
         Some(_) => (image_render::memory(width, height, true), film),
@@ -652,6 +692,9 @@ pub fn render_mlt_with(
         b_std_error: f64::NAN,
         mutations: 0,
         stats: Vec::new(),
+        chains: 0,
+        bootstrap_light_samples: 0,
+        bootstrap_effective_samples: 0.0,
         stuck_chains: 0,
         immobile_chains: 0,
         unstarted_chains: 0,
@@ -687,10 +730,11 @@ pub fn render_mlt_with(
         return Err(MltError("all mutation probabilities are zero".into()));
     }
     let no_light = boot.b.is_nan() || boot.b <= 0.0;
-    let per_chain = cfg.mutations / cfg.chains as u64;
-    let extra = cfg.mutations % cfg.chains as u64;
+    let chains = boot.chains(cfg.chains);
+    let per_chain = cfg.mutations / chains as u64;
+    let extra = cfg.mutations % chains as u64;
     let scale_planned = boot.b * (w * h) as f64 / cfg.mutations.max(1) as f64;
-    let ref_term = probe.map_or(0.0, |p| reference_term(p, cfg.chains));
+    let ref_term = probe.map_or(0.0, |p| reference_term(p, chains));
     // 3. Run the chains, group by group.
     struct Group {
         film: Film,
@@ -704,7 +748,7 @@ pub fn render_mlt_with(
         tau: Vec<(usize, Option<Iat>)>,
         tally: Option<Tally>,
     }
-    let groups: Vec<Group> = (0..GROUPS.min(cfg.chains))
+    let groups: Vec<Group> = (0..GROUPS.min(chains))
         .into_par_iter()
         .map(|g| -> Result<Group, MltError> {
             let rays0 = crate::render::scene::rays_on_this_thread();
@@ -720,7 +764,7 @@ pub fn render_mlt_with(
                 tau: Vec::new(),
                 tally: probe.map(|_| Tally::new(w * h)),
             };
-            for chain in (g..cfg.chains).step_by(GROUPS) {
+            for chain in (g..chains).step_by(GROUPS) {
                 if no_light {
                     break;
                 }
@@ -804,7 +848,7 @@ pub fn render_mlt_with(
                         moved,
                         p,
                         scale_planned,
-                        cfg.chains,
+                        chains,
                         ref_term,
                     );
                 }
@@ -863,6 +907,9 @@ pub fn render_mlt_with(
         b_std_error: boot.b_std_error,
         mutations: done,
         stats: names.into_iter().zip(stats).collect(),
+        chains: if no_light { 0 } else { chains },
+        bootstrap_light_samples: boot.light_samples,
+        bootstrap_effective_samples: boot.effective_samples,
         stuck_chains,
         immobile_chains,
         unstarted_chains,

@@ -375,8 +375,11 @@ pub fn run(
                 json!({
                     "mutations": r.mutations,
                     "mutations_per_pixel": cfg.mutations_per_pixel,
-                    "chains": cfg.chains(),
+                    "chains": r.chains,
+                    "chains_requested": cfg.chains(),
                     "bootstrap": cfg.bootstrap(scene),
+                    "bootstrap_light_samples": r.bootstrap_light_samples,
+                    "bootstrap_effective_samples": number(r.bootstrap_effective_samples),
                     "b": number(r.b),
                     "b_std_error": number(r.b_std_error),
                     "acceptance_rate": acceptance,
@@ -524,6 +527,16 @@ pub fn run(
             report.push_str(
                 "  no bootstrap path carried light (b = 0): the image is black and no chain ran\n",
             );
+        }
+        if let (Some(run), Some(asked)) = (extra["chains"].as_u64(), extra.get("chains_requested"))
+            && asked.as_u64().is_some_and(|a| run < a)
+            && run > 0
+        {
+            report.push_str(&format!(
+                "  {run} chains of {asked}: the bootstrap's {} light-carrying samples count as {} equally bright ones, at most one chain each\n",
+                extra["bootstrap_light_samples"],
+                extra["bootstrap_effective_samples"].as_f64().map_or(0, |e| e.round() as u64),
+            ));
         }
         for (key, what) in [
             ("stuck_chains", "never accepted a proposal"),
