@@ -277,6 +277,8 @@ pub struct RunResult {
     pub checkpoints: Vec<Checkpoint>,
     /// Per-mutation counts.
     pub stats: Vec<MutationStats>,
+    /// The chain's first `trace_len` states x_1, x_2, ... (its trace).
+    pub trace: Vec<f64>,
     /// Integrated autocorrelation time of x along the chain (from the first `trace_len` steps).
     pub tau: f64,
     /// Effective sample size: steps / tau.
@@ -391,6 +393,7 @@ pub fn run(strategy: &Strategy, cfg: &RunConfig, rng: Rng) -> Result<RunResult, 
         histogram: hist,
         checkpoints,
         stats: chain.stats().to_vec(),
+        trace,
         tau,
         ess,
         tv,

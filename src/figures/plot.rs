@@ -66,6 +66,43 @@ impl Series {
             dashed: true,
         }
     }
+
+    /// The dashed guide `y = c x^exponent` through `anchor`, over `x_range`: the rate a
+    /// measured curve should follow (`exponent = -0.5` for Monte Carlo error against work).
+    /// Drawn through its two ends, so it is straight only on log-log axes.
+    pub fn power_law(
+        name: impl Into<String>,
+        exponent: f64,
+        anchor: (f64, f64),
+        x_range: (f64, f64),
+    ) -> Self {
+        let y = |x: f64| anchor.1 * (x / anchor.0).powf(exponent);
+        Series::guide(
+            name,
+            vec![(x_range.0, y(x_range.0)), (x_range.1, y(x_range.1))],
+        )
+    }
+}
+
+/// `series` followed by the guide `c x^exponent` (see [`Series::power_law`]) through the
+/// first positive point of the first series, across the positive x range of them all; for
+/// log-log charts. The series come back unchanged when no point is positive.
+pub fn with_power_law(mut series: Vec<Series>, name: &str, exponent: f64) -> Vec<Series> {
+    let positive = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
+    let xs = || {
+        series
+            .iter()
+            .flat_map(|s| s.points.iter().filter(positive).map(|p| p.0))
+    };
+    let lo = xs().fold(f64::INFINITY, f64::min);
+    let hi = xs().fold(0.0, f64::max);
+    let anchor = series
+        .first()
+        .and_then(|s| s.points.iter().find(positive).copied());
+    if let Some(anchor) = anchor {
+        series.push(Series::power_law(name, exponent, anchor, (lo, hi)));
+    }
+    series
 }
 
 /// Several curves on one pair of axes, each with its own colour and marker, and a legend.

@@ -479,3 +479,31 @@ fn legend_avoids_ink_or_makes_room() {
         (SeriesLabelPosition::LowerRight, 1.0)
     );
 }
+
+#[test]
+fn power_law_guides_pass_through_the_first_point_with_the_given_slope() {
+    let g = Series::power_law("1 / sqrt(n)", -0.5, (100.0, 0.2), (10.0, 1e6));
+    assert!(g.dashed && !g.markers);
+    assert_eq!(g.points.len(), 2);
+    let (a, b) = (g.points[0], g.points[1]);
+    assert_eq!(a.0, 10.0);
+    assert!((a.1 - 0.2 * 10f64.sqrt()).abs() < 1e-12, "{a:?}");
+    let slope = (b.1 / a.1).log10() / (b.0 / a.0).log10();
+    assert!((slope + 0.5).abs() < 1e-12, "{slope}");
+    // Anchored at the first series' first positive point, over every series' x range
+    let curves = vec![
+        Series::new("a", vec![(0.0, 1.0), (4.0, 0.5), (16.0, 0.25)]),
+        Series::new("b", vec![(1.0, 3.0), (64.0, f64::INFINITY), (32.0, 0.1)]),
+    ];
+    let with = with_power_law(curves.clone(), "guide", -0.5);
+    assert_eq!(with.len(), 3);
+    assert_eq!(with[..2], curves[..]);
+    let g = &with[2].points;
+    assert_eq!(g.len(), 2);
+    assert_eq!(g[0], (1.0, 1.0));
+    assert_eq!(g[1].0, 32.0);
+    assert!((g[1].1 - 1.0 / 32f64.sqrt()).abs() < 1e-12, "{g:?}");
+    // Nothing positive: no guide
+    let flat = vec![Series::new("z", vec![(0.0, 0.0)])];
+    assert_eq!(with_power_law(flat.clone(), "guide", -0.5), flat);
+}

@@ -7,7 +7,7 @@ use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
 use crate::figures::output::{self, number};
-use crate::figures::plot::{BarChart, BarGroup, LineChart, Series};
+use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
 use crate::mcmc::recording::Recording;
 use crate::two_state::{self, Study};
 
@@ -35,7 +35,8 @@ pub fn work(cfg: &Config) -> u64 {
     (2 * 3 * cfg.chains as u64).saturating_mul(cfg.steps)
 }
 
-/// Runs the chapter and writes `summary.json` and its figures into `out`.
+/// Runs the chapter and writes `summary.json`, its report (`report.txt`) and its figures
+/// into `out`.
 pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
     let start = std::time::Instant::now();
     let mut report = String::new();
@@ -96,6 +97,9 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             "tau_exact": number(ev.tau_exact),
             "fraction_a": number(ev.fraction_a),
             "error": number(ev.error),
+            "acceptance_rate_plain": number(plain.acceptance_rate),
+            "ess_plain": number(plain.ess),
+            "tau_plain": number(plain.tau),
             "fraction_a_plain": number(plain.fraction_a),
             "error_plain": number(plain.error),
             "seconds": number(plain.seconds + ev.seconds),
@@ -112,6 +116,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         "mutations": entries,
     });
     output::write_json(&out.join("summary.json"), &summary)?;
+    output::write_atomic(&out.join("report.txt"), report.as_bytes())?;
     Ok(Outcome { report, summary })
 }
 
@@ -165,8 +170,8 @@ fn write_figures(studies: &[Study], out: &Path) -> Result<(), Error> {
             })
             .collect()
     };
-    let by_steps = series(false);
-    let by_secs = series(true);
+    let by_steps = with_power_law(series(false), "1 / sqrt(steps)", -0.5);
+    let by_secs = with_power_law(series(true), "1 / sqrt(seconds)", -0.5);
     for (file, title, x_label, data) in [
         (
             "error_vs_steps",

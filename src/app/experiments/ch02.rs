@@ -8,7 +8,7 @@ use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
 use crate::figures::output::{self, number};
-use crate::figures::plot::{HistogramChart, LineChart, Series};
+use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::mcmc::checkpoints::log_checkpoints;
 use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, RunConfig, RunResult, Strategy};
@@ -125,6 +125,9 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
                 mode_slug(recording)
             );
             write_histogram(out, &name, &strategy, steps, recording, &r)?;
+            if recording == Recording::Plain && steps == cfg.mutations && strategy.p1 < 1.0 {
+                write_trace(out, &strategy, &r.trace)?;
+            }
             report.push_str(&format!(
                 "{:<14} {:>8} mutations, {:<15}: TV {:.4}, chi-square p {}, acceptance {:.3}, ESS {:.0}, weight above 0.5: {:.3}\n",
                 strategy.name,
@@ -244,6 +247,36 @@ fn write_histogram(
     Ok(())
 }
 
+/// Steps of the trace figures: enough for the mix to cross the middle many times, few
+/// enough for each run of small steps to show.
+const TRACE_STEPS: usize = 2000;
+
+/// The trace figure `trace_<strategy>.svg`: the state x_i against the step i over the first
+/// [`TRACE_STEPS`] steps, with the line x = 0.5 that separates the two halves of f.
+fn write_trace(out: &Path, strategy: &Strategy, trace: &[f64]) -> Result<(), Error> {
+    let trace = &trace[..trace.len().min(TRACE_STEPS)];
+    let n = trace.len();
+    let mut x = Series::new(
+        "x_i",
+        trace
+            .iter()
+            .enumerate()
+            .map(|(i, &x)| ((i + 1) as f64, x))
+            .collect(),
+    );
+    x.markers = false;
+    let middle = Series::guide("x = 0.5", vec![(1.0, 0.5), (n as f64, 0.5)]);
+    LineChart {
+        title: &format!("{}: the first {n} states", strategy.name),
+        x_label: "step i",
+        y_label: "state x_i",
+        series: &[x, middle],
+        ..Default::default()
+    }
+    .write_svg_and_png(out, &format!("trace_{}", strategy.slug()))?;
+    Ok(())
+}
+
 type Curve = (String, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
 /// Figures 2.x: TV against mutations and against seconds, chi-square divergence against mutations.
@@ -260,9 +293,21 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
                 })
                 .collect()
         };
-    let tv_steps = make(&|c, i| c.1[i] as f64, &|c, i| c.3[i]);
-    let tv_secs = make(&|c, i| c.2[i], &|c, i| c.3[i]);
-    let chi_steps = make(&|c, i| c.1[i] as f64, &|c, i| c.4[i]);
+    let tv_steps = with_power_law(
+        make(&|c, i| c.1[i] as f64, &|c, i| c.3[i]),
+        "1 / sqrt(mutations)",
+        -0.5,
+    );
+    let tv_secs = with_power_law(
+        make(&|c, i| c.2[i], &|c, i| c.3[i]),
+        "1 / sqrt(seconds)",
+        -0.5,
+    );
+    let chi_steps = with_power_law(
+        make(&|c, i| c.1[i] as f64, &|c, i| c.4[i]),
+        "1 / mutations",
+        -1.0,
+    );
     for (file, title, x_label, y_label, series) in [
         (
             "tv_vs_mutations",

@@ -13,7 +13,7 @@ use serde_json::{Map, Value, json};
 
 pub use super::{Error, Progress};
 use crate::figures::output::{self, file_label, number};
-use crate::figures::plot::{LineChart, Series};
+use crate::figures::plot::{LineChart, Series, with_power_law};
 use crate::film::{self, Film};
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
@@ -436,14 +436,22 @@ fn write_figures(out: &Path, stratified: &[Measured], metro: &[Measured]) -> Res
         let name = ms.first().map(|m| m.name.clone()).unwrap_or_default();
         Series::new(name, ms.iter().map(|m| (x(m), m.rmse)).collect())
     };
-    let by_samples = [
-        curve(stratified, &|m| m.samples as f64),
-        curve(metro, &|m| m.samples as f64),
-    ];
-    let by_seconds = [
-        curve(stratified, &|m| m.seconds),
-        curve(metro, &|m| m.seconds),
-    ];
+    let by_samples = with_power_law(
+        vec![
+            curve(stratified, &|m| m.samples as f64),
+            curve(metro, &|m| m.samples as f64),
+        ],
+        "1 / sqrt(samples)",
+        -0.5,
+    );
+    let by_seconds = with_power_law(
+        vec![
+            curve(stratified, &|m| m.seconds),
+            curve(metro, &|m| m.seconds),
+        ],
+        "1 / sqrt(seconds)",
+        -0.5,
+    );
     for (file, title, x_label, series) in [
         (
             "rmse_vs_samples",

@@ -21,7 +21,7 @@ use super::ch03::{self, Measured, Setup, render_seed};
 pub use super::{Error, Progress};
 use crate::exponential::ExponentialPerturbation;
 use crate::figures::output::{self, file_label, number};
-use crate::figures::plot::{HistogramChart, LineChart, Series};
+use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::motion_blur::image_chain::{ChainDiagnostics, DiagnosticsConfig, UniformPerturbation};
 use crate::motion_blur::scene::MotionScene;
 use crate::stats::autocorr;
@@ -513,6 +513,7 @@ fn write_figures(
             )
         })
         .collect();
+    let by_seconds = with_power_law(by_seconds, "1 / sqrt(seconds)", -0.5);
     LineChart {
         title: "Image error against time",
         x_label: "seconds",

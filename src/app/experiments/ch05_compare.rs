@@ -31,7 +31,7 @@ use serde_json::{Value, json};
 use super::Error;
 use super::ch05::Integrator;
 use crate::figures::output::{self, number};
-use crate::figures::plot::{BarChart, BarGroup, LineChart, Series};
+use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
 use crate::film::{Film, luminance, rmse};
 use crate::mlt::diagnosis::{Diagnosis, ErrorProbe};
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
@@ -415,7 +415,7 @@ pub fn compare(
             }
         }
     }
-    // The error-versus-time plot.
+    // The error-versus-time plot, with the rate 1 / sqrt(t) of an unbiased method
     let series: Vec<Series> = METHODS
         .iter()
         .map(|(method, _)| {
@@ -437,6 +437,7 @@ pub fn compare(
             ],
         )))
         .collect();
+    let series = with_power_law(series, "1 / sqrt(seconds)", -0.5);
     LineChart {
         title: &format!("{}: RMSE against time", scene.name),
         x_label: "seconds",
