@@ -47,14 +47,28 @@ for ch in "${chapters[@]}"; do
             run ch05_mlt ch05/bdpt_$name --integrator bdpt --spp 64 "${args[@]}"
             run ch05_mlt ch05/path_${name}_$big --integrator path --spp $big "${args[@]}"
         done
-        # Second page: MLT's default run and the three comparisons
-        run ch05_mlt ch05/mlt_cornell
-        run ch05_mlt ch05/compare_cornell --compare --reference-spp 4096 --max-seconds 16 --equal-time 4
-        run ch05_mlt ch05/compare_glass --compare --scene scenes/cornell-glass --reference-spp 2048 --max-seconds 16 --equal-time 4
-        run ch05_mlt ch05/compare_door --compare --scene scenes/door-ajar --reference-spp 2048 --max-seconds 16 --equal-time 4
-        # Runs against the independent Mitsuba 3 references (tools/mitsuba_reference.py), when
-        # they have been rendered into $MITSUBA_REFERENCES
+        # Second page: MLT's default run and the three comparisons. These measure against the
+        # independent Mitsuba 3 references (tools/mitsuba_reference.py) when they have been
+        # rendered into $MITSUBA_REFERENCES, and else against a long BDPT render of their own.
         refs=${MITSUBA_REFERENCES:-$HOME/.cache/metropolis/mitsuba}
+        against() { # against REFERENCE_FOLDER BDPT_SPP: sets ref=(the reference's flags)
+            if [ -f "$refs/$1/reference.exr" ]; then
+                ref=(--mitsuba-reference "$refs/$1")
+            else
+                echo "no Mitsuba reference in $refs/$1: a BDPT reference instead" >&2
+                ref=(--reference-spp "$2")
+            fi
+        }
+        run ch05_mlt ch05/mlt_cornell
+        against cornell-box-128x128 4096
+        run ch05_mlt ch05/compare_cornell --compare "${ref[@]}" --max-seconds 16 --equal-time 4
+        against cornell-glass-128x128 2048
+        run ch05_mlt ch05/compare_glass --compare --scene scenes/cornell-glass "${ref[@]}" \
+            --max-seconds 16 --equal-time 4
+        against door-ajar-128x128 2048
+        run ch05_mlt ch05/compare_door --compare --scene scenes/door-ajar "${ref[@]}" \
+            --max-seconds 16 --equal-time 4
+        # The diagnosis and every method side by side need the Mitsuba references
         glass=$refs/cornell-glass-128x128
         if [ -f "$glass/reference.exr" ]; then
             diag=(--scene scenes/cornell-glass --mutations-per-pixel 256 --direct-spp 0

@@ -127,7 +127,7 @@ pub struct Config {
     pub direct_spp: Option<usize>,
     /// An independent reference folder (as `tools/mitsuba_reference.py` writes it): the
     /// render's RMSE against it goes into the summary; an MLT render also finds where its
-    /// error comes from and writes `error.png`.
+    /// error comes from and writes `error.png` (and the reference as `reference.png`).
     pub reference: Option<PathBuf>,
     /// MLT: the mutations' selection probabilities.
     pub mix: MutationMix,
@@ -363,6 +363,7 @@ pub fn run(
             if let (Some((reference, mask)), Some(d)) = (&reference, &r.diagnosis) {
                 super::ch05_compare::error_image(&r.film, reference, mask)?
                     .write_png(&out.join("error.png"), 1.0)?;
+                reference.write_png(&out.join("reference.png"), 1.0)?;
                 let e = crate::film::rmse(&r.film, reference, Some(mask))?;
                 diagnosis = Some(json!({
                     "rmse": number(e),
