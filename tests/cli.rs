@@ -56,6 +56,11 @@ fn ch01_runs_and_writes_its_summary() {
     );
     let stdout = String::from_utf8_lossy(&status.stdout);
     assert!(stdout.contains("a(a->b) = 0.111111"), "{stdout}");
+    let report = std::fs::read_to_string(out.join("report.txt")).unwrap();
+    assert!(
+        report.len() > 200 && stdout.starts_with(&report),
+        "report.txt is not what it printed: {report}"
+    );
     let s = read_summary(&out);
     assert_eq!(s["chapter"], "ch01_two_state");
     assert_eq!(s["seed"], 5);
@@ -70,6 +75,9 @@ fn ch01_runs_and_writes_its_summary() {
             "ess",
             "fraction_a",
             "error",
+            "acceptance_rate_plain",
+            "tau_plain",
+            "ess_plain",
         ] {
             assert!(!m[key].is_null(), "missing {key} in {m}");
         }
@@ -157,9 +165,15 @@ fn ch02_runs_and_writes_its_summary_csvs_and_figures() {
         "hist_mutate2_only_5000_ev.svg",
         "tv_vs_mutations.svg",
         "tv_vs_seconds.svg",
+        "trace_mix_10_90.svg",
+        "trace_mutate2_only.svg",
     ] {
         assert!(out.join(fig).is_file(), "{fig}");
     }
+    assert!(!out.join("trace_mutate1.svg").exists());
+    // The trace of the chain that starts below 0.5 and only takes small steps
+    let trace = std::fs::read_to_string(out.join("trace_mutate2_only.svg")).unwrap();
+    assert!(trace.contains("x = 0.5"), "no middle line in the trace");
     assert_eq!(s["error_curves"].as_array().unwrap().len(), 3);
     std::fs::remove_dir_all(&out).unwrap();
 }
