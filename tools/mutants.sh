@@ -46,7 +46,9 @@ for f in "${files[@]}"; do
     mkdir -p "$out"
     echo "== $f (${TESTS[$f]})"
     # Low priority: the machine is shared. A surviving mutant is not a failure of the script.
-    nice -n 19 cargo mutants --no-shuffle -j 1 -f "$f" -o "$out" "${args[@]}" || true
+    # Incremental builds of the optimised test profile can fail to link a mutant ("undefined
+    # hidden symbol"), which cargo-mutants would count as unviable: build each mutant whole.
+    CARGO_INCREMENTAL=0 nice -n 19 cargo mutants --no-shuffle -j 1 -f "$f" -o "$out" "${args[@]}" || true
 done
 
 echo "== survivors"
