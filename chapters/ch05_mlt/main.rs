@@ -137,7 +137,7 @@ struct Args {
 
     /// MLT: render direct lighting (paths of one or two edges) separately by BDPT with this
     /// many samples per pixel, and the rest by MLT (as Veach does); 0: MLT renders every
-    /// path [default: a quarter of the mutations per pixel, at least 1].
+    /// path [default: half the mutations per pixel, at least 1].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1_000_000))]
     direct_spp: Option<u32>,
 

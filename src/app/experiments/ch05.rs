@@ -83,10 +83,10 @@ pub fn default_bootstrap(mutations: u64) -> usize {
 
 // ANCHOR: default_direct_spp
 /// MLT's samples per pixel of direct lighting rendered on the side unless told otherwise:
-/// a quarter of the mutations per pixel, at least 1 (measured with `tools/sweep.sh`
-/// against none, a sixteenth and an eighth).
+/// half the mutations per pixel, at least 1 (measured with `tools/sweep.sh` against none,
+/// a sixteenth, an eighth and a quarter).
 pub fn default_direct_spp(mutations_per_pixel: f64) -> usize {
-    ((mutations_per_pixel / 4.0).round() as usize).max(1)
+    ((mutations_per_pixel / 2.0).round() as usize).max(1)
 }
 // ANCHOR_END: default_direct_spp
 
