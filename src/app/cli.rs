@@ -60,6 +60,36 @@ impl CommonArgs {
     }
 }
 
+/// A chapter binary's command line: the [`CommonArgs`] and the flags of the chapter's
+/// settings `C` (a library config deriving [`clap::Args`], so each flag is declared once,
+/// on the field it sets).
+#[derive(clap::Parser, Clone, Debug)]
+#[command(version, long_about = None, allow_negative_numbers = true)]
+pub struct Cli<C: clap::Args> {
+    /// The flags every binary has.
+    #[command(flatten)]
+    pub common: CommonArgs,
+    /// The chapter's settings.
+    #[command(flatten)]
+    pub config: C,
+}
+
+impl<C: clap::Args> Cli<C> {
+    /// Parses the command line of a binary whose `--help` starts with `about`; on a bad
+    /// flag prints clap's message and exits with status 2.
+    pub fn parse_about(about: &'static str) -> Cli<C> {
+        use clap::{CommandFactory, FromArgMatches};
+        let matches = Self::command().about(about).get_matches();
+        Self::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+    }
+}
+
+/// The settings `T` of an empty command line: the defaults its flags declare.
+pub fn defaults<T: clap::Args>() -> T {
+    let matches = T::augment_args(clap::Command::new("defaults")).get_matches_from(["defaults"]);
+    T::from_arg_matches(&matches).expect("the flags' defaults parse")
+}
+
 /// An error of a chapter run, with a message saying what and where.
 pub type Error = Box<dyn std::error::Error + Send + Sync>;
 

@@ -19,6 +19,7 @@ pub mod ch02;
 pub mod ch03;
 pub mod ch04;
 pub mod ch05;
+pub mod cli;
 pub mod runner;
 
 use serde::{Deserialize, Serialize};

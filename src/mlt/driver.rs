@@ -366,48 +366,79 @@ impl Bootstrap {
 /// perturbation of a path whose second vertex is specular, a caustic perturbation of a
 /// path that is not a caustic) proposes nothing: the step keeps the path and the mutation
 /// counts it as "not applicable".
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
 pub struct MutationMix {
-    /// The bidirectional mutation.
+    /// Selection weight of the bidirectional mutation.
+    #[arg(long, default_value_t = 0.4, value_parser = weight)]
     pub bidirectional: f64,
-    /// The lens perturbation.
+    /// Selection weight of the lens perturbation.
+    #[arg(long, default_value_t = 0.3, value_parser = weight)]
     pub lens: f64,
-    /// The caustic perturbation.
+    /// Selection weight of the caustic perturbation.
+    #[arg(long, default_value_t = 0.1, value_parser = weight)]
     pub caustic: f64,
-    /// The lens subpath mutation.
+    /// Selection weight of the lens subpath mutation.
+    #[arg(long, default_value_t = 0.2, value_parser = weight)]
     pub lens_subpath: f64,
-    /// The multi-chain perturbation (off by default; the ablation of `ch05_mlt --compare`
-    /// measures what it changes).
+    /// Selection weight of the multi-chain perturbation (paths seen through mirrors and
+    /// glass, E S* D S+ ...).
+    #[arg(long, default_value_t = 0.0, value_parser = weight)]
     pub multi_chain: f64,
-    /// The large step: a fresh path from BDPT, whatever the current one is.
+    /// Selection weight of the large step (a fresh path from BDPT, an independence
+    /// proposal).
+    #[arg(long, default_value_t = 0.0, value_parser = weight)]
     pub large_step: f64,
-    /// Stratify the lens subpath mutation's image points over the pixels (Veach's
-    /// heuristic). **Off by default: it biases the image** (the proposals then depend on
-    /// the chain's history; `stratified_lens_subpaths_bias_the_image` in `tests/mlt.rs`
-    /// measures it).
+    /// Tour the pixels with the lens subpath mutation's image points (Veach's
+    /// stratification) instead of drawing them uniformly. It makes the proposals depend on
+    /// the chain's history and measurably biases the image: for demonstration only.
+    #[arg(long)]
     pub stratified: bool,
-    /// The caustic perturbation's largest angle θ2, in radians.
+    /// The caustic perturbation's largest angle θ2 (radians, 0.0001 to 3.14159).
+    #[arg(long = "caustic-max-angle", value_name = "CAUSTIC_MAX_ANGLE")]
+    #[arg(default_value_t = 0.1, value_parser = angle)]
     pub caustic_theta2: f64,
-    /// The lens perturbation's largest step r2, as a fraction of the image diagonal.
+    /// The lens perturbation's largest step r2, as a fraction of the image diagonal
+    /// (above 0, at most 1).
+    #[arg(long = "lens-max-step", value_name = "LENS_MAX_STEP")]
+    #[arg(default_value_t = 0.05, value_parser = fraction)]
     pub lens_r2: f64,
 }
 
 impl Default for MutationMix {
+    /// The defaults of the flags above.
     fn default() -> Self {
-        MutationMix {
-            bidirectional: 0.4,
-            lens: 0.3,
-            caustic: 0.1,
-            lens_subpath: 0.2,
-            multi_chain: 0.0,
-            large_step: 0.0,
-            stratified: false,
-            caustic_theta2: 0.1,
-            lens_r2: 0.05,
-        }
+        use clap::{Args, Command, FromArgMatches};
+        let matches = MutationMix::augment_args(Command::new("mix")).get_matches_from(["mix"]);
+        MutationMix::from_arg_matches(&matches).expect("the defaults parse")
     }
 }
 // ANCHOR_END: mix
+
+/// A selection weight (a flag's value): finite and at least zero.
+fn weight(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(w) if w.is_finite() && w >= 0.0 => Ok(w),
+        _ => Err(format!("'{s}' is not a weight (a finite number >= 0)")),
+    }
+}
+
+/// An angle in radians from 0.0001 to pi (a flag's value).
+fn angle(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(a) if (1e-4..=std::f64::consts::PI).contains(&a) => Ok(a),
+        _ => Err(format!(
+            "'{s}' is not an angle from 0.0001 to 3.14159 radians"
+        )),
+    }
+}
+
+/// A fraction in (0, 1] (a flag's value).
+fn fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(f) if f > 0.0 && f <= 1.0 => Ok(f),
+        _ => Err(format!("'{s}' is not a fraction (above 0, at most 1)")),
+    }
+}
 
 impl MutationMix {
     /// Only the bidirectional mutation.

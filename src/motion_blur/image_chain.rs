@@ -213,7 +213,7 @@ impl<P: ImagePerturbation> Mutation<ImageSample> for ImageMutation<P> {
 }
 
 /// The pixel reconstruction filter h_j.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Filter {
     /// One pixel, weight one.
     Box,

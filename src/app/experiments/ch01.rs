@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use clap::builder::TypedValueParser as _;
 use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
@@ -12,13 +13,17 @@ use crate::mcmc::recording::Recording;
 use crate::two_state::{self, Study};
 
 /// Settings of chapter 1.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, clap::Args)]
 pub struct Config {
-    /// Seed of every random stream.
+    /// Seed of every random stream (the binary's `--seed`).
+    #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
-    /// Steps per chain.
+    /// Steps per chain (e.g. 1000000 or 1e6).
+    #[arg(long, default_value = "1000000", value_parser = crate::app::cli::parse_count)]
     pub steps: u64,
-    /// Independent chains per mutation and recording mode.
+    /// Independent chains per mutation and recording mode (the error curves average them).
+    #[arg(long, default_value = "16",
+          value_parser = clap::value_parser!(u64).range(1..=100_000).map(|n| n as usize))]
     pub chains: usize,
 }
 

@@ -4,9 +4,11 @@
 
 use std::path::Path;
 
+use clap::builder::TypedValueParser as _;
 use serde_json::{Value, json};
 
 pub use super::{Error, Progress};
+use crate::app::cli::{parse_count, parse_positive, parse_probability};
 use crate::figures::output::{self, number};
 use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::mcmc::checkpoints::log_checkpoints;
@@ -15,23 +17,33 @@ use crate::one_dim::{self, RunConfig, RunResult, Strategy};
 use crate::rng;
 
 /// Settings of chapter 2.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, clap::Args)]
 pub struct Config {
-    /// Seed of every random stream.
+    /// Seed of every random stream (the binary's `--seed`).
+    #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
-    /// Mutations of the histogram runs (the deck's 10,000).
+    /// Mutations of each pdf histogram (the deck's 10,000).
+    #[arg(long, default_value = "10000", value_parser = parse_count)]
     pub mutations: u64,
-    /// Mutations of the long mutate₂-only run (300,000).
+    /// Mutations of the long mutate2-only run (the ergodicity lesson).
+    #[arg(long, default_value = "300000", value_parser = parse_count)]
     pub long: u64,
-    /// Histogram bins (the deck's 50).
+    /// Histogram bins over [0, 1] (the deck's 50).
+    #[arg(long, default_value = "50",
+          value_parser = clap::value_parser!(u64).range(2..=100_000).map(|n| n as usize))]
     pub bins: usize,
-    /// The mix's probability of mutate₁ (0.1).
+    /// Probability of choosing mutate1 in the mix.
+    #[arg(long, default_value = "0.1", value_parser = parse_probability)]
     pub p1: f64,
-    /// mutate₂'s width (0.1).
+    /// Width of mutate2's step: x' = x + width (xi - 0.5).
+    #[arg(long, default_value = "0.1", value_parser = parse_positive)]
     pub width: f64,
-    /// The largest number of mutations of the error curves (1e7).
+    /// Largest number of mutations of the error curves (from 100 up to this).
+    #[arg(long, default_value = "1e7", value_parser = parse_count)]
     pub max_steps: u64,
     /// Independent chains averaged per error curve.
+    #[arg(long, default_value = "4",
+          value_parser = clap::value_parser!(u64).range(1..=1000).map(|n| n as usize))]
     pub repeats: usize,
 }
 

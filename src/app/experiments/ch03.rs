@@ -9,9 +9,11 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use clap::builder::TypedValueParser as _;
 use serde_json::{Map, Value, json};
 
 pub use super::{Error, Progress};
+use crate::app::cli::{parse_positive, parse_probability, parse_size, parse_spp};
 use crate::figures::output::{self, file_label, number};
 use crate::figures::plot::{LineChart, Series, with_power_law};
 use crate::film::{self, Film};
@@ -22,53 +24,71 @@ use crate::motion_blur::image_chain::{
 };
 use crate::motion_blur::scene::MotionScene;
 
-/// Settings of chapter 3.
-#[derive(Clone, Debug)]
+/// Settings of chapter 3, and the flags of `ch03_motion_blur` that set them.
+#[derive(Clone, Debug, clap::Args)]
 pub struct Config {
-    /// Seed of every random stream.
+    /// Seed of every random stream (the binary's `--seed`).
+    #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
     /// Image width in pixels.
+    #[arg(long, default_value = "320", value_parser = parse_size)]
     pub width: usize,
     /// Image height in pixels.
+    #[arg(long, default_value = "240", value_parser = parse_size)]
     pub height: usize,
-    /// The budgets, in samples per pixel (each estimator gets `spp · width · height` samples).
+    /// Budgets in samples per pixel, comma-separated (e.g. 1,2,4,...,256 for the full
+    /// study); each estimator gets `spp · width · height` samples.
+    #[arg(long = "spp", value_name = "SPP", default_value = "1,2,4,8,16,32,64,128,256",
+          value_delimiter = ',', value_parser = parse_spp)]
     pub spp_list: Vec<usize>,
-    /// Samples per pixel of the stratified reference image.
+    /// Samples per pixel of the stratified reference image (cached in the output folder).
+    #[arg(long, default_value = "4096", value_parser = parse_spp)]
     pub reference_spp: usize,
-    /// Metropolis chains per render.
+    /// Metropolis chains per image.
+    #[arg(long, default_value = "64",
+          value_parser = clap::value_parser!(u64).range(1..=100_000).map(|n| n as usize))]
     pub chains: usize,
-    /// Probability of the new-sample mutation.
+    /// Probability of the new-sample mutation (the perturbation otherwise).
+    #[arg(long, default_value = "0.1", value_parser = parse_probability)]
     pub p_new: f64,
     /// Largest perturbation of u and v, in pixels.
+    #[arg(long, default_value = "8", value_parser = parse_positive)]
     pub du: f64,
-    /// Largest perturbation of t.
+    /// Largest perturbation of the time t (the shutter is [0, 1]).
+    #[arg(long, default_value = "0.01", value_parser = parse_positive)]
     pub dt: f64,
     /// Expected values (the default) or plain recording.
+    #[arg(long = "plain", action = clap::ArgAction::SetTrue,
+          value_parser = clap::builder::BoolishValueParser::new().map(recording),
+          help = "Record the chain's state once per step instead of expected values")]
     pub recording: Recording,
-    /// The Metropolis reconstruction filter.
+    /// Reconstruction filter of the Metropolis images.
+    #[arg(long, value_enum, default_value = "box")]
     pub filter: Filter,
-    /// The budget (samples per pixel) of the perturbation-size study.
+    /// Budget (samples per pixel) of the perturbation-size study.
+    #[arg(long, default_value = "16", value_parser = parse_spp)]
     pub study_spp: usize,
 }
 
+/// The recording of `--plain`.
+fn recording(plain: bool) -> Recording {
+    if plain {
+        Recording::Plain
+    } else {
+        Recording::ExpectedValues
+    }
+}
+
 impl Config {
-    /// The chapter's defaults at `width × height`: budgets 1, 2, 4, …, 256 spp, a 4096 spp
-    /// reference (16 times the largest budget, so its own noise stays below the errors measured), 64 chains, P(new sample) = 0.1, perturbations of ±8 pixels and ±0.01 in time,
-    /// expected values, box filter, the study at 16 spp.
+    /// The chapter's defaults (those of the flags) at `width × height`: budgets 1, 2, 4, …,
+    /// 256 spp, a 4096 spp reference, 64 chains, P(new sample) = 0.1, perturbations of ±8
+    /// pixels and ±0.01 in time, expected values, box filter, the study at 16 spp.
     pub fn new(seed: u64, width: usize, height: usize) -> Config {
         Config {
             seed,
             width,
             height,
-            spp_list: (0..=8).map(|k| 1 << k).collect(),
-            reference_spp: 4096,
-            chains: 64,
-            p_new: 0.1,
-            du: 8.0,
-            dt: 0.01,
-            recording: Recording::ExpectedValues,
-            filter: Filter::Box,
-            study_spp: 16,
+            ..crate::app::cli::defaults()
         }
     }
 }

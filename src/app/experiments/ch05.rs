@@ -9,10 +9,12 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use clap::builder::TypedValueParser as _;
 use serde_json::{Value, json};
 
-use super::ch05_compare::{read_independent_reference, reference_mask};
+use super::ch05_compare::{CompareConfig, read_independent_reference, reference_mask};
 pub use super::{Error, Progress};
+use crate::app::cli::{parse_count, parse_positive, parse_probability, parse_size, parse_spp};
 use crate::app::memory;
 use crate::figures::output::{self, number};
 use crate::film::rmse;
@@ -29,18 +31,18 @@ use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, SceneDescription};
 use crate::stats::autocorr::Iat;
 
-/// The integrators of chapter 5.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The integrators of chapter 5 (the values of `--integrator`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Integrator {
     /// Unidirectional path tracing with next-event estimation and MIS.
     Path,
     /// Bidirectional path tracing with MIS over all strategies.
     Bdpt,
-    /// Metropolis light transport.
+    /// Metropolis light transport (Veach and Guibas), the default.
     Mlt,
     /// Primary-sample-space MLT on BDPT (Kelemen et al.).
     Pssmlt,
-    /// Multiplexed primary-sample-space MLT (Hachisuka et al.).
+    /// Multiplexed primary-sample-space MLT, chains per path depth (Hachisuka et al.).
     Mmlt,
 }
 
@@ -97,77 +99,125 @@ const PSSMLT_CHAINS: usize = 1024;
 /// Multiplexed MLT's default number of chains (over all depths).
 const MMLT_CHAINS: usize = 16_384;
 
-/// Settings of chapter 5.
-#[derive(Clone, Debug)]
+/// Settings of chapter 5, and the flags of `ch05_mlt` that set them.
+#[derive(Clone, Debug, clap::Args)]
 pub struct Config {
-    /// Seed of every random stream.
+    /// Seed of every random stream (the binary's `--seed`).
+    #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
-    /// A scene description file or a folder holding `scene.json`; `None`: the embedded
-    /// Cornell box.
+    /// A scene description (scene.json) or a folder holding one [default: the embedded
+    /// Cornell box].
+    #[arg(long, value_name = "PATH")]
     pub scene: Option<PathBuf>,
-    /// Image width override (the scene's resolution otherwise).
+    /// Image width in pixels [default: the scene's].
+    #[arg(long, value_parser = size)]
     pub width: Option<u32>,
-    /// Image height override.
+    /// Image height in pixels [default: the scene's].
+    #[arg(long, value_parser = size)]
     pub height: Option<u32>,
-    /// Samples per pixel.
+    /// Samples per pixel (path and bdpt).
+    #[arg(long, default_value = "64", value_parser = parse_spp)]
     pub spp: usize,
-    /// Largest number of bounces; `None`: unbounded (Russian roulette).
+    /// Largest number of bounces [default: unbounded, ended by Russian roulette].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=100_000))]
     pub max_depth: Option<u32>,
     /// The integrator.
+    #[arg(long, value_enum, default_value = "mlt")]
     pub integrator: Integrator,
-    /// MLT: mutations per pixel (all chains together make this times the pixel count).
+    /// MLT: mutations per pixel, over all chains (all chains together make this times the
+    /// pixel count).
+    #[arg(long, default_value = "256", value_parser = parse_positive)]
     pub mutations_per_pixel: f64,
-    /// MLT, PSSMLT and MMLT: the number of chains; `None`: the integrator's
-    /// [`Integrator::default_chains`].
+    /// MLT, PSSMLT and MMLT: the number of Markov chains (1 to 1,000,000) [default: the
+    /// integrator's, as measured best at equal time].
+    #[arg(long, value_parser = chains)]
     pub chains: Option<usize>,
-    /// MLT, PSSMLT and MMLT: BDPT samples of the bootstrap; `None`: [`default_bootstrap`].
+    /// MLT, PSSMLT and MMLT: BDPT samples that estimate b and seed the chains (at least 2)
+    /// [default: an eighth of the mutations, 10,000 to 100,000].
+    #[arg(long, value_parser = bootstrap)]
     pub bootstrap: Option<usize>,
-    /// MLT: render direct lighting separately with this many BDPT samples per pixel (0: MLT
-    /// renders every path); `None`: [`default_direct_spp`].
+    /// MLT: render direct lighting (paths of one or two edges) separately by BDPT with this
+    /// many samples per pixel, and the rest by MLT (as Veach does); 0: MLT renders every
+    /// path [default: half the mutations per pixel, at least 1].
+    #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1_000_000).map(|n| n as usize))]
     pub direct_spp: Option<usize>,
-    /// An independent reference folder (as `tools/mitsuba_reference.py` writes it): the
-    /// render's RMSE against it goes into the summary; an MLT render also finds where its
-    /// error comes from and writes `error.png` (and the reference as `reference.png`).
+    /// Measure against an independent reference in DIR (`reference.exr` and its
+    /// `pass-<i>.exr`, as tools/mitsuba_reference.py writes them): --compare uses it instead
+    /// of the BDPT reference; a single render reports its RMSE against it (an MLT render
+    /// also where the error comes from, per chain and path class, and writes error.png and
+    /// reference.png).
+    #[arg(long = "mitsuba-reference", value_name = "DIR")]
     pub reference: Option<PathBuf>,
-    /// MLT: the mutations' selection probabilities.
+    /// MLT: the mutations' selection weights and sizes.
+    #[command(flatten, next_help_heading = "MLT mutations")]
     pub mix: MutationMix,
-    /// MLT: expected-values recording (true) or plain recording.
+    /// MLT: expected-values recording (true), or plain recording (the current path only).
+    #[arg(long = "plain-recording", action = clap::ArgAction::SetFalse)]
+    #[arg(
+        help_heading = "MLT mutations",
+        help = "Plain recording (the current path only) instead of expected values"
+    )]
     pub expected_values: bool,
-    /// PSSMLT and MMLT: the probability of a large step.
+    /// The probability of a large step (all numbers drawn afresh).
+    #[arg(long, default_value_t = PssConfig::new(0, 0).p_large, value_parser = parse_probability,
+          help_heading = "PSSMLT and MMLT")]
     pub p_large: f64,
     /// PSSMLT and MMLT: the small step's sizes.
+    #[command(flatten, next_help_heading = "PSSMLT and MMLT")]
     pub small_step: SmallStep,
+    /// `--compare` and its settings.
+    #[command(flatten, next_help_heading = "Comparison (--compare)")]
+    pub compare: CompareConfig,
+}
+
+/// An image side in pixels (a flag's value): 1 to 16,384.
+fn size(s: &str) -> Result<u32, String> {
+    parse_size(s).map(|n| n as u32)
+}
+
+/// A number of chains (a flag's value): 1 to 1,000,000.
+fn chains(s: &str) -> Result<usize, String> {
+    match parse_count(s)? {
+        n if n <= 1_000_000 => Ok(n as usize),
+        n => Err(format!("{n} chains is more than 1000000")),
+    }
+}
+
+/// Bootstrap samples (a flag's value): at least two, so that b has a standard error.
+fn bootstrap(s: &str) -> Result<usize, String> {
+    match parse_count(s)? {
+        n if n >= 2 => Ok(n as usize),
+        n => Err(format!(
+            "{n} bootstrap sample cannot estimate b and its standard error (need at least 2)"
+        )),
+    }
 }
 
 impl Config {
-    /// The defaults: the embedded Cornell box at its own resolution, unbounded paths, MLT
-    /// with 256 mutations per pixel in each integrator's default number of chains and
-    /// bootstrap (64 spp for the other integrators).
+    /// The defaults (those of the flags): the embedded Cornell box at its own resolution,
+    /// unbounded paths, MLT with 256 mutations per pixel in each integrator's default
+    /// number of chains and bootstrap (64 spp for the other integrators).
     pub fn new(seed: u64) -> Config {
         Config {
             seed,
-            scene: None,
-            width: None,
-            height: None,
-            spp: 64,
-            max_depth: None,
-            integrator: Integrator::Mlt,
-            mutations_per_pixel: 256.0,
-            chains: None,
-            bootstrap: None,
-            direct_spp: None,
-            reference: None,
-            mix: MutationMix::default(),
-            expected_values: true,
-            p_large: PssConfig::new(0, 0).p_large,
-            small_step: SmallStep::KELEMEN,
+            ..crate::app::cli::defaults()
         }
     }
 
     /// The number of chains of the integrator.
     pub fn chains(&self) -> usize {
-        self.chains
-            .unwrap_or_else(|| self.integrator.default_chains())
+        self.chains_of(self.integrator)
+    }
+
+    /// The number of chains of `integrator`'s runs.
+    pub fn chains_of(&self, integrator: Integrator) -> usize {
+        self.chains.unwrap_or_else(|| integrator.default_chains())
+    }
+
+    /// The bootstrap of a run of `mutations` mutations.
+    pub fn bootstrap_of(&self, mutations: u64) -> usize {
+        self.bootstrap
+            .unwrap_or_else(|| default_bootstrap(mutations))
     }
 
     /// The samples per pixel of MLT's separate direct lighting, if any.
@@ -181,8 +231,7 @@ impl Config {
 
     /// The number of bootstrap samples for `scene`.
     pub fn bootstrap(&self, scene: &Scene) -> usize {
-        self.bootstrap
-            .unwrap_or_else(|| default_bootstrap(self.mutations(scene)))
+        self.bootstrap_of(self.mutations(scene))
     }
 
     /// The total number of MLT mutations for `scene`.

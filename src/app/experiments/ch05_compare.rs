@@ -29,7 +29,8 @@ use std::time::Instant;
 use serde_json::{Value, json};
 
 use super::Error;
-use super::ch05::Integrator;
+use super::ch05::{Config, Integrator};
+use crate::app::cli::{parse_count, parse_positive, parse_spp};
 use crate::figures::output::{self, number};
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
 use crate::film::{Film, luminance, rmse};
@@ -42,49 +43,48 @@ use crate::render::integrators::image_render::render;
 use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::Scene;
 
-/// What the comparison runs.
-#[derive(Clone, Debug)]
+/// What the comparison runs: the flags of `ch05_mlt --compare` (the renders' settings,
+/// seed, mutations, chains, bootstrap and reference, are chapter 5's [`Config`]).
+#[derive(Clone, Debug, clap::Args)]
 pub struct CompareConfig {
-    /// The seed of every render (each run adds its index).
-    pub seed: u64,
-    /// Samples per pixel of the reference (two halves).
+    /// Compare path tracing, BDPT and MLT instead of one render: each at doubling budgets,
+    /// RMSE against a cached BDPT reference, the error-versus-time plot and equal-time images.
+    #[arg(long = "compare")]
+    pub run: bool,
+    /// Samples per pixel of the BDPT reference (two halves; cached in the output folder).
+    #[arg(long, default_value = "1024", value_parser = parse_spp)]
     pub reference_spp: usize,
-    /// No method's series goes on once a run took longer than this half of it.
+    /// Stop a method's series after a run longer than half of this (seconds).
+    #[arg(long, default_value = "16", value_parser = parse_positive)]
     pub max_seconds: f64,
-    /// The budget of the equal-time images.
+    /// The budget of the equal-time images (seconds).
+    #[arg(long, default_value = "4", value_parser = parse_positive)]
     pub equal_time: f64,
-    /// The mutations of the MLT runs.
-    pub mix: MutationMix,
-    /// Chains of the MLT, PSSMLT and MMLT runs; `None`: each integrator's default.
-    pub chains: Option<usize>,
-    /// Bootstrap samples of the MLT, PSSMLT and MMLT runs; `None`: the default for each
-    /// run's number of mutations.
-    pub bootstrap: Option<usize>,
-    /// Mutations per pixel of the ablation runs (0: no ablation).
-    pub ablation_mpp: f64,
-    /// A folder holding an independent reference (`reference.exr` and `pass-<i>.exr`),
-    /// used instead of the BDPT one.
-    pub mitsuba_reference: Option<std::path::PathBuf>,
-    /// Renders per method and budget, with distinct seeds.
+    /// Renders per method and budget (distinct seeds); RMSE is the root of their mean
+    /// squared error.
+    #[arg(long, default_value = "1", value_parser = repeats)]
     pub repeats: usize,
-    /// PSSMLT and MMLT: the probability of a large step.
-    pub p_large: f64,
-    /// PSSMLT and MMLT: the small step's sizes.
-    pub small_step: SmallStep,
     /// Mutations per pixel of the PSSMLT and MMLT ablation runs (0: none).
+    #[arg(long, default_value = "16", value_parser = mpp_or_zero)]
     pub pss_ablation_mpp: f64,
+    /// Mutations per pixel of the ablation runs (each mutation left out in turn; 0: none).
+    #[arg(long, default_value = "256", value_parser = mpp_or_zero)]
+    pub ablation_mpp: f64,
 }
 
-impl CompareConfig {
-    /// The number of chains of `integrator`'s runs.
-    pub fn chains(&self, integrator: Integrator) -> usize {
-        self.chains.unwrap_or_else(|| integrator.default_chains())
+/// Repeats per budget (a flag's value): 1 to 100.
+fn repeats(s: &str) -> Result<usize, String> {
+    match parse_count(s)? {
+        n if n <= 100 => Ok(n as usize),
+        n => Err(format!("{n} repeats is more than 100")),
     }
+}
 
-    /// The bootstrap of a run of `mutations` mutations.
-    pub fn bootstrap(&self, mutations: u64) -> usize {
-        self.bootstrap
-            .unwrap_or_else(|| super::ch05::default_bootstrap(mutations))
+/// Mutations per pixel of an optional run (a flag's value): a positive number, or 0 for none.
+fn mpp_or_zero(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(0.0) => Ok(0.0),
+        _ => parse_positive(s),
     }
 }
 
@@ -207,11 +207,11 @@ pub fn read_independent_reference(
 /// The reference image and its own estimated RMSE (cached under `out`).
 pub fn reference(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     out: &Path,
     cancel: &AtomicBool,
 ) -> Result<(Film, f64), Error> {
-    if let Some(dir) = &cfg.mitsuba_reference {
+    if let Some(dir) = &cfg.reference {
         let (r, a, b) = read_independent_reference(dir, scene)?;
         let mask = reference_mask(&r);
         let noise = match (a, b) {
@@ -226,7 +226,7 @@ pub fn reference(
     );
     let key = json!({
         "scene": scene.name, "width": w, "height": h,
-        "spp": cfg.reference_spp, "seed": cfg.seed, "integrator": "bdpt",
+        "spp": cfg.compare.reference_spp, "seed": cfg.seed, "integrator": "bdpt",
     });
     let (pa, pb, pj) = (
         out.join("reference_a.exr"),
@@ -240,7 +240,7 @@ pub fn reference(
     let (a, b) = if cached && pa.is_file() && pb.is_file() {
         (Film::read_exr(&pa, w, h)?, Film::read_exr(&pb, w, h)?)
     } else {
-        let half = (cfg.reference_spp / 2).max(1);
+        let half = (cfg.compare.reference_spp / 2).max(1);
         let seed = cfg.seed ^ 0x5EED_0000_0000;
         let a = render(&Bdpt::new(scene, None, seed), half, &|_| {}, cancel);
         let b = render(&Bdpt::new(scene, None, seed + 1), half, &|_| {}, cancel);
@@ -266,7 +266,7 @@ pub fn reference(
 /// Renders one method at one effort and measures it.
 fn render_one(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     method: &'static str,
     effort: f64,
     index: u64,
@@ -300,8 +300,8 @@ fn render_one(
         _ => {
             let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
             let mlt = MltConfig {
-                chains: cfg.chains(Integrator::Mlt),
-                bootstrap: cfg.bootstrap((effort * pixels) as u64),
+                chains: cfg.chains_of(Integrator::Mlt),
+                bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
                 mix: cfg.mix,
                 direct_spp: (method == "mlt-direct")
                     .then(|| super::ch05::default_direct_spp(effort)),
@@ -323,7 +323,7 @@ fn render_one(
 #[allow(clippy::too_many_arguments)]
 fn render_pss_method(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     method: &str,
     effort: f64,
     p_large: f64,
@@ -333,12 +333,12 @@ fn render_pss_method(
 ) -> Result<PssRender, Error> {
     let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
     let pss = PssConfig {
-        chains: cfg.chains(if method == "pssmlt" {
+        chains: cfg.chains_of(if method == "pssmlt" {
             Integrator::Pssmlt
         } else {
             Integrator::Mmlt
         }),
-        bootstrap: cfg.bootstrap((effort * pixels) as u64),
+        bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
         p_large,
         small,
         ..PssConfig::new((effort * pixels) as u64, seed)
@@ -367,7 +367,7 @@ pub const METHODS: [(&str, f64); 6] = [
 /// images `equal_time_<method>.png`, and returns the runs and a report.
 pub fn compare(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     out: &Path,
     cancel: &AtomicBool,
 ) -> Result<(Vec<CompareRun>, String), Error> {
@@ -388,7 +388,7 @@ pub fn compare(
             let mut films = Vec::new();
             let (mut seconds, mut mse, mut range) = (0.0, 0.0, (f64::INFINITY, 0.0f64));
             let mut mean = [0.0; 3];
-            let repeats = cfg.repeats.max(1);
+            let repeats = cfg.compare.repeats.max(1);
             for rep in 0..repeats {
                 let index = (m * 100 + i as usize) as u64 + 10_000 * rep as u64;
                 let (film, sec) = render_one(scene, cfg, method, effort, index, cancel)?;
@@ -410,7 +410,7 @@ pub fn compare(
                 mean,
                 film: films.swap_remove(0),
             });
-            if seconds * 2.0 > cfg.max_seconds || effort > 1e6 {
+            if seconds * 2.0 > cfg.compare.max_seconds || effort > 1e6 {
                 active[m] = false;
             }
         }
@@ -449,9 +449,9 @@ pub fn compare(
     }
     .write_svg_and_png(out, "rmse_vs_seconds")?;
     // The equal-time images: each method's run closest to the budget in log time.
-    let source = match &cfg.mitsuba_reference {
+    let source = match &cfg.reference {
         Some(_) => "independent (Mitsuba 3)".to_string(),
-        None => format!("BDPT {} spp", cfg.reference_spp),
+        None => format!("BDPT {} spp", cfg.compare.reference_spp),
     };
     let mut report = format!(
         "{}: reference {source} (own RMSE {:.5}, mean [{:.4}, {:.4}, {:.4}]), {} pixels masked, {} repeats per budget\n",
@@ -461,12 +461,12 @@ pub fn compare(
         reference.mean()[1],
         reference.mean()[2],
         mask.iter().filter(|&&m| !m).count(),
-        cfg.repeats.max(1),
+        cfg.compare.repeats.max(1),
     );
     let mut equal = Vec::new();
     for (method, _) in METHODS {
         let Some(r) = runs.iter().filter(|r| r.method == method).min_by(|a, b| {
-            let d = |r: &CompareRun| (r.seconds / cfg.equal_time).ln().abs();
+            let d = |r: &CompareRun| (r.seconds / cfg.compare.equal_time).ln().abs();
             d(a).total_cmp(&d(b))
         }) else {
             continue;
@@ -510,17 +510,17 @@ pub fn compare(
         "width": scene.camera.width(),
         "height": scene.camera.height(),
         "reference": source,
-        "reference_spp": cfg.reference_spp,
+        "reference_spp": cfg.compare.reference_spp,
         "reference_rmse": number(noise),
         "reference_mean": reference.mean().iter().map(|&m| number(m)).collect::<Vec<_>>(),
-        "repeats": cfg.repeats.max(1),
+        "repeats": cfg.compare.repeats.max(1),
         "diagnosis": diagnosis,
         "masked_pixels": mask.iter().filter(|&&m| !m).count(),
-        "equal_time_seconds": cfg.equal_time,
+        "equal_time_seconds": cfg.compare.equal_time,
         "equal_time": equal,
-        "ablation_mutations_per_pixel": cfg.ablation_mpp,
+        "ablation_mutations_per_pixel": cfg.compare.ablation_mpp,
         "ablation": ablation,
-        "ablation_pss_mutations_per_pixel": cfg.pss_ablation_mpp,
+        "ablation_pss_mutations_per_pixel": cfg.compare.pss_ablation_mpp,
         "ablation_pss": ablation_pss,
         "runs": runs.iter().map(|r| json!({
             "method": r.method, "effort": r.effort,
@@ -578,7 +578,7 @@ pub fn error_image(film: &Film, reference: &Film, mask: &[bool]) -> Result<Film,
 /// source, and returns the diagnosis as JSON (`None` if there was no MLT run).
 fn diagnose_equal_time(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     runs: &[CompareRun],
     reference: &Film,
     mask: &[bool],
@@ -593,7 +593,7 @@ fn diagnose_equal_time(
                 .enumerate()
                 .filter(|(_, r)| r.method == "mlt")
                 .min_by(|a, b| {
-                    let d = |r: &CompareRun| (r.seconds / cfg.equal_time).ln().abs();
+                    let d = |r: &CompareRun| (r.seconds / cfg.compare.equal_time).ln().abs();
                     d(a.1).total_cmp(&d(b.1))
                 })
                 .map(|(_, r)| (m, r))
@@ -605,8 +605,8 @@ fn diagnose_equal_time(
     let seed = cfg.seed + m as u64 * 100 + level;
     let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
     let mlt = MltConfig {
-        chains: cfg.chains(Integrator::Mlt),
-        bootstrap: cfg.bootstrap((r.effort * pixels) as u64),
+        chains: cfg.chains_of(Integrator::Mlt),
+        bootstrap: cfg.bootstrap_of((r.effort * pixels) as u64),
         mix: cfg.mix,
         ..MltConfig::new((r.effort * pixels) as u64, seed)
     };
@@ -731,24 +731,24 @@ pub fn ablation_mixes(all: MutationMix) -> Vec<(&'static str, MutationMix)> {
 /// seconds and acceptance rates, and the bar chart `ablation.svg/png`.
 fn ablation(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     out: &Path,
     reference: &Film,
     mask: &[bool],
     cancel: &AtomicBool,
 ) -> Result<Vec<Value>, Error> {
-    if cfg.ablation_mpp <= 0.0 {
+    if cfg.compare.ablation_mpp <= 0.0 {
         return Ok(Vec::new());
     }
     let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
     let mut rows = Vec::new();
     for (i, (name, mix)) in ablation_mixes(cfg.mix).into_iter().enumerate() {
         let mlt = MltConfig {
-            chains: cfg.chains(Integrator::Mlt),
-            bootstrap: cfg.bootstrap((cfg.ablation_mpp * pixels) as u64),
+            chains: cfg.chains_of(Integrator::Mlt),
+            bootstrap: cfg.bootstrap_of((cfg.compare.ablation_mpp * pixels) as u64),
             mix,
             ..MltConfig::new(
-                (cfg.ablation_mpp * pixels) as u64,
+                (cfg.compare.ablation_mpp * pixels) as u64,
                 cfg.seed + 1000 + i as u64,
             )
         };
@@ -777,7 +777,7 @@ fn ablation(
     BarChart {
         title: &format!(
             "{}: MLT with one mutation left out, {} mutations per pixel",
-            scene.name, cfg.ablation_mpp
+            scene.name, cfg.compare.ablation_mpp
         ),
         y_label: "RMSE against the reference",
         categories: &categories,
@@ -813,13 +813,13 @@ pub fn pss_ablation_variants(
 /// mutations: RMSE, seconds and acceptance rates, and the bar chart `ablation_pss.svg/png`.
 fn pss_ablation(
     scene: &Scene,
-    cfg: &CompareConfig,
+    cfg: &Config,
     out: &Path,
     reference: &Film,
     mask: &[bool],
     cancel: &AtomicBool,
 ) -> Result<Vec<Value>, Error> {
-    if cfg.pss_ablation_mpp <= 0.0 {
+    if cfg.compare.pss_ablation_mpp <= 0.0 {
         return Ok(Vec::new());
     }
     let mut rows = Vec::new();
@@ -827,7 +827,7 @@ fn pss_ablation(
     for (i, (method, variant, p_large, small)) in variants.into_iter().enumerate() {
         let start = Instant::now();
         let seed = cfg.seed + 2000 + i as u64;
-        let mpp = cfg.pss_ablation_mpp;
+        let mpp = cfg.compare.pss_ablation_mpp;
         let r = render_pss_method(scene, cfg, method, mpp, p_large, small, seed, cancel)?;
         let seconds = start.elapsed().as_secs_f64();
         rows.push(json!({
@@ -853,7 +853,7 @@ fn pss_ablation(
     BarChart {
         title: &format!(
             "{}: PSSMLT and MMLT, small and large steps, {} mutations per pixel",
-            scene.name, cfg.pss_ablation_mpp
+            scene.name, cfg.compare.pss_ablation_mpp
         ),
         y_label: "RMSE against the reference",
         categories: &categories,
