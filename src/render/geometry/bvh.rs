@@ -382,12 +382,14 @@ impl Bvh {
     /// children hit are kept nearest on top, so the closest hit found so far prunes the
     /// others (a kept child whose entry lies beyond it is skipped). `ANY` stops at the
     /// first hit. The stack is an array as small as the tree's depth allows (it is
-    /// cleared on every call).
+    /// cleared on every call: up to ten levels, 31 entries of 8 bytes, by a few vector
+    /// stores in place, where a larger one costs a call to `memset`).
     fn traverse<const ANY: bool>(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         match self.depth {
             0 => None,
             1..=4 => self.walk::<ANY, { 3 * 4 + 1 }>(ray, t_max),
-            5..=12 => self.walk::<ANY, { 3 * 12 + 1 }>(ray, t_max),
+            5..=10 => self.walk::<ANY, { 3 * 10 + 1 }>(ray, t_max),
+            11..=20 => self.walk::<ANY, { 3 * 20 + 1 }>(ray, t_max),
             _ => self.walk::<ANY, STACK>(ray, t_max),
         }
     }
@@ -811,6 +813,55 @@ mod tests {
             assert!(
                 bvh.intersect(&ray, f64::INFINITY).is_some(),
                 "top, dy = {dy:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn deep_trees_lose_no_hit_with_any_stack_size() {
+        // Triangles shrinking geometrically towards a point make a tree that grows deeper
+        // with their number (each split cuts off the largest few): the query's stack is
+        // sized by the depth, and every size must hold what a query keeps.
+        let nested = |n: usize| -> Vec<Triangle> {
+            (0..n)
+                .map(|k| {
+                    let s = 1.3f64.powi(-(k as i32));
+                    let c = DVec3::new(s, 0.3 * s, -0.2 * s);
+                    Triangle::new(
+                        c,
+                        c + DVec3::new(0.0, s, 0.1 * s),
+                        c + DVec3::new(0.1 * s, 0.0, s),
+                        0,
+                    )
+                })
+                .collect()
+        };
+        let mut depths = Vec::new();
+        let mut r = rng::stream(3, 0);
+        for n in [3, 12, 40, 90, 200] {
+            let bvh = Bvh::new(nested(n));
+            depths.push(bvh.depth);
+            let mut hits = 0;
+            for _ in 0..2000 {
+                // From around the cluster towards a random point of a random triangle.
+                let t = bvh.triangles()[(uniform(&mut r) * n as f64) as usize];
+                let p = t.point([0.2, 0.3, 0.5]) + random_point(&mut r, 0.05 * t.area().sqrt());
+                let o = p + random_point(&mut r, 4.0);
+                let ray = Ray::new(o, p - o);
+                let a = bvh.intersect(&ray, f64::INFINITY);
+                let b = brute_force_intersect(bvh.triangles(), &ray, f64::INFINITY);
+                assert_eq!(a.map(|h| h.t), b.map(|h| h.t), "{n} triangles");
+                assert_eq!(bvh.occluded(&ray, f64::INFINITY), b.is_some());
+                hits += usize::from(b.is_some());
+            }
+            assert!(hits > 200, "{n} triangles: only {hits} hits");
+        }
+        // Every stack size of the query is used: up to 4, 10, 20 levels and deeper.
+        let sizes = [1..=4, 5..=10, 11..=20, 21..=MAX_DEPTH];
+        for range in sizes {
+            assert!(
+                depths.iter().any(|d| range.contains(d)),
+                "no tree of depth {range:?}: {depths:?}"
             );
         }
     }
