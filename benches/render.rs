@@ -49,6 +49,11 @@
 //! MITSUBA_PYTHON=python3 DRJIT_LIBLLVM_PATH=/usr/lib/x86_64-linux-gnu/libLLVM-19.so \
 //!     cargo bench --bench render
 //! ```
+//!
+//! `RENDER_SCENES=cornell-box` (a comma-separated list of `cornell-box`, `cornell-glass`)
+//! measures only those scenes. With `RENDER_SUMMARY` naming a file, the figures printed
+//! are also written there as JSON (the date, the load average before and after, each
+//! series and each equal-error comparison), for the book's speed appendix to quote.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -163,6 +168,35 @@ impl Series {
             wall: self.times.iter().map(|t| t.wall).sum::<f64>() / n,
             cpu: self.times.iter().map(|t| t.cpu).sum::<f64>() / n,
         }
+    }
+
+    /// A name without spaces for selecting the series in JSON: `ours`, `ours_again`, or
+    /// Mitsuba's variant.
+    fn key(&self) -> String {
+        let label = self.label.strip_prefix("Mitsuba ").unwrap_or(&self.label);
+        label.replace(", ", "_")
+    }
+
+    /// The figures as JSON: mean seconds, per-seed wall-clock range, rays, RMSE, means.
+    fn json(&self) -> serde_json::Value {
+        let t = self.mean_time();
+        let walls = self.times.iter().map(|t| t.wall);
+        let rays_per_s = if self.rays > 0 {
+            serde_json::json!(self.rays as f64 / (t.wall * self.times.len() as f64))
+        } else {
+            serde_json::Value::Null
+        };
+        serde_json::json!({
+            "renderer": self.key(),
+            "spp": self.spp,
+            "seconds": t.wall,
+            "seconds_min": walls.clone().fold(f64::INFINITY, f64::min),
+            "seconds_max": walls.fold(0.0, f64::max),
+            "cpu_seconds": t.cpu,
+            "rays_per_second": rays_per_s,
+            "rmse": self.mse.sqrt(),
+            "means": self.means,
+        })
     }
 
     fn print(&self) {
@@ -343,8 +377,8 @@ fn mitsuba(python: &str, case: &Case, variant: &str, spp: usize) -> Result<Serie
 }
 
 /// Our time to reach `theirs`' squared error, scaled from `ours` by the Monte Carlo law,
-/// against theirs, printed.
-fn equal_error(case: &Case, ours: &[&Series], theirs: &Series) {
+/// against theirs, printed and returned as JSON (`null` when there is none).
+fn equal_error(case: &Case, ours: &[&Series], theirs: &Series) -> serde_json::Value {
     let r2 = case.ref_noise * case.ref_noise;
     let (m_ours, m_theirs) = (
         ours.iter().map(|s| s.mse).sum::<f64>() / ours.len() as f64,
@@ -355,7 +389,7 @@ fn equal_error(case: &Case, ours: &[&Series], theirs: &Series) {
             "  {}: error within the reference's own noise; no equal-error time",
             theirs.label
         );
-        return;
+        return serde_json::Value::Null;
     }
     let factor = (m_ours - r2) / (m_theirs - r2);
     let t_theirs = theirs.mean_time();
@@ -384,6 +418,45 @@ fn equal_error(case: &Case, ours: &[&Series], theirs: &Series) {
         t_theirs.cpu,
         mean(&cpus) / t_theirs.cpu,
     );
+    serde_json::json!({
+        "against": theirs.key(),
+        "rmse": theirs.mse.sqrt(),
+        "factor": factor,
+        "ours_seconds": mean(&walls),
+        "theirs_seconds": t_theirs.wall,
+        "ratio": ratio,
+        "ours_cpu_seconds": mean(&cpus),
+        "theirs_cpu_seconds": t_theirs.cpu,
+        "ratio_cpu": mean(&cpus) / t_theirs.cpu,
+    })
+}
+
+/// The load average over the last 1, 5 and 15 minutes.
+fn load_average() -> Vec<f64> {
+    std::fs::read_to_string("/proc/loadavg")
+        .unwrap_or_default()
+        .split_whitespace()
+        .take(3)
+        .filter_map(|v| v.parse().ok())
+        .collect()
+}
+
+/// Today's date (UTC) as `YYYY-MM-DD`.
+fn today() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    // Days since 1970-01-01 to a civil date (Howard Hinnant's algorithm).
+    let z = (secs / 86_400) as i64 + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!("{year:04}-{month:02}-{day:02}")
 }
 
 fn main() {
@@ -392,6 +465,8 @@ fn main() {
         rayon::current_num_threads(),
         SEEDS.len()
     );
+    let load_before = load_average();
+    let mut summary = Vec::new();
     let python = std::env::var("MITSUBA_PYTHON").ok();
     if python.is_none() {
         println!("MITSUBA_PYTHON is not set: Mitsuba 3 is NOT measured in this run");
@@ -406,7 +481,15 @@ fn main() {
     ];
     // A small render starts the thread pool.
     let _ = timed_render(&Scene::cornell_box([16, 16]).expect("the box"), 4, 0);
+    let only = std::env::var("RENDER_SCENES").ok();
     for (name, arg, folder) in cases {
+        if only
+            .as_deref()
+            .is_some_and(|o| !o.split(',').any(|f| f.trim() == folder))
+        {
+            println!("{name}: not measured in this run (RENDER_SCENES)\n");
+            continue;
+        }
         let case = load_case(name, arg, folder);
         println!(
             "{:<22} {:>5} {:>8} {:>15} {:>8} {:>9} {:>9}  means (R, G, B; reference [{:.5}, {:.5}, {:.5}])",
@@ -446,9 +529,35 @@ fn main() {
         }
         let ours_last: Vec<&Series> = series.iter().filter(|s| s.spp == spp).collect();
         println!("{}:", case.name);
-        for t in &theirs {
-            equal_error(&case, &ours_last, t);
-        }
+        let equal: Vec<serde_json::Value> = theirs
+            .iter()
+            .map(|t| equal_error(&case, &ours_last, t))
+            .collect();
         println!();
+        summary.push(serde_json::json!({
+            "scene": case.folder,
+            "reference_noise": case.ref_noise,
+            "series": series.iter().chain(&theirs).map(Series::json).collect::<Vec<_>>(),
+            "equal_error": equal,
+        }));
+    }
+    if let Some(path) = std::env::var_os("RENDER_SUMMARY") {
+        let json = serde_json::json!({
+            "date": today(),
+            "threads": rayon::current_num_threads(),
+            "side": SIDE,
+            "seeds": SEEDS.len(),
+            "load_average_before": load_before,
+            "load_average_after": load_average(),
+            "scenes": summary,
+        });
+        let text = serde_json::to_string_pretty(&json).expect("plain JSON") + "\n";
+        // Written beside it, then renamed: an interrupted run leaves the old file whole.
+        let path = PathBuf::from(path);
+        let part = path.with_extension("json.part");
+        std::fs::write(&part, text)
+            .and_then(|()| std::fs::rename(&part, &path))
+            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        println!("summary written to {}", Path::new(&path).display());
     }
 }
