@@ -176,6 +176,12 @@ pub fn create_dir(dir: &Path) -> Result<(), OutputError> {
     Ok(())
 }
 
+/// A summary as a JSON value (non-finite numbers become `null`). Written by [`write_json`],
+/// its keys come out sorted, whatever the order of the summary's fields.
+pub fn to_json(summary: &impl serde::Serialize) -> Result<serde_json::Value, OutputError> {
+    serde_json::to_value(summary).map_err(|e| err(Path::new("summary.json"), e))
+}
+
 /// Writes a JSON value, pretty-printed, atomically.
 pub fn write_json(path: &Path, value: &serde_json::Value) -> Result<(), OutputError> {
     let mut text = serde_json::to_string_pretty(value).map_err(|e| err(path, e))?;

@@ -1,13 +1,15 @@
 //! Chapter 1's experiment: the acceptance tables of the three two-state mutations, a
 //! detailed-balance check, and chains measured against the exact fraction 0.9 in a.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use clap::builder::TypedValueParser as _;
-use serde_json::{Value, json};
+use serde::Serialize;
+use serde_json::Value;
 
 pub use super::{Error, Progress};
-use crate::figures::output::{self, number};
+use crate::figures::output;
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
 use crate::mcmc::recording::Recording;
 use crate::two_state::{self, Study};
@@ -85,53 +87,123 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
             studies.push(s);
         }
         let [plain, ev] = [&per_mode[0], &per_mode[1]];
-        let acceptance: serde_json::Map<String, Value> = table
-            .iter()
-            .map(|(key, a)| (key.clone(), number(*a)))
-            .collect();
-        entries.push(json!({
-            "name": m.name,
-            "p_a": m.p_a,
-            "steps": cfg.steps,
-            "chains": cfg.chains,
-            "acceptance": acceptance,
-            "detailed_balance_error": number(balance),
-            "acceptance_rate": number(ev.acceptance_rate),
-            "ess": number(ev.ess),
-            "tau": number(ev.tau),
-            "tau_exact": number(ev.tau_exact),
-            "fraction_a": number(ev.fraction_a),
-            "error": number(ev.error),
-            "acceptance_rate_plain": number(plain.acceptance_rate),
-            "ess_plain": number(plain.ess),
-            "tau_plain": number(plain.tau),
-            "fraction_a_plain": number(plain.fraction_a),
-            "error_plain": number(plain.error),
-            "seconds": number(plain.seconds + ev.seconds),
-            "error_curve": curve_json(ev),
-            "error_curve_plain": curve_json(plain),
-        }));
+        entries.push(MutationSummary {
+            name: m.name.clone(),
+            p_a: m.p_a,
+            steps: cfg.steps,
+            chains: cfg.chains,
+            acceptance: table.iter().cloned().collect(),
+            detailed_balance_error: balance,
+            acceptance_rate: ev.acceptance_rate,
+            ess: ev.ess,
+            tau: ev.tau,
+            tau_exact: ev.tau_exact,
+            fraction_a: ev.fraction_a,
+            error: ev.error,
+            acceptance_rate_plain: plain.acceptance_rate,
+            ess_plain: plain.ess,
+            tau_plain: plain.tau,
+            fraction_a_plain: plain.fraction_a,
+            error_plain: plain.error,
+            seconds: plain.seconds + ev.seconds,
+            error_curve: curve(ev),
+            error_curve_plain: curve(plain),
+        });
     }
     write_figures(&studies, out)?;
-    let summary = json!({
-        "chapter": "ch01_two_state",
-        "seed": cfg.seed,
-        "seconds": number(start.elapsed().as_secs_f64()),
-        "exact_fraction_a": two_state::FRACTION_A,
-        "mutations": entries,
-    });
+    let summary = output::to_json(&Summary {
+        chapter: "ch01_two_state",
+        seed: cfg.seed,
+        seconds: start.elapsed().as_secs_f64(),
+        exact_fraction_a: two_state::FRACTION_A,
+        mutations: entries,
+    })?;
     output::write_json(&out.join("summary.json"), &summary)?;
     output::write_atomic(&out.join("report.txt"), report.as_bytes())?;
     Ok(Outcome { report, summary })
 }
 
-fn curve_json(s: &Study) -> Value {
-    Value::Array(
-        s.error_curve
-            .iter()
-            .map(|(n, secs, e)| json!({"steps": n, "seconds": number(*secs), "rms_error": number(*e)}))
-            .collect(),
-    )
+fn curve(s: &Study) -> Vec<CurvePoint> {
+    s.error_curve
+        .iter()
+        .map(|&(steps, seconds, rms_error)| CurvePoint {
+            steps,
+            seconds,
+            rms_error,
+        })
+        .collect()
+}
+
+/// `summary.json` of chapter 1.
+#[derive(Serialize)]
+struct Summary {
+    /// "ch01_two_state".
+    chapter: &'static str,
+    /// The seed of every chain.
+    seed: u64,
+    /// Seconds the whole run took.
+    seconds: f64,
+    /// The exact fraction of time in state a, f(a) / (f(a) + f(b)).
+    exact_fraction_a: f64,
+    /// One entry per mutation of the deck.
+    mutations: Vec<MutationSummary>,
+}
+
+/// One mutation's entry: its acceptance table and its chains' measurements, with
+/// expected-values recording (no suffix) and plain recording (`_plain`).
+#[derive(Serialize)]
+struct MutationSummary {
+    /// The mutation's name.
+    name: String,
+    /// The probability that it proposes state a.
+    p_a: f64,
+    /// Steps per chain.
+    steps: u64,
+    /// Chains per recording mode.
+    chains: usize,
+    /// The acceptance probability of each transition ("a->b", ...).
+    acceptance: BTreeMap<String, f64>,
+    /// The largest relative violation of detailed balance.
+    detailed_balance_error: f64,
+    /// The fraction of proposals accepted.
+    acceptance_rate: f64,
+    /// Effective sample size of the chains' indicator of state a.
+    ess: f64,
+    /// Its integrated autocorrelation time, measured.
+    tau: f64,
+    /// Its integrated autocorrelation time, exact.
+    tau_exact: f64,
+    /// The fraction of time in state a the chains measured.
+    fraction_a: f64,
+    /// Its error against the exact fraction (RMS over the chains).
+    error: f64,
+    /// `acceptance_rate` of the plain runs.
+    acceptance_rate_plain: f64,
+    /// `ess` of the plain runs.
+    ess_plain: f64,
+    /// `tau` of the plain runs.
+    tau_plain: f64,
+    /// `fraction_a` of the plain runs.
+    fraction_a_plain: f64,
+    /// `error` of the plain runs.
+    error_plain: f64,
+    /// Seconds the mutation's runs took.
+    seconds: f64,
+    /// The error against steps and seconds.
+    error_curve: Vec<CurvePoint>,
+    /// The same of the plain runs.
+    error_curve_plain: Vec<CurvePoint>,
+}
+
+/// A point of an error curve.
+#[derive(Serialize)]
+struct CurvePoint {
+    /// Steps per chain so far.
+    steps: u64,
+    /// Seconds so far.
+    seconds: f64,
+    /// RMS error of the fraction in a over the chains.
+    rms_error: f64,
 }
 
 /// Figure 1.1 (fraction in a per mutation), 1.2 (error against steps), 1.3 (against seconds).

@@ -5,11 +5,12 @@
 use std::path::Path;
 
 use clap::builder::TypedValueParser as _;
-use serde_json::{Value, json};
+use serde::Serialize;
+use serde_json::Value;
 
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability};
-use crate::figures::output::{self, number};
+use crate::figures::output;
 use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::mcmc::checkpoints::log_checkpoints;
 use crate::mcmc::recording::Recording;
@@ -88,27 +89,117 @@ fn mode_slug(r: Recording) -> &'static str {
     }
 }
 
+/// `summary.json` of chapter 2.
+#[derive(Serialize)]
+struct Summary {
+    /// "ch02_one_dimension".
+    chapter: &'static str,
+    /// The seed of the first stream.
+    seed: u64,
+    /// Seconds the whole run took.
+    seconds: f64,
+    /// Histogram bins over [0, 1].
+    bins: usize,
+    /// The mix's probability of mutate1.
+    p_mutate1: f64,
+    /// mutate2's width.
+    width: f64,
+    /// One entry per histogram run.
+    strategies: Vec<RunSummary>,
+    /// The error curves, one per strategy.
+    error_curves: Vec<ErrorCurve>,
+}
+
 /// The summary entry of one run.
-fn entry(strategy: &Strategy, recording: Recording, steps: u64, r: &RunResult) -> Value {
-    let per_mutation: Vec<Value> = r
-        .stats
-        .iter()
-        .map(|s| json!({"name": s.name, "proposals": s.proposals, "acceptance_rate": number(s.acceptance_rate())}))
-        .collect();
-    json!({
-        "name": strategy.name,
-        "recording": recording.name(),
-        "steps": steps,
-        "acceptance_rate": number(r.acceptance_rate()),
-        "mutations": per_mutation,
-        "tau": number(r.tau),
-        "ess": number(r.ess),
-        "tv_distance": number(r.tv),
-        "chi_square_p": r.chi_square.map(|c| number(c.p_value)).unwrap_or(Value::Null),
-        "chi_square": r.chi_square.map(|c| number(c.statistic)).unwrap_or(Value::Null),
-        "fraction_above_half": number(r.fraction_above_half),
-        "seconds": number(r.seconds),
-    })
+#[derive(Serialize)]
+struct RunSummary {
+    /// The strategy (mutate1, mutate2, the mix).
+    name: String,
+    /// "plain" or "expected values".
+    recording: &'static str,
+    /// Mutations.
+    steps: u64,
+    /// The fraction of proposals accepted.
+    acceptance_rate: f64,
+    /// Each mutation's proposals and acceptance rate.
+    mutations: Vec<MutationSummary>,
+    /// Integrated autocorrelation time of x.
+    tau: f64,
+    /// Effective sample size of x.
+    ess: f64,
+    /// Total variation distance of the histogram from the exact pdf.
+    tv_distance: f64,
+    /// The chi-square test's p-value (`null` where it does not apply).
+    chi_square_p: Option<f64>,
+    /// The chi-square statistic.
+    chi_square: Option<f64>,
+    /// The fraction of the samples above x = 1/2.
+    fraction_above_half: f64,
+    /// Seconds the run took.
+    seconds: f64,
+}
+
+/// One mutation's counts in a run.
+#[derive(Serialize)]
+struct MutationSummary {
+    /// The mutation.
+    name: String,
+    /// Its proposals.
+    proposals: u64,
+    /// The fraction of them accepted.
+    acceptance_rate: f64,
+}
+
+/// A strategy's error against mutations, averaged over independent chains.
+#[derive(Serialize)]
+struct ErrorCurve {
+    /// The strategy.
+    name: String,
+    /// Always "expected values".
+    recording: &'static str,
+    /// Chains averaged.
+    chains: usize,
+    /// The curve.
+    points: Vec<ErrorPoint>,
+}
+
+/// A point of an error curve.
+#[derive(Serialize)]
+struct ErrorPoint {
+    /// Mutations so far.
+    steps: u64,
+    /// Seconds so far.
+    seconds: f64,
+    /// Total variation distance from the exact pdf.
+    tv_distance: f64,
+    /// Chi-square divergence from the exact pdf.
+    chi_square_divergence: f64,
+}
+
+/// The summary entry of one run.
+fn entry(strategy: &Strategy, recording: Recording, steps: u64, r: &RunResult) -> RunSummary {
+    RunSummary {
+        name: strategy.name.clone(),
+        recording: recording.name(),
+        steps,
+        acceptance_rate: r.acceptance_rate(),
+        mutations: r
+            .stats
+            .iter()
+            .map(|s| MutationSummary {
+                name: s.name.to_string(),
+                proposals: s.proposals,
+                acceptance_rate: s.acceptance_rate(),
+            })
+            .collect(),
+        tau: r.tau,
+        ess: r.ess,
+        tv_distance: r.tv,
+        chi_square_p: r.chi_square.map(|c| c.p_value),
+        chi_square: r.chi_square.map(|c| c.statistic),
+        fraction_above_half: r.fraction_above_half,
+        seconds: r.seconds,
+    }
 }
 
 /// Runs the chapter and writes `summary.json`, one CSV per histogram and the figures into `out`.
@@ -189,30 +280,32 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         curves.push((strategy.name.clone(), checkpoints.clone(), secs, tv, chi));
     }
     write_error_figures(out, &curves)?;
-    let curve_json: Vec<Value> = curves
+    let error_curves = curves
         .iter()
-        .map(|(name, n, s, tv, chi)| {
-            json!({
-                "name": name,
-                "recording": "expected values",
-                "chains": cfg.repeats,
-                "points": n.iter().enumerate().map(|(i, n)| json!({
-                    "steps": n, "seconds": number(s[i]), "tv_distance": number(tv[i]),
-                    "chi_square_divergence": number(chi[i])
-                })).collect::<Vec<_>>()
-            })
+        .map(|(name, n, s, tv, chi)| ErrorCurve {
+            name: name.clone(),
+            recording: "expected values",
+            chains: cfg.repeats,
+            points: (0..n.len())
+                .map(|i| ErrorPoint {
+                    steps: n[i],
+                    seconds: s[i],
+                    tv_distance: tv[i],
+                    chi_square_divergence: chi[i],
+                })
+                .collect(),
         })
         .collect();
-    let summary = json!({
-        "chapter": "ch02_one_dimension",
-        "seed": cfg.seed,
-        "seconds": number(start.elapsed().as_secs_f64()),
-        "bins": cfg.bins,
-        "p_mutate1": cfg.p1,
-        "width": cfg.width,
-        "strategies": entries,
-        "error_curves": curve_json,
-    });
+    let summary = output::to_json(&Summary {
+        chapter: "ch02_one_dimension",
+        seed: cfg.seed,
+        seconds: start.elapsed().as_secs_f64(),
+        bins: cfg.bins,
+        p_mutate1: cfg.p1,
+        width: cfg.width,
+        strategies: entries,
+        error_curves,
+    })?;
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok(Outcome { report, summary })
 }

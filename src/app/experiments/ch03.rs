@@ -6,15 +6,17 @@
 //! against seconds, and a parameter study shows what too large and too small perturbations
 //! do to the acceptance rate and to the image.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use clap::builder::TypedValueParser as _;
-use serde_json::{Map, Value, json};
+use serde::Serialize;
+use serde_json::Value;
 
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_positive, parse_probability, parse_size, parse_spp};
-use crate::figures::output::{self, file_label, number};
+use crate::figures::output::{self, file_label};
 use crate::figures::plot::{LineChart, Series, with_power_law};
 use crate::film::{self, Film};
 use crate::mcmc::recording::Recording;
@@ -183,25 +185,24 @@ pub struct Measured {
 
 impl Measured {
     /// Its entry in `summary.json`.
-    pub fn entry(&self) -> Value {
-        let mut e = json!({
-            "name": self.name,
-            "spp": self.spp,
-            "samples": self.samples,
-            "seconds": number(self.seconds),
-            "rmse": number(self.rmse),
-        });
-        if let Some(m) = &self.metropolis {
-            let rates: Map<String, Value> = m
-                .stats
-                .iter()
-                .map(|s| (s.name.clone(), number(s.acceptance_rate())))
-                .collect();
-            e["acceptance_rate"] = Value::Object(rates);
-            e["b"] = number(m.b);
-            e["b_std_error"] = number(m.b_std_error);
+    pub fn entry(&self) -> Entry {
+        Entry {
+            name: self.name.clone(),
+            spp: self.spp,
+            samples: self.samples,
+            seconds: self.seconds,
+            rmse: self.rmse,
+            metropolis: self.metropolis.as_ref().map(|m| MetropolisEntry {
+                acceptance_rate: m
+                    .stats
+                    .iter()
+                    .map(|s| (s.name.clone(), s.acceptance_rate()))
+                    .collect(),
+                b: m.b,
+                b_std_error: m.b_std_error,
+            }),
+            study: false,
         }
-        e
     }
 
     /// Its line in the text report.
@@ -408,46 +409,124 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         study.push(m);
     }
     write_figures(out, &stratified, &metro)?;
-    let entries: Vec<Value> = stratified
+    let estimators = stratified
         .iter()
         .zip(&metro)
         .flat_map(|(s, m)| [s.entry(), m.entry()])
-        .chain(study.iter().map(|m| {
-            let mut e = m.entry();
-            e["study"] = json!(true);
-            e
+        .chain(study.iter().map(|m| Entry {
+            study: true,
+            ..m.entry()
         }))
         .collect();
-    let mut summary = summary_settings(cfg, start.elapsed().as_secs_f64(), cached);
-    summary["chapter"] = json!("ch03_motion_blur");
-    summary["estimators"] = Value::Array(entries);
+    let summary = output::to_json(&Summary {
+        chapter: "ch03_motion_blur",
+        settings: Settings::new(cfg, start.elapsed().as_secs_f64(), cached),
+        estimators,
+    })?;
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok(Outcome { report, summary })
 }
 
+/// `summary.json` of chapter 3.
+#[derive(Serialize)]
+struct Summary {
+    /// "ch03_motion_blur".
+    chapter: &'static str,
+    /// The settings.
+    #[serde(flatten)]
+    settings: Settings,
+    /// Each estimator at each budget, then the study's.
+    estimators: Vec<Entry>,
+}
+
 /// The settings part of `summary.json`, shared with the chapters that build on this one.
-pub fn summary_settings(cfg: &Config, seconds: f64, reference_cached: bool) -> Value {
-    json!({
-        "seed": cfg.seed,
-        "seconds": number(seconds),
-        "width": cfg.width,
-        "height": cfg.height,
-        "reference_spp": cfg.reference_spp,
-        "reference_cached": reference_cached,
-        "chains": cfg.chains,
-        "p_new": number(cfg.p_new),
-        "du": number(cfg.du),
-        "dt": number(cfg.dt),
-        "recording": match cfg.recording {
-            Recording::Plain => "plain",
-            Recording::ExpectedValues => "expected values",
-        },
-        "filter": match cfg.filter {
-            image_chain::Filter::Box => "box",
-            image_chain::Filter::Tent => "tent",
-        },
-        "study_spp": cfg.study_spp,
-    })
+#[derive(Serialize)]
+pub struct Settings {
+    /// The seed of every stream.
+    pub seed: u64,
+    /// Seconds the whole run took.
+    pub seconds: f64,
+    /// Image width in pixels.
+    pub width: usize,
+    /// Image height in pixels.
+    pub height: usize,
+    /// Samples per pixel of the reference.
+    pub reference_spp: usize,
+    /// Whether the reference was read from the cache.
+    pub reference_cached: bool,
+    /// Metropolis chains per render.
+    pub chains: usize,
+    /// Probability of the new-sample mutation.
+    pub p_new: f64,
+    /// Largest perturbation of u and v, in pixels.
+    pub du: f64,
+    /// Largest perturbation of t.
+    pub dt: f64,
+    /// "plain" or "expected values".
+    pub recording: &'static str,
+    /// "box" or "tent".
+    pub filter: &'static str,
+    /// The study's budget in samples per pixel.
+    pub study_spp: usize,
+}
+
+impl Settings {
+    /// The settings of `cfg`, for a run of `seconds`.
+    pub fn new(cfg: &Config, seconds: f64, reference_cached: bool) -> Settings {
+        Settings {
+            seed: cfg.seed,
+            seconds,
+            width: cfg.width,
+            height: cfg.height,
+            reference_spp: cfg.reference_spp,
+            reference_cached,
+            chains: cfg.chains,
+            p_new: cfg.p_new,
+            du: cfg.du,
+            dt: cfg.dt,
+            recording: match cfg.recording {
+                Recording::Plain => "plain",
+                Recording::ExpectedValues => "expected values",
+            },
+            filter: match cfg.filter {
+                image_chain::Filter::Box => "box",
+                image_chain::Filter::Tent => "tent",
+            },
+            study_spp: cfg.study_spp,
+        }
+    }
+}
+
+/// An estimator's entry in `summary.json`.
+#[derive(Serialize)]
+pub struct Entry {
+    /// The estimator.
+    pub name: String,
+    /// Its budget in samples per pixel.
+    pub spp: usize,
+    /// Samples of L it spent.
+    pub samples: u64,
+    /// Seconds it took.
+    pub seconds: f64,
+    /// RMSE of its image against the reference.
+    pub rmse: f64,
+    /// A Metropolis estimator's chains.
+    #[serde(flatten)]
+    pub metropolis: Option<MetropolisEntry>,
+    /// An estimator of the perturbation-size study (the key only where true).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub study: bool,
+}
+
+/// The part of an [`Entry`] of a Metropolis estimator.
+#[derive(Serialize)]
+pub struct MetropolisEntry {
+    /// Each mutation's acceptance rate.
+    pub acceptance_rate: BTreeMap<String, f64>,
+    /// The bootstrap's estimate of the image's brightness b.
+    pub b: f64,
+    /// Its standard error.
+    pub b_std_error: f64,
 }
 
 /// Figures 3.x: RMSE against samples and against seconds, stratified against Metropolis.

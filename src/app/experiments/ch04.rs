@@ -15,12 +15,13 @@
 
 use std::path::Path;
 
-use serde_json::{Value, json};
+use serde::Serialize;
+use serde_json::Value;
 
 use super::ch03::{self, Measured, Setup, render_seed};
 pub use super::{Error, Progress};
 use crate::exponential::ExponentialPerturbation;
-use crate::figures::output::{self, file_label, number};
+use crate::figures::output::{self, file_label};
 use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::motion_blur::image_chain::{ChainDiagnostics, DiagnosticsConfig, UniformPerturbation};
 use crate::motion_blur::scene::MotionScene;
@@ -155,6 +156,78 @@ fn acceptance(m: &Measured) -> Option<f64> {
     })
 }
 
+/// `summary.json` of chapter 4.
+#[derive(Serialize)]
+struct Summary {
+    /// "ch04_exponential".
+    chapter: &'static str,
+    /// Chapter 3's settings.
+    #[serde(flatten)]
+    settings: ch03::Settings,
+    /// Each estimator at each budget, then the study's.
+    estimators: Vec<Entry>,
+    /// The exponential perturbation's ranges the study chose.
+    chosen: Ranges,
+    /// The block [u0, u1, v0, v1) of pixels whose indicator's ESS is measured.
+    ess_region: [f64; 4],
+    /// Each method at the largest budget.
+    table: Vec<TableRow>,
+}
+
+/// An estimator's entry: chapter 3's, its ESS and its exponential ranges.
+#[derive(Serialize)]
+struct Entry {
+    /// Chapter 3's entry.
+    #[serde(flatten)]
+    m: ch03::Entry,
+    /// The ESS of the region's indicator (`null` without one).
+    ess: Option<f64>,
+    /// The ranges of an exponential perturbation.
+    #[serde(flatten)]
+    exponential: Option<Ranges>,
+}
+
+/// The ranges of an exponential perturbation.
+#[derive(Serialize)]
+struct Ranges {
+    /// Smallest step in space, pixels.
+    r_min: f64,
+    /// Largest step in space, pixels.
+    r_max: f64,
+    /// Smallest step in time.
+    t_min: f64,
+    /// Largest step in time.
+    t_max: f64,
+}
+
+impl Ranges {
+    fn of(p: &ExponentialPerturbation) -> Ranges {
+        Ranges {
+            r_min: p.r_min,
+            r_max: p.r_max,
+            t_min: p.t_min,
+            t_max: p.t_max,
+        }
+    }
+}
+
+/// A method's row of the table.
+#[derive(Serialize)]
+struct TableRow {
+    /// The method.
+    method: String,
+    /// Samples of L it spent.
+    samples: u64,
+    /// Seconds it took.
+    seconds: f64,
+    /// RMSE against the reference.
+    rmse: f64,
+    /// The perturbation's acceptance rate (`null` for stratified sampling).
+    acceptance_rate: Option<f64>,
+    /// The ESS of the region's indicator.
+    ess: Option<f64>,
+}
+
 /// A perturbation of the sweep: one of chapter 3's fixed sizes or an exponential one.
 #[derive(Clone, Copy)]
 enum Method {
@@ -177,16 +250,12 @@ impl Row {
             .and_then(|r| r.diagnostics.as_ref()))
     }
 
-    fn entry(&self) -> Value {
-        let mut e = self.m.entry();
-        e["ess"] = self.ess().map(number).unwrap_or(Value::Null);
-        if let Some(p) = &self.exponential {
-            e["r_min"] = number(p.r_min);
-            e["r_max"] = number(p.r_max);
-            e["t_min"] = number(p.t_min);
-            e["t_max"] = number(p.t_max);
+    fn entry(&self) -> Entry {
+        Entry {
+            m: self.m.entry(),
+            ess: self.ess(),
+            exponential: self.exponential.as_ref().map(Ranges::of),
         }
-        e
     }
 
     /// The table row: method, samples, seconds, RMSE, acceptance rate, ESS.
@@ -375,41 +444,36 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     for skipped in write_figures(out, &curves, &chosen, sizes)? {
         report.push_str(&format!("{skipped}\n"));
     }
-    let table: Vec<Value> = curves
+    let table = curves
         .iter()
         .filter_map(|c| c.last())
-        .map(|row| {
-            json!({
-                "method": row.m.name,
-                "samples": row.m.samples,
-                "seconds": number(row.m.seconds),
-                "rmse": number(row.m.rmse),
-                "acceptance_rate": acceptance(&row.m).map(number),
-                "ess": row.ess().map(number),
-            })
+        .map(|row| TableRow {
+            method: row.m.name.clone(),
+            samples: row.m.samples,
+            seconds: row.m.seconds,
+            rmse: row.m.rmse,
+            acceptance_rate: acceptance(&row.m),
+            ess: row.ess(),
         })
         .collect();
-    let entries: Vec<Value> = curves
+    let estimators = curves
         .iter()
         .flat_map(|c| c.iter().map(Row::entry))
         .chain(study.iter().map(|row| {
             let mut e = row.entry();
-            e["study"] = json!(true);
+            e.m.study = true;
             e
         }))
         .collect();
     // Chapter 3's keys (its du, dt: the first fixed perturbation), then this chapter's
-    let mut summary = ch03::summary_settings(b, start.elapsed().as_secs_f64(), cached);
-    summary["chapter"] = json!("ch04_exponential");
-    summary["estimators"] = Value::Array(entries);
-    summary["chosen"] = json!({
-        "r_min": number(chosen.r_min),
-        "r_max": number(chosen.r_max),
-        "t_min": number(chosen.t_min),
-        "t_max": number(chosen.t_max),
-    });
-    summary["ess_region"] = json!(cfg.region.map(number));
-    summary["table"] = Value::Array(table);
+    let summary = output::to_json(&Summary {
+        chapter: "ch04_exponential",
+        settings: ch03::Settings::new(b, start.elapsed().as_secs_f64(), cached),
+        estimators,
+        chosen: Ranges::of(&chosen),
+        ess_region: cfg.region,
+        table,
+    })?;
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok(Outcome { report, summary })
 }

@@ -5,18 +5,20 @@
 //! unidirectional path tracing with next-event estimation ([`crate::render::integrators::path_tracer`]) and
 //! bidirectional path tracing ([`crate::render::integrators::bdpt`]).
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use clap::builder::TypedValueParser as _;
-use serde_json::{Value, json};
+use serde::Serialize;
+use serde_json::Value;
 
 use super::ch05_compare::{CompareConfig, read_independent_reference, reference_mask};
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability, parse_size, parse_spp};
 use crate::app::memory;
-use crate::figures::output::{self, number};
+use crate::figures::output;
 use crate::film::rmse;
 use crate::mcmc::chain::MutationStats;
 use crate::mcmc::recording::Recording;
@@ -383,7 +385,7 @@ pub fn run(
 ) -> Result<Outcome, Error> {
     let start = Instant::now();
     let mut mlt_summary = None;
-    let mut diagnosis: Option<Value> = None;
+    let mut diagnosis: Option<AgainstReference> = None;
     let render = match cfg.integrator {
         Integrator::Path => {
             let tracer = PathTracer::new(scene, cfg.max_depth, cfg.seed);
@@ -414,35 +416,32 @@ pub fn run(
                     .write_png(&out.join("error.png"), 1.0)?;
                 reference.write_png(&out.join("reference.png"), 1.0)?;
                 let e = crate::film::rmse(&r.film, reference, Some(mask))?;
-                diagnosis = Some(json!({
-                    "rmse": number(e),
-                    "diagnosis": super::ch05_compare::diagnosis_json(d, cfg.mutations_per_pixel),
-                }));
+                diagnosis = Some(AgainstReference {
+                    rmse: e,
+                    diagnosis: super::ch05_compare::diagnosis_json(d, cfg.mutations_per_pixel),
+                });
             }
-            let (acceptance, per_mutation) = mutation_stats(&r.stats);
-            mlt_summary = Some((
-                r.mutations,
-                json!({
-                    "mutations": r.mutations,
-                    "mutations_per_pixel": cfg.mutations_per_pixel,
-                    "chains": r.chains,
-                    "chains_requested": cfg.chains(),
-                    "bootstrap": cfg.bootstrap(scene),
-                    "bootstrap_light_samples": r.bootstrap_light_samples,
-                    "bootstrap_effective_samples": number(r.bootstrap_effective_samples),
-                    "b": number(r.b),
-                    "b_std_error": number(r.b_std_error),
-                    "acceptance_rate": acceptance,
-                    "per_mutation": per_mutation,
-                    "stuck_chains": r.stuck_chains,
-                    "immobile_chains": r.immobile_chains,
-                    "unstarted_chains": r.unstarted_chains,
-                    "no_light": r.no_light,
-                    "diagnostics": diagnostics(&r.diagnostics, "lands in the top half"),
-                    "separate_direct": cfg.direct_spp(),
-                    "expected_values": cfg.expected_values,
-                }),
-            ));
+            let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
+            mlt_summary = Some(ChainSummary::Mlt(MltSummary {
+                mutations: r.mutations,
+                mutations_per_pixel: cfg.mutations_per_pixel,
+                chains: r.chains,
+                chains_requested: cfg.chains(),
+                bootstrap: cfg.bootstrap(scene),
+                bootstrap_light_samples: r.bootstrap_light_samples,
+                bootstrap_effective_samples: r.bootstrap_effective_samples,
+                b: r.b,
+                b_std_error: r.b_std_error,
+                acceptance_rate,
+                per_mutation,
+                stuck_chains: r.stuck_chains,
+                immobile_chains: r.immobile_chains,
+                unstarted_chains: r.unstarted_chains,
+                no_light: r.no_light,
+                diagnostics: diagnostics(&r.diagnostics, "lands in the top half"),
+                separate_direct: cfg.direct_spp(),
+                expected_values: cfg.expected_values,
+            }));
             Render {
                 film: r.film,
                 rays: r.rays,
@@ -471,7 +470,7 @@ pub fn run(
                 render_mmlt
             };
             let r = render(scene, &pss, progress, cancel).map_err(|e| e.to_string())?;
-            mlt_summary = Some((r.mutations, pss_summary(&r, cfg)));
+            mlt_summary = Some(ChainSummary::Pss(pss_summary(&r, cfg)));
             Render {
                 film: r.film,
                 rays: r.rays,
@@ -494,58 +493,48 @@ pub fn run(
     output::write_atomic(&out.join("image.exr"), &exr)?;
     let rays_per_second = render.rays as f64 / seconds.max(1e-9);
     let mean = render.film.mean();
-    let mut summary = json!({
-        "chapter": "ch05_mlt",
-        "scene": scene.name,
-        "integrator": cfg.integrator.name(),
-        "seed": cfg.seed,
-        "width": scene.camera.width(),
-        "height": scene.camera.height(),
-        "spp": cfg.spp,
-        "max_depth": cfg.max_depth,
-        "samples": render.samples,
-        "spp_done": render.spp_done,
-        "interrupted": !render.complete,
-        "rays": render.rays,
-        "seconds": number(seconds),
-        "rays_per_second": number(rays_per_second),
-        "mean_radiance": mean.iter().map(|&m| number(m)).collect::<Vec<_>>(),
-        "warnings": scene.warnings.iter().map(|w| w.to_string()).collect::<Vec<_>>(),
-    });
     let mut report = String::new();
+    let mut against_mitsuba = None;
     if let Some(dir) = &cfg.reference {
         let (reference, _, _) = read_independent_reference(dir, scene)?;
         let e = rmse(&render.film, &reference, Some(&reference_mask(&reference)))?;
-        if let Value::Object(m) = &mut summary {
-            m.insert("reference".into(), json!("independent (Mitsuba 3)"));
-            m.insert("rmse".into(), number(e));
-        }
+        against_mitsuba = Some(e);
         report.push_str(&format!("RMSE against the independent reference: {e:.5}\n"));
     }
-    let effort = match &mlt_summary {
-        Some((n, extra)) => {
-            if let (Value::Object(m), Value::Object(e)) = (&mut summary, extra) {
-                m.remove("spp");
-                m.remove("samples");
-                m.remove("spp_done");
-                m.extend(e.clone());
-                m.insert(
-                    "mutations_per_second".into(),
-                    number(*n as f64 / seconds.max(1e-9)),
-                );
-            }
-            format!(
-                "{} mutations, b = {:.5} ± {:.5}",
-                n,
-                extra["b"].as_f64().unwrap_or(0.0),
-                extra["b_std_error"].as_f64().unwrap_or(0.0)
-            )
-        }
+    let samples = mlt_summary.is_none();
+    let extra = mlt_summary.as_ref().map(output::to_json).transpose()?;
+    let summary = output::to_json(&Summary {
+        chapter: "ch05_mlt",
+        scene: scene.name.clone(),
+        integrator: cfg.integrator.name(),
+        seed: cfg.seed,
+        width: scene.camera.width(),
+        height: scene.camera.height(),
+        spp: samples.then_some(cfg.spp),
+        max_depth: cfg.max_depth,
+        samples: samples.then_some(render.samples),
+        spp_done: samples.then_some(render.spp_done),
+        interrupted: !render.complete,
+        rays: render.rays,
+        seconds,
+        rays_per_second,
+        mean_radiance: mean,
+        warnings: scene.warnings.iter().map(|w| w.to_string()).collect(),
+        reference: against_mitsuba.map(|_| "independent (Mitsuba 3)"),
+        rmse: against_mitsuba,
+        chains: mlt_summary,
+        mutations_per_second: (!samples).then(|| render.samples as f64 / seconds.max(1e-9)),
+        against_reference: diagnosis,
+    })?;
+    let effort = match &extra {
+        Some(extra) => format!(
+            "{} mutations, b = {:.5} ± {:.5}",
+            render.samples,
+            extra["b"].as_f64().unwrap_or(0.0),
+            extra["b_std_error"].as_f64().unwrap_or(0.0)
+        ),
         None => format!("{} spp", cfg.spp),
     };
-    if let (Value::Object(m), Some(d)) = (&mut summary, &diagnosis) {
-        m.insert("against_reference".into(), d.clone());
-    }
     output::write_json(&out.join("summary.json"), &summary)?;
     report.push_str(&format!(
         "{}: {} x {} at {} ({}), {:.2} s, {:.3} Mrays/s, mean radiance [{:.4}, {:.4}, {:.4}]\n",
@@ -560,7 +549,7 @@ pub fn run(
         mean[1],
         mean[2],
     ));
-    if let Some((_, extra)) = &mlt_summary {
+    if let Some(extra) = &extra {
         if extra["b"].as_f64() == Some(0.0) {
             report.push_str("  no bootstrap path carried light: b = 0, the image is black\n");
         }
@@ -622,7 +611,7 @@ pub fn run(
             ));
         }
     }
-    if let Some(d) = &diagnosis {
+    if let Some(d) = &summary.get("against_reference") {
         report.push_str(&super::ch05_compare::diagnosis_report(&d["diagnosis"]));
     }
     if !render.complete {
@@ -640,19 +629,231 @@ pub fn run(
 }
 // ANCHOR_END: run
 
+/// `summary.json` of chapter 5.
+#[derive(Serialize)]
+struct Summary {
+    /// "ch05_mlt".
+    chapter: &'static str,
+    /// The scene's name.
+    scene: String,
+    /// The integrator's name.
+    integrator: &'static str,
+    /// The seed of every stream.
+    seed: u64,
+    /// Image width in pixels.
+    width: u32,
+    /// Image height in pixels.
+    height: u32,
+    /// Path tracing and BDPT: the samples per pixel asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    spp: Option<usize>,
+    /// The largest number of bounces (`null`: unbounded).
+    max_depth: Option<u32>,
+    /// Path tracing and BDPT: the samples taken.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    samples: Option<u64>,
+    /// Path tracing and BDPT: the passes over all pixels completed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    spp_done: Option<usize>,
+    /// Whether a signal stopped the render.
+    interrupted: bool,
+    /// Rays traced.
+    rays: u64,
+    /// Seconds the render took.
+    seconds: f64,
+    /// Rays per second.
+    rays_per_second: f64,
+    /// The image's mean, per channel.
+    mean_radiance: [f64; 3],
+    /// The scene's warnings.
+    warnings: Vec<String>,
+    /// With `--mitsuba-reference`: what the RMSE is measured against.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reference: Option<&'static str>,
+    /// With `--mitsuba-reference`: the image's RMSE against it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rmse: Option<f64>,
+    /// The Markov chain integrators' measurements.
+    #[serde(flatten)]
+    chains: Option<ChainSummary>,
+    /// The Markov chain integrators: mutations per second.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mutations_per_second: Option<f64>,
+    /// An MLT render with `--mitsuba-reference`: where its error comes from.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    against_reference: Option<AgainstReference>,
+}
+
+/// The measurements of MLT, or of PSSMLT and MMLT.
+#[derive(Serialize)]
+#[serde(untagged)]
+enum ChainSummary {
+    /// MLT.
+    Mlt(MltSummary),
+    /// PSSMLT or MMLT.
+    Pss(PssSummary),
+}
+
+/// An MLT render's measurements.
+#[derive(Serialize)]
+struct MltSummary {
+    /// Mutations of all chains.
+    mutations: u64,
+    /// Mutations per pixel asked for.
+    mutations_per_pixel: f64,
+    /// Chains run.
+    chains: usize,
+    /// Chains asked for.
+    chains_requested: usize,
+    /// Bootstrap samples.
+    bootstrap: usize,
+    /// Bootstrap samples that carried light.
+    bootstrap_light_samples: usize,
+    /// Their effective number (as equally bright ones).
+    bootstrap_effective_samples: f64,
+    /// The bootstrap's estimate of the image's brightness b.
+    b: f64,
+    /// Its standard error.
+    b_std_error: f64,
+    /// Each mutation's acceptance rate.
+    acceptance_rate: BTreeMap<String, f64>,
+    /// Each mutation's counts.
+    per_mutation: Vec<MutationCounts>,
+    /// Chains that never accepted a proposal.
+    stuck_chains: usize,
+    /// Chains on a path no mutation of the mix applies to.
+    immobile_chains: usize,
+    /// Chains that could not start.
+    unstarted_chains: usize,
+    /// Whether no bootstrap path carried light (b = 0).
+    no_light: bool,
+    /// Integrated autocorrelation times in the first chains.
+    diagnostics: Vec<Option<Diagnostic>>,
+    /// Samples per pixel of direct lighting rendered by BDPT on the side (`null`: none).
+    separate_direct: Option<usize>,
+    /// Expected-values recording (or plain).
+    expected_values: bool,
+}
+
+/// A PSSMLT or MMLT render's measurements.
+#[derive(Serialize)]
+struct PssSummary {
+    /// Mutations of all chains.
+    mutations: u64,
+    /// Mutations per pixel asked for.
+    mutations_per_pixel: f64,
+    /// Chains run (over all depths).
+    chains: u64,
+    /// Bootstrap samples.
+    bootstrap: usize,
+    /// Seconds of the bootstrap.
+    bootstrap_seconds: f64,
+    /// The part of b from paths longer than the largest depth.
+    b_beyond_max_depth: f64,
+    /// The part of b no chain can start from.
+    b_without_start: f64,
+    /// The bootstrap's estimate of the image's brightness b.
+    b: f64,
+    /// Its standard error.
+    b_std_error: f64,
+    /// The probability of a large step.
+    p_large: f64,
+    /// The small step's smallest and largest offsets.
+    small_step: [f64; 2],
+    /// Each mutation's acceptance rate.
+    acceptance_rate: BTreeMap<String, f64>,
+    /// Each mutation's counts.
+    per_mutation: Vec<MutationCounts>,
+    /// The parts (path depths) that carry light.
+    parts: Vec<Part>,
+    /// The number of parts without light.
+    parts_without_light: usize,
+    /// Proposals of no contribution.
+    zero_contribution_proposals: u64,
+    /// Proposals of a non-finite target.
+    invalid_proposals: u64,
+    /// Bootstrap samples of a non-finite target.
+    bootstrap_invalid: u64,
+    /// Bootstrap samples without light.
+    bootstrap_zero: u64,
+    /// Chains that never accepted a proposal.
+    stuck_chains: usize,
+    /// Integrated autocorrelation times in the first chains.
+    diagnostics: Vec<Option<Diagnostic>>,
+    /// Expected-values recording (or plain).
+    expected_values: bool,
+}
+
+/// A part (path depth) of a PSSMLT or MMLT render.
+#[derive(Serialize)]
+struct Part {
+    /// The part.
+    name: String,
+    /// Its brightness.
+    b: f64,
+    /// Its standard error.
+    b_std_error: f64,
+    /// Its chains.
+    chains: u64,
+    /// Their mutations.
+    mutations: u64,
+}
+
+/// One mutation's counts.
+#[derive(Serialize)]
+struct MutationCounts {
+    /// The mutation.
+    name: String,
+    /// Its proposals.
+    proposals: u64,
+    /// Those accepted.
+    accepted: u64,
+    /// Those of a non-finite target.
+    invalid: u64,
+    /// Those that did not apply to the path.
+    not_applicable: u64,
+    /// Those of no contribution.
+    zero_contribution: u64,
+    /// The fraction accepted.
+    acceptance_rate: f64,
+}
+
+/// The integrated autocorrelation time of a statistic in one chain.
+#[derive(Serialize)]
+struct Diagnostic {
+    /// The statistic.
+    statistic: &'static str,
+    /// Its integrated autocorrelation time, in steps.
+    tau: f64,
+    /// The effective sample size.
+    ess: f64,
+    /// Steps.
+    steps: usize,
+    /// Whether the estimate is reliable.
+    reliable: bool,
+}
+
+/// An MLT render measured against an independent reference.
+#[derive(Serialize)]
+struct AgainstReference {
+    /// RMSE against the reference.
+    rmse: f64,
+    /// Where the error comes from.
+    diagnosis: Value,
+}
+
 /// The integrated autocorrelation times of `statistic` in the first chains, as
 /// `summary.json` reports them (`null` where it could not be estimated).
-fn diagnostics(d: &[Option<Iat>], statistic: &str) -> Vec<Value> {
+fn diagnostics(d: &[Option<Iat>], statistic: &'static str) -> Vec<Option<Diagnostic>> {
     d.iter()
-        .map(|d| match d {
-            Some(iat) => json!({
-                "statistic": statistic,
-                "tau": number(iat.tau),
-                "ess": number(iat.ess()),
-                "steps": iat.n,
-                "reliable": iat.reliable(),
-            }),
-            None => Value::Null,
+        .map(|d| {
+            d.as_ref().map(|iat| Diagnostic {
+                statistic,
+                tau: iat.tau,
+                ess: iat.ess(),
+                steps: iat.n,
+                reliable: iat.reliable(),
+            })
         })
         .collect()
 }
@@ -661,61 +862,64 @@ fn diagnostics(d: &[Option<Iat>], statistic: &str) -> Vec<Value> {
 /// each, and each one's counts.
 fn mutation_stats(
     stats: &[(String, MutationStats)],
-) -> (serde_json::Map<String, Value>, Vec<Value>) {
+) -> (BTreeMap<String, f64>, Vec<MutationCounts>) {
     let acceptance = stats
         .iter()
-        .map(|(name, s)| (name.clone(), number(s.acceptance_rate())))
+        .map(|(name, s)| (name.clone(), s.acceptance_rate()))
         .collect();
     let per_mutation = stats
         .iter()
-        .map(|(name, s)| {
-            json!({
-                "name": name,
-                "proposals": s.proposals,
-                "accepted": s.accepted,
-                "invalid": s.invalid,
-                "not_applicable": s.impossible,
-                "zero_contribution": s.zero,
-                "acceptance_rate": number(s.acceptance_rate()),
-            })
+        .map(|(name, s)| MutationCounts {
+            name: name.clone(),
+            proposals: s.proposals,
+            accepted: s.accepted,
+            invalid: s.invalid,
+            not_applicable: s.impossible,
+            zero_contribution: s.zero,
+            acceptance_rate: s.acceptance_rate(),
         })
         .collect();
     (acceptance, per_mutation)
 }
 
 /// The `summary.json` fields of a PSSMLT or MMLT render.
-fn pss_summary(r: &PssRender, cfg: &Config) -> Value {
-    let (acceptance, per_mutation) = mutation_stats(&r.stats);
-    json!({
-        "mutations": r.mutations,
-        "mutations_per_pixel": cfg.mutations_per_pixel,
-        "chains": r.parts.iter().map(|p| p.chains).sum::<u64>(),
-        "bootstrap": r.bootstrap,
-        "bootstrap_seconds": number(r.bootstrap_seconds),
-        "b_beyond_max_depth": number(r.b_beyond),
-        "b_without_start": number(r.b_without_start),
-        "b": number(r.b),
-        "b_std_error": number(r.b_std_error),
-        "p_large": cfg.p_large,
-        "small_step": [cfg.small_step.s1, cfg.small_step.s2],
-        "acceptance_rate": acceptance,
-        "per_mutation": per_mutation,
-        "parts": r.parts.iter().filter(|p| p.b > 0.0).map(|p| json!({
-            "name": p.name,
-            "b": number(p.b),
-            "b_std_error": number(p.b_std_error),
-            "chains": p.chains,
-            "mutations": p.mutations,
-        })).collect::<Vec<_>>(),
-        "parts_without_light": r.parts.iter().filter(|p| p.b <= 0.0).count(),
-        "zero_contribution_proposals": r.stats.iter().map(|(_, s)| s.zero).sum::<u64>(),
-        "invalid_proposals": r.stats.iter().map(|(_, s)| s.invalid).sum::<u64>(),
-        "bootstrap_invalid": r.bootstrap_invalid,
-        "bootstrap_zero": r.bootstrap_zero,
-        "stuck_chains": r.stuck_chains,
-        "diagnostics": diagnostics(&r.diagnostics, "share in the top half"),
-        "expected_values": cfg.expected_values,
-    })
+fn pss_summary(r: &PssRender, cfg: &Config) -> PssSummary {
+    let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
+    PssSummary {
+        mutations: r.mutations,
+        mutations_per_pixel: cfg.mutations_per_pixel,
+        chains: r.parts.iter().map(|p| p.chains).sum::<u64>(),
+        bootstrap: r.bootstrap,
+        bootstrap_seconds: r.bootstrap_seconds,
+        b_beyond_max_depth: r.b_beyond,
+        b_without_start: r.b_without_start,
+        b: r.b,
+        b_std_error: r.b_std_error,
+        p_large: cfg.p_large,
+        small_step: [cfg.small_step.s1, cfg.small_step.s2],
+        acceptance_rate,
+        per_mutation,
+        parts: r
+            .parts
+            .iter()
+            .filter(|p| p.b > 0.0)
+            .map(|p| Part {
+                name: p.name.to_string(),
+                b: p.b,
+                b_std_error: p.b_std_error,
+                chains: p.chains,
+                mutations: p.mutations,
+            })
+            .collect(),
+        parts_without_light: r.parts.iter().filter(|p| p.b <= 0.0).count(),
+        zero_contribution_proposals: r.stats.iter().map(|(_, s)| s.zero).sum::<u64>(),
+        invalid_proposals: r.stats.iter().map(|(_, s)| s.invalid).sum::<u64>(),
+        bootstrap_invalid: r.bootstrap_invalid,
+        bootstrap_zero: r.bootstrap_zero,
+        stuck_chains: r.stuck_chains,
+        diagnostics: diagnostics(&r.diagnostics, "share in the top half"),
+        expected_values: cfg.expected_values,
+    }
 }
 
 #[cfg(test)]
