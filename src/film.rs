@@ -32,19 +32,12 @@ pub fn luminance(rgb: Rgb) -> f64 {
 // ANCHOR_END: luminance
 
 /// An error building, comparing, reading or writing a film, saying what and where.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
 pub struct FilmError {
     /// What went wrong.
     pub message: String,
 }
-
-impl std::fmt::Display for FilmError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for FilmError {}
 
 fn error(message: impl Into<String>) -> FilmError {
     FilmError {

@@ -11,21 +11,14 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 /// An error writing an output, naming the file.
-#[derive(Debug)]
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write {}: {message}", path.display())]
 pub struct OutputError {
     /// The file or folder that could not be written.
     pub path: PathBuf,
     /// What went wrong.
     pub message: String,
 }
-
-impl std::fmt::Display for OutputError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "cannot write {}: {}", self.path.display(), self.message)
-    }
-}
-
-impl std::error::Error for OutputError {}
 
 fn err(path: &Path, e: impl std::fmt::Display) -> OutputError {
     OutputError {

@@ -3,7 +3,6 @@
 //! quick look), chosen by the file extension. Bad input is a [`PlotError`] naming the file,
 //! never a panic.
 
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
@@ -16,21 +15,14 @@ use super::drawing::*;
 pub const DEFAULT_SIZE: (u32, u32) = (800, 500);
 
 /// Why a figure could not be written: the output path and what went wrong.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("figure {}: {message}", path.display())]
 pub struct PlotError {
     /// The figure file that was asked for.
     pub path: PathBuf,
     /// What went wrong, in words.
     pub message: String,
 }
-
-impl fmt::Display for PlotError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "figure {}: {}", self.path.display(), self.message)
-    }
-}
-
-impl std::error::Error for PlotError {}
 
 /// One curve of a [`LineChart`]: a name for the legend and its points in drawing order.
 #[derive(Debug, Clone, PartialEq)]

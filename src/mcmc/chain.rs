@@ -188,24 +188,15 @@ pub struct Step {
 }
 
 /// An error in setting up a chain.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ChainError {
     /// No mutations, or weights that are negative, non-finite or all zero.
+    #[error("invalid mutations: {0}")]
     BadMutations(String),
     /// The start state has a NaN, infinite or negative f, or a start pdf of zero.
+    #[error("invalid start state: {0}")]
     BadStart(String),
 }
-
-impl std::fmt::Display for ChainError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ChainError::BadMutations(m) => write!(f, "invalid mutations: {m}"),
-            ChainError::BadStart(m) => write!(f, "invalid start state: {m}"),
-        }
-    }
-}
-
-impl std::error::Error for ChainError {}
 
 /// A Metropolis–Hastings chain over states of type `S` with target `F` and mutations of
 /// type `M`: by default boxed trait objects, so any mix of mutation types works; a chain

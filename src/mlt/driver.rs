@@ -107,16 +107,9 @@ impl Recorder<LightPath> for FilmRecorder<'_> {
 }
 
 /// An error that stops an MLT render before it starts.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
 pub struct MltError(pub String);
-
-impl std::fmt::Display for MltError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for MltError {}
 
 /// The bootstrap: BDPT samples that estimate `b` and from which the chains start.
 #[derive(Clone, Debug)]

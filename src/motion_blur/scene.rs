@@ -13,19 +13,12 @@ use glam::DVec3;
 use crate::film::{Rgb, luminance};
 
 /// An error in a scene's description, saying what and where.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
 pub struct MotionSceneError {
     /// What is wrong.
     pub message: String,
 }
-
-impl std::fmt::Display for MotionSceneError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.message)
-    }
-}
-
-impl std::error::Error for MotionSceneError {}
 
 fn error(message: impl Into<String>) -> Result<(), MotionSceneError> {
     Err(MotionSceneError {

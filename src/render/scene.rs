@@ -6,7 +6,6 @@
 //! in `scenes/cornell-box/`. Book: chapter 5, *The three scenes*.
 
 use std::cell::Cell;
-use std::fmt;
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -57,16 +56,9 @@ pub struct SceneDescription {
 }
 
 /// Why a scene could not be loaded: a message naming the file (and line, where known).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{0}")]
 pub struct SceneError(pub String);
-
-impl fmt::Display for SceneError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for SceneError {}
 
 impl SceneDescription {
     /// Parses the JSON text of description file `file` (the name is used in errors).
