@@ -7,11 +7,9 @@ use metropolis::app::cli::Cli;
 use metropolis::app::experiments::ch02;
 
 fn main() {
-    let Cli { common, mut config } = Cli::<ch02::Config>::parse_about(
+    let (common, cfg) = Cli::<ch02::Config>::parse_about(
         "Chapter 2: Metropolis sampling of f(x) = (x - 0.5)^2 in one dimension",
     );
-    config.seed = common.seed;
-    let cfg = config;
     common.run_chapter("ch02_one_dimension", ch02::work(&cfg), |out, progress| {
         Ok(ch02::run(&cfg, out, progress)?.report)
     });

@@ -8,13 +8,9 @@ use metropolis::app::cli::Cli;
 use metropolis::app::experiments::ch03;
 
 fn main() {
-    let Cli { common, mut config } = Cli::<ch03::Config>::parse_about(
+    let (common, cfg) = Cli::<ch03::Config>::parse_about(
         "Chapter 3: Metropolis sampling of a motion-blurred image against stratified sampling",
     );
-    config.seed = common.seed;
-    config.spp_list.sort_unstable();
-    config.spp_list.dedup();
-    let cfg = config;
     common.run_chapter("ch03_motion_blur", ch03::work(&cfg), |out, progress| {
         Ok(ch03::run(&cfg, out, progress)?.report)
     });

@@ -9,18 +9,11 @@
 use metropolis::app::cli::Cli;
 use metropolis::app::experiments::{ch05, ch05_compare};
 use metropolis::app::signals::Interrupt;
-use metropolis::mlt::primary_sample::SmallStep;
 
 fn main() {
-    let Cli { common, mut config } = Cli::<ch05::Config>::parse_about(
+    let (common, cfg) = Cli::<ch05::Config>::parse_about(
         "Chapter 5: render an OBJ scene by Metropolis light transport, or by path tracing or BDPT",
     );
-    config.seed = common.seed;
-    let cfg = config;
-    if let Err(e) = SmallStep::new(cfg.small_step.s1, cfg.small_step.s2) {
-        eprintln!("error: --small-step-min/--small-step-max: {e}");
-        std::process::exit(2);
-    }
     // Everything that can be refused is refused before the output folder is touched
     let scene = match ch05::load_scene(&cfg).and_then(|s| ch05::check(&cfg, &s).map(|_| s)) {
         Ok(s) => s,

@@ -60,27 +60,44 @@ impl CommonArgs {
     }
 }
 
-/// A chapter binary's command line: the [`CommonArgs`] and the flags of the chapter's
-/// settings `C` (a library config deriving [`clap::Args`], so each flag is declared once,
-/// on the field it sets).
+/// A chapter's flags: what clap parses (declared once, on the library config's fields) and
+/// how they become the settings the chapter runs with, given the flags every binary has.
+pub trait ChapterFlags: clap::Args {
+    /// The settings the chapter runs with.
+    type Config;
+    /// The settings of these flags and `common` (its `--seed`), or a message saying which
+    /// flags do not go together.
+    fn config(self, common: &CommonArgs) -> Result<Self::Config, String>;
+}
+
+/// A chapter binary's command line: the [`CommonArgs`] and the flags `C` of the chapter's
+/// settings.
 #[derive(clap::Parser, Clone, Debug)]
 #[command(version, long_about = None, allow_negative_numbers = true)]
 pub struct Cli<C: clap::Args> {
     /// The flags every binary has.
     #[command(flatten)]
     pub common: CommonArgs,
-    /// The chapter's settings.
+    /// The chapter's flags.
     #[command(flatten)]
     pub config: C,
 }
 
-impl<C: clap::Args> Cli<C> {
-    /// Parses the command line of a binary whose `--help` starts with `about`; on a bad
-    /// flag prints clap's message and exits with status 2.
-    pub fn parse_about(about: &'static str) -> Cli<C> {
+impl<C: ChapterFlags> Cli<C> {
+    /// Parses the command line of a binary whose `--help` starts with `about` into the
+    /// common flags and the chapter's settings; on a bad flag prints the message and exits
+    /// with status 2.
+    pub fn parse_about(about: &'static str) -> (CommonArgs, C::Config) {
         use clap::{CommandFactory, FromArgMatches};
         let matches = Self::command().about(about).get_matches();
-        Self::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+        let Cli { common, config } = Self::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+        match config.config(&common) {
+            Ok(config) => (common, config),
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::exit(2);
+            }
+        }
     }
 }
 

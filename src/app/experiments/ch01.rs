@@ -29,6 +29,16 @@ pub struct Config {
     pub chains: usize,
 }
 
+impl crate::app::cli::ChapterFlags for Config {
+    type Config = Config;
+    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
+        Ok(Config {
+            seed: common.seed,
+            ..self
+        })
+    }
+}
+
 /// What the chapter prints and writes.
 pub struct Outcome {
     /// The text report (acceptance tables, detailed balance, measurements).

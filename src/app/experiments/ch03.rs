@@ -72,6 +72,17 @@ pub struct Config {
     pub study_spp: usize,
 }
 
+impl crate::app::cli::ChapterFlags for Config {
+    type Config = Config;
+    /// The flags' settings with `--seed`, the budgets in increasing order, each once.
+    fn config(mut self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
+        self.seed = common.seed;
+        self.spp_list.sort_unstable();
+        self.spp_list.dedup();
+        Ok(self)
+    }
+}
+
 /// The recording of `--plain`.
 fn recording(plain: bool) -> Recording {
     if plain {

@@ -20,6 +20,7 @@ use serde_json::Value;
 
 use super::ch03::{self, Measured, Setup, render_seed};
 pub use super::{Error, Progress};
+use crate::app::cli::{ChapterFlags, CommonArgs, parse_probability, parse_size, parse_spp};
 use crate::exponential::ExponentialPerturbation;
 use crate::figures::output::{self, file_label};
 use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
@@ -77,6 +78,56 @@ impl Config {
             region: [0.375 * w, 0.625 * w, 0.375 * h, 0.625 * h],
             bins_per_decade: 8,
         }
+    }
+}
+
+/// The flags of `ch04_exponential`: chapter 3's that the chapter sets, with its own
+/// defaults (budgets up to 64 spp); the study's ranges follow the image size.
+#[derive(Clone, Debug, clap::Args)]
+pub struct Flags {
+    /// Image width in pixels.
+    #[arg(long, default_value = "320", value_parser = parse_size)]
+    pub width: usize,
+    /// Image height in pixels.
+    #[arg(long, default_value = "240", value_parser = parse_size)]
+    pub height: usize,
+    /// Budgets in samples per pixel, comma-separated.
+    #[arg(long, default_value = "1,2,4,8,16,32,64", value_delimiter = ',', value_parser = parse_spp)]
+    pub spp: Vec<usize>,
+    /// Samples per pixel of the stratified reference image (cached in the output folder).
+    #[arg(long, default_value = "4096", value_parser = parse_spp)]
+    pub reference_spp: usize,
+    /// Budget (samples per pixel) of the study that picks the perturbation sizes.
+    #[arg(long, default_value = "16", value_parser = parse_spp)]
+    pub study_spp: usize,
+    /// Metropolis chains per image.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub chains: u64,
+    /// Probability of the new-sample mutation (the perturbation otherwise).
+    #[arg(long, default_value = "0.1", value_parser = parse_probability)]
+    pub p_new: f64,
+}
+
+impl ChapterFlags for Flags {
+    type Config = Config;
+    /// The defaults of [`Config::new`] at the flags' size, with the flags' budgets (in
+    /// increasing order, each once), reference, study budget, chains and P(new sample).
+    fn config(self, common: &CommonArgs) -> Result<Config, String> {
+        let mut spp_list = self.spp;
+        spp_list.sort_unstable();
+        spp_list.dedup();
+        let defaults = Config::new(common.seed, self.width, self.height);
+        Ok(Config {
+            base: ch03::Config {
+                spp_list,
+                reference_spp: self.reference_spp,
+                study_spp: self.study_spp,
+                chains: self.chains as usize,
+                p_new: self.p_new,
+                ..defaults.base.clone()
+            },
+            ..defaults
+        })
     }
 }
 

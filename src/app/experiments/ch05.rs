@@ -172,6 +172,19 @@ pub struct Config {
     pub compare: CompareConfig,
 }
 
+impl crate::app::cli::ChapterFlags for Config {
+    type Config = Config;
+    /// The flags' settings with `--seed`; refuses a small-step range that is not one.
+    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
+        SmallStep::new(self.small_step.s1, self.small_step.s2)
+            .map_err(|e| format!("--small-step-min/--small-step-max: {e}"))?;
+        Ok(Config {
+            seed: common.seed,
+            ..self
+        })
+    }
+}
+
 /// An image side in pixels (a flag's value): 1 to 16,384.
 fn size(s: &str) -> Result<u32, String> {
     parse_size(s).map(|n| n as u32)
