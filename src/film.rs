@@ -347,6 +347,16 @@ pub fn srgb_encode(x: f64) -> f64 {
     }
 }
 
+/// The inverse of [`srgb_encode`] (encoded → linear), for `x` in [0, 1].
+#[inline]
+pub fn srgb_decode(x: f64) -> f64 {
+    if x <= 0.040_45 {
+        x / 12.92
+    } else {
+        ((x + 0.055) / 1.055).powf(2.4)
+    }
+}
+
 // ANCHOR: rmse
 /// The root-mean-square error between two films of the same size,
 /// `sqrt( Σ_j Σ_c (a_jc − b_jc)² / (3 n) )` over the `n` pixels `j` (all of them, or those

@@ -79,7 +79,18 @@ impl Series {
 /// `series` followed by the guide `c x^exponent` (see [`Series::power_law`]) through the
 /// first positive point of the first series, across the positive x range of them all; for
 /// log-log charts. The series come back unchanged when no point is positive.
-pub fn with_power_law(mut series: Vec<Series>, name: &str, exponent: f64) -> Vec<Series> {
+pub fn with_power_law(series: Vec<Series>, name: &str, exponent: f64) -> Vec<Series> {
+    with_shifted_power_law(series, name, exponent, 1.0)
+}
+
+/// [`with_power_law`] with the guide through `factor` times the first series' first
+/// positive value instead, so that it runs beside that series rather than on it.
+pub fn with_shifted_power_law(
+    mut series: Vec<Series>,
+    name: &str,
+    exponent: f64,
+    factor: f64,
+) -> Vec<Series> {
     let positive = |&&(x, y): &&(f64, f64)| x.is_finite() && y.is_finite() && x > 0.0 && y > 0.0;
     let xs = || {
         series
@@ -91,8 +102,8 @@ pub fn with_power_law(mut series: Vec<Series>, name: &str, exponent: f64) -> Vec
     let anchor = series
         .first()
         .and_then(|s| s.points.iter().find(positive).copied());
-    if let Some(anchor) = anchor {
-        series.push(Series::power_law(name, exponent, anchor, (lo, hi)));
+    if let Some((x, y)) = anchor {
+        series.push(Series::power_law(name, exponent, (x, factor * y), (lo, hi)));
     }
     series
 }

@@ -11,7 +11,7 @@ use serde_json::Value;
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability};
 use crate::figures::output;
-use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
+use crate::figures::plot::{HistogramChart, LineChart, Series, with_shifted_power_law};
 use crate::mcmc::checkpoints::log_checkpoints;
 use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, RunConfig, RunResult, Strategy};
@@ -394,6 +394,10 @@ fn write_trace(out: &Path, strategy: &Strategy, trace: &[f64]) -> Result<(), Err
 
 type Curve = (String, Vec<u64>, Vec<f64>, Vec<f64>, Vec<f64>);
 
+/// Where the guide lines of the error figures run: through this fraction of mutate₁'s first
+/// value, so that they lie beside mutate₁'s curve, which follows the rate closely, not on it.
+const GUIDE_SHIFT: f64 = 1.0 / 3.0;
+
 /// Figures 2.x: TV against mutations and against seconds, chi-square divergence against mutations.
 fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
     let make =
@@ -408,20 +412,23 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
                 })
                 .collect()
         };
-    let tv_steps = with_power_law(
+    let tv_steps = with_shifted_power_law(
         make(&|c, i| c.1[i] as f64, &|c, i| c.3[i]),
-        "1 / sqrt(mutations)",
+        "1 / sqrt(mutations), 3x below mutate1",
         -0.5,
+        GUIDE_SHIFT,
     );
-    let tv_secs = with_power_law(
+    let tv_secs = with_shifted_power_law(
         make(&|c, i| c.2[i], &|c, i| c.3[i]),
-        "1 / sqrt(seconds)",
+        "1 / sqrt(seconds), 3x below mutate1",
         -0.5,
+        GUIDE_SHIFT,
     );
-    let chi_steps = with_power_law(
+    let chi_steps = with_shifted_power_law(
         make(&|c, i| c.1[i] as f64, &|c, i| c.4[i]),
-        "1 / mutations",
+        "1 / mutations, 3x below mutate1",
         -1.0,
+        GUIDE_SHIFT,
     );
     for (file, title, x_label, y_label, series) in [
         (

@@ -426,11 +426,12 @@ pub fn run(
                 .map_err(|e| e.to_string())?;
             if let (Some((reference, mask)), Some(d)) = (&reference, &r.diagnosis) {
                 super::ch05_compare::error_image(&r.film, reference, mask)?
-                    .write_png(&out.join("error.png"), 1.0)?;
+                    .write_png(&out.join("error.png"), 0.0)?;
                 reference.write_png(&out.join("reference.png"), 1.0)?;
                 let e = crate::film::rmse(&r.film, reference, Some(mask))?;
                 diagnosis = Some(AgainstReference {
                     rmse: e,
+                    error_image: super::ch05_compare::ErrorScale::of(reference, mask),
                     diagnosis: super::ch05_compare::diagnosis_json(d, cfg.mutations_per_pixel),
                 });
             }
@@ -851,6 +852,8 @@ struct Diagnostic {
 struct AgainstReference {
     /// RMSE against the reference.
     rmse: f64,
+    /// The scale of `error.png`.
+    error_image: super::ch05_compare::ErrorScale,
     /// Where the error comes from.
     diagnosis: Value,
 }

@@ -26,6 +26,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
+use serde::Serialize;
 use serde_json::{Value, json};
 
 use super::Error;
@@ -33,7 +34,7 @@ use super::ch05::{Config, Integrator};
 use crate::app::cli::{parse_count, parse_positive, parse_spp};
 use crate::figures::output::{self, number};
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
-use crate::film::{Film, luminance, rmse};
+use crate::film::{Film, luminance, rmse, srgb_decode};
 use crate::mlt::diagnosis::{Diagnosis, ErrorProbe};
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
 use crate::mlt::primary_sample::SmallStep;
@@ -474,7 +475,7 @@ pub fn compare(
         r.film
             .write_png(&out.join(format!("equal_time_{method}.png")), 1.0)?;
         error_image(&r.film, &reference, &mask)?
-            .write_png(&out.join(format!("equal_time_{method}_error.png")), 1.0)?;
+            .write_png(&out.join(format!("equal_time_{method}_error.png")), 0.0)?;
         report.push_str(&format!(
             "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5} (repeats {:.5} to {:.5})\n",
             r.effort, r.seconds, r.rmse, r.rmse_range.0, r.rmse_range.1
@@ -516,6 +517,7 @@ pub fn compare(
         "repeats": cfg.compare.repeats.max(1),
         "diagnosis": diagnosis,
         "masked_pixels": mask.iter().filter(|&&m| !m).count(),
+        "error_image": ErrorScale::of(&reference, &mask),
         "equal_time_seconds": cfg.compare.equal_time,
         "equal_time": equal,
         "ablation_mutations_per_pixel": cfg.compare.ablation_mpp,
@@ -535,39 +537,68 @@ pub fn compare(
 // ANCHOR_END: compare
 
 // ANCHOR: error_image
+/// The scale of the error images: brightness in proportion to the error, full red or blue
+/// at an error of luminance `full` or more. `full` is a fixed fraction of the reference's
+/// mean luminance over the kept pixels, so every image measured against one reference, one
+/// per method, shares the scale and shows which method errs where, and by how much.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ErrorScale {
+    /// The smallest error shown at full intensity.
+    pub full: f64,
+    /// `full` as a fraction of the reference's mean luminance.
+    pub full_over_mean: f64,
+}
+
+impl ErrorScale {
+    /// The error shown at full intensity, as a fraction of the reference's mean luminance.
+    pub const FULL: f64 = 0.5;
+
+    /// The scale of the errors against `reference` over the pixels `mask` keeps.
+    pub fn of(reference: &Film, mask: &[bool]) -> ErrorScale {
+        let kept: Vec<f64> = reference
+            .pixels()
+            .iter()
+            .zip(mask)
+            .filter(|(_, m)| **m)
+            .map(|(p, _)| luminance(*p))
+            .collect();
+        let mean = kept.iter().sum::<f64>() / kept.len().max(1) as f64;
+        let mean = if mean > 0.0 { mean } else { 1.0 };
+        ErrorScale {
+            full: Self::FULL * mean,
+            full_over_mean: Self::FULL,
+        }
+    }
+
+    /// The intensity, 0 to 1, of an error of size `e`.
+    pub fn intensity(&self, e: f64) -> f64 {
+        (e / self.full).clamp(0.0, 1.0)
+    }
+}
+
 /// The signed error of `film` against `reference` as a picture: red where the image is too
-/// bright, blue where it is too dark (luminance), scaled so that the 99th percentile of
-/// the kept pixels' absolute errors is full intensity; left-out pixels are grey.
+/// bright, blue where it is too dark (luminance), on the [`ErrorScale`] of the reference;
+/// left-out pixels are grey. Its values are the intensities: write it at exposure 0.
 pub fn error_image(film: &Film, reference: &Film, mask: &[bool]) -> Result<Film, Error> {
     let (w, h) = (film.width(), film.height());
+    let scale = ErrorScale::of(reference, mask);
     let e: Vec<f64> = film
         .pixels()
         .iter()
         .zip(reference.pixels())
         .map(|(a, b)| luminance(*a) - luminance(*b))
         .collect();
-    let mut kept: Vec<f64> = e
-        .iter()
-        .zip(mask)
-        .filter(|(_, m)| **m)
-        .map(|(v, _)| v.abs())
-        .collect();
-    kept.sort_by(f64::total_cmp);
-    let top = kept
-        .get(kept.len().saturating_sub(1) * 99 / 100)
-        .copied()
-        .filter(|t| *t > 0.0)
-        .unwrap_or(1.0);
     Ok(Film::from_fn(w, h, |x, y| {
         let i = y * w + x;
         if !mask[i] {
             return [0.2; 3];
         }
-        let v = (e[i] / top).clamp(-1.0, 1.0);
-        if v >= 0.0 {
+        // Stored as linear light, so that the PNG's encoded value is the intensity
+        let v = srgb_decode(scale.intensity(e[i].abs()));
+        if e[i] >= 0.0 {
             [v, 0.0, 0.0]
         } else {
-            [0.0, 0.0, -v]
+            [0.0, 0.0, v]
         }
     })?)
 }
@@ -621,7 +652,7 @@ fn diagnose_equal_time(
         .film
         .write_png(&out.join("diagnosed_mlt.png"), 1.0)?;
     error_image(&rendered.film, reference, mask)?
-        .write_png(&out.join("diagnosed_mlt_error.png"), 1.0)?;
+        .write_png(&out.join("diagnosed_mlt_error.png"), 0.0)?;
     Ok(Some(diagnosis_json(&d, r.effort)))
 }
 
@@ -867,6 +898,32 @@ fn pss_ablation(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_error_scale_is_a_fixed_fraction_of_the_reference_mean() {
+        // A reference of luminance 0.5 everywhere but one left-out pixel of 100
+        let reference = Film::from_fn(4, 1, |x, _| [if x == 3 { 100.0 } else { 0.5 }; 3]).unwrap();
+        let mask = [true, true, true, false];
+        let scale = ErrorScale::of(&reference, &mask);
+        assert!((scale.full - ErrorScale::FULL * 0.5).abs() < 1e-12);
+        assert_eq!(scale.intensity(0.0), 0.0);
+        assert!((scale.intensity(scale.full / 4.0) - 0.25).abs() < 1e-12);
+        assert!((scale.intensity(scale.full) - 1.0).abs() < 1e-12);
+        assert_eq!(scale.intensity(1e9), 1.0);
+        // Red too bright, blue too dark, grey left out; the PNG's value is the intensity
+        let film = Film::from_fn(4, 1, |x, _| match x {
+            0 => [0.5 + scale.full / 2.0; 3],
+            1 => [0.5 - 2.0 * scale.full; 3],
+            _ => [0.5; 3],
+        })
+        .unwrap();
+        let image = error_image(&film, &reference, &mask).unwrap();
+        let bytes = image.to_srgb8(0.0).unwrap();
+        assert!(bytes[0].abs_diff(128) <= 1 && bytes[1] == 0 && bytes[2] == 0);
+        assert_eq!(&bytes[3..6], &[0, 0, 255]);
+        assert_eq!(&bytes[6..9], &[0, 0, 0]);
+        assert_eq!(bytes[9], bytes[11]);
+    }
 
     #[test]
     fn the_mask_leaves_out_exactly_the_pixels_that_see_the_light() {
