@@ -1,7 +1,9 @@
 //! The `exercises` program end to end, on a folder of answers made for the purpose: chapter 1
 //! solved (the reference solutions), chapter 2 with one wrong answer, chapter 3 that does not
 //! compile, chapter 4 with an answer that never returns and one that aborts, chapter 5 as
-//! the learner finds it. One build of the five checker programs serves every run.
+//! the learner finds it. One build of the five checker programs serves every run: the runs
+//! go side by side, and cargo's lock on the build directory lets the first build them while
+//! the others wait and then find them built.
 //!
 //! The runs build the checkers as `cargo test --workspace` (the README's test command) builds
 //! the library, same profile and the workspace's features, so that they reuse that build:
@@ -9,12 +11,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::{Mutex, OnceLock};
+use std::sync::OnceLock;
 
 use metropolis::exercises::chapters;
-
-/// The runs share the checkers' build, so they take turns.
-static TURN: Mutex<()> = Mutex::new(());
 
 /// How long one exercise may run here: the checks of these answers take milliseconds, and
 /// the answer that never returns is stopped after this.
@@ -81,7 +80,6 @@ fn profile() -> &'static str {
 /// Runs `exercises` on the folder of [`answers`] with `args`.
 fn exercises(args: &[&str]) -> Output {
     let dir = answers();
-    let _turn = TURN.lock().unwrap_or_else(|e| e.into_inner());
     Command::new(env!("CARGO_BIN_EXE_exercises"))
         .arg("--dir")
         .arg(dir)
