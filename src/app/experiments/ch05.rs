@@ -5,33 +5,33 @@
 //! unidirectional path tracing with next-event estimation ([`crate::render::integrators::path_tracer`]) and
 //! bidirectional path tracing ([`crate::render::integrators::bdpt`]).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use clap::builder::TypedValueParser as _;
-use serde::Serialize;
 use serde_json::Value;
 
 use super::ch05_compare::{CompareConfig, read_independent_reference, reference_mask};
+use super::ch05_summary::{
+    AgainstReference, ChainSummary, DiagnosisSummary, MltSummary, RenderSummary, diagnostics,
+    finite_or_zero, mutation_stats, pss_summary,
+};
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability, parse_size, parse_spp};
 use crate::app::memory;
 use crate::figures::output;
 use crate::film::rmse;
-use crate::mcmc::chain::MutationStats;
 use crate::mcmc::recording::Recording;
 use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt_with};
 use crate::mlt::primary_sample::SmallStep;
-use crate::mlt::pssmlt::{PssConfig, PssRender, render_mmlt, render_pssmlt};
+use crate::mlt::pssmlt::{PssConfig, render_mmlt, render_pssmlt};
 use crate::render::integrators::bdpt::Bdpt;
 use crate::render::integrators::image_render::{self, Render, render};
 use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, SceneDescription};
-use crate::stats::autocorr::Iat;
 
 /// The integrators of chapter 5 (the values of `--integrator`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -432,7 +432,7 @@ pub fn run(
                 diagnosis = Some(AgainstReference {
                     rmse: e,
                     error_image: super::ch05_compare::ErrorScale::of(reference, mask),
-                    diagnosis: super::ch05_compare::diagnosis_json(d, cfg.mutations_per_pixel),
+                    diagnosis: DiagnosisSummary::new(d, cfg.mutations_per_pixel),
                 });
             }
             let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
@@ -516,8 +516,7 @@ pub fn run(
         report.push_str(&format!("RMSE against the independent reference: {e:.5}\n"));
     }
     let samples = mlt_summary.is_none();
-    let extra = mlt_summary.as_ref().map(output::to_json).transpose()?;
-    let summary = output::to_json(&Summary {
+    let typed = RenderSummary {
         chapter: "ch05_mlt",
         scene: scene.name.clone(),
         integrator: cfg.integrator.name(),
@@ -539,14 +538,18 @@ pub fn run(
         chains: mlt_summary,
         mutations_per_second: (!samples).then(|| render.samples as f64 / seconds.max(1e-9)),
         against_reference: diagnosis,
-    })?;
-    let effort = match &extra {
-        Some(extra) => format!(
-            "{} mutations, b = {:.5} ± {:.5}",
-            render.samples,
-            extra["b"].as_f64().unwrap_or(0.0),
-            extra["b_std_error"].as_f64().unwrap_or(0.0)
-        ),
+    };
+    let summary = output::to_json(&typed)?;
+    let effort = match &typed.chains {
+        Some(chains) => {
+            let (b, b_std_error) = chains.b();
+            format!(
+                "{} mutations, b = {:.5} ± {:.5}",
+                render.samples,
+                finite_or_zero(b),
+                finite_or_zero(b_std_error)
+            )
+        }
         None => format!("{} spp", cfg.spp),
     };
     output::write_json(&out.join("summary.json"), &summary)?;
@@ -563,70 +566,11 @@ pub fn run(
         mean[1],
         mean[2],
     ));
-    if let Some(extra) = &extra {
-        if extra["b"].as_f64() == Some(0.0) {
-            report.push_str("  no bootstrap path carried light: b = 0, the image is black\n");
-        }
-        let taus: Vec<String> = extra["diagnostics"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .map(|d| match d["tau"].as_f64() {
-                Some(t) => format!("{t:.1}"),
-                None => "-".into(),
-            })
-            .collect();
-        if extra["no_light"] == true {
-            report.push_str(
-                "  no bootstrap path carried light (b = 0): the image is black and no chain ran\n",
-            );
-        }
-        if let (Some(run), Some(asked)) = (extra["chains"].as_u64(), extra.get("chains_requested"))
-            && asked.as_u64().is_some_and(|a| run < a)
-            && run > 0
-        {
-            report.push_str(&format!(
-                "  {run} chains of {asked}: the bootstrap's {} light-carrying samples count as {} equally bright ones, at most one chain each\n",
-                extra["bootstrap_light_samples"],
-                extra["bootstrap_effective_samples"].as_f64().map_or(0, |e| e.round() as u64),
-            ));
-        }
-        for (key, what) in [
-            ("stuck_chains", "never accepted a proposal"),
-            (
-                "immobile_chains",
-                "sat on a path no mutation of the mix applies to",
-            ),
-            ("unstarted_chains", "could not start (no bootstrap path)"),
-        ] {
-            let n = extra[key].as_u64().unwrap_or(0);
-            if n > 0 {
-                report.push_str(&format!("  {n} chains {what}\n"));
-            }
-        }
-        report.push_str(&format!(
-            "  integrated autocorrelation time of \"lands in the top half\" in the first chains: {} steps\n",
-            taus.join(", ")
-        ));
-        for m in extra["per_mutation"].as_array().into_iter().flatten() {
-            report.push_str(&format!(
-                "  {}: {} proposals, acceptance rate {:.3}, {} not applicable, {} of zero contribution\n",
-                m["name"].as_str().unwrap_or("?"),
-                m["proposals"],
-                m["acceptance_rate"].as_f64().unwrap_or(0.0),
-                m["not_applicable"],
-                m["zero_contribution"],
-            ));
-        }
-        if let Some(z) = extra.get("zero_contribution_proposals") {
-            report.push_str(&format!(
-                "  proposals without light: {z}; non-finite targets: {} proposals, {} bootstrap samples\n",
-                extra["invalid_proposals"], extra["bootstrap_invalid"],
-            ));
-        }
+    if let Some(chains) = &typed.chains {
+        report.push_str(&chains.report());
     }
-    if let Some(d) = &summary.get("against_reference") {
-        report.push_str(&super::ch05_compare::diagnosis_report(&d["diagnosis"]));
+    if let Some(d) = &typed.against_reference {
+        report.push_str(&d.diagnosis.report());
     }
     if !render.complete {
         report.push_str(&format!(
@@ -642,301 +586,6 @@ pub fn run(
     })
 }
 // ANCHOR_END: run
-
-/// `summary.json` of chapter 5.
-#[derive(Serialize)]
-struct Summary {
-    /// "ch05_mlt".
-    chapter: &'static str,
-    /// The scene's name.
-    scene: String,
-    /// The integrator's name.
-    integrator: &'static str,
-    /// The seed of every stream.
-    seed: u64,
-    /// Image width in pixels.
-    width: u32,
-    /// Image height in pixels.
-    height: u32,
-    /// Path tracing and BDPT: the samples per pixel asked for.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    spp: Option<usize>,
-    /// The largest number of bounces (`null`: unbounded).
-    max_depth: Option<u32>,
-    /// Path tracing and BDPT: the samples taken.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    samples: Option<u64>,
-    /// Path tracing and BDPT: the passes over all pixels completed.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    spp_done: Option<usize>,
-    /// Whether a signal stopped the render.
-    interrupted: bool,
-    /// Rays traced.
-    rays: u64,
-    /// Seconds the render took.
-    seconds: f64,
-    /// Rays per second.
-    rays_per_second: f64,
-    /// The image's mean, per channel.
-    mean_radiance: [f64; 3],
-    /// The scene's warnings.
-    warnings: Vec<String>,
-    /// With `--mitsuba-reference`: what the RMSE is measured against.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    reference: Option<&'static str>,
-    /// With `--mitsuba-reference`: the image's RMSE against it.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    rmse: Option<f64>,
-    /// The Markov chain integrators' measurements.
-    #[serde(flatten)]
-    chains: Option<ChainSummary>,
-    /// The Markov chain integrators: mutations per second.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    mutations_per_second: Option<f64>,
-    /// An MLT render with `--mitsuba-reference`: where its error comes from.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    against_reference: Option<AgainstReference>,
-}
-
-/// The measurements of MLT, or of PSSMLT and MMLT.
-#[derive(Serialize)]
-#[serde(untagged)]
-enum ChainSummary {
-    /// MLT.
-    Mlt(MltSummary),
-    /// PSSMLT or MMLT.
-    Pss(PssSummary),
-}
-
-/// An MLT render's measurements.
-#[derive(Serialize)]
-struct MltSummary {
-    /// Mutations of all chains.
-    mutations: u64,
-    /// Mutations per pixel asked for.
-    mutations_per_pixel: f64,
-    /// Chains run.
-    chains: usize,
-    /// Chains asked for.
-    chains_requested: usize,
-    /// Bootstrap samples.
-    bootstrap: usize,
-    /// Bootstrap samples that carried light.
-    bootstrap_light_samples: usize,
-    /// Their effective number (as equally bright ones).
-    bootstrap_effective_samples: f64,
-    /// The bootstrap's estimate of the image's brightness b.
-    b: f64,
-    /// Its standard error.
-    b_std_error: f64,
-    /// Each mutation's acceptance rate.
-    acceptance_rate: BTreeMap<String, f64>,
-    /// Each mutation's counts.
-    per_mutation: Vec<MutationCounts>,
-    /// Chains that never accepted a proposal.
-    stuck_chains: usize,
-    /// Chains on a path no mutation of the mix applies to.
-    immobile_chains: usize,
-    /// Chains that could not start.
-    unstarted_chains: usize,
-    /// Whether no bootstrap path carried light (b = 0).
-    no_light: bool,
-    /// Integrated autocorrelation times in the first chains.
-    diagnostics: Vec<Option<Diagnostic>>,
-    /// Samples per pixel of direct lighting rendered by BDPT on the side (`null`: none).
-    separate_direct: Option<usize>,
-    /// Expected-values recording (or plain).
-    expected_values: bool,
-}
-
-/// A PSSMLT or MMLT render's measurements.
-#[derive(Serialize)]
-struct PssSummary {
-    /// Mutations of all chains.
-    mutations: u64,
-    /// Mutations per pixel asked for.
-    mutations_per_pixel: f64,
-    /// Chains run (over all depths).
-    chains: u64,
-    /// Bootstrap samples.
-    bootstrap: usize,
-    /// Seconds of the bootstrap.
-    bootstrap_seconds: f64,
-    /// The part of b from paths longer than the largest depth.
-    b_beyond_max_depth: f64,
-    /// The part of b no chain can start from.
-    b_without_start: f64,
-    /// The bootstrap's estimate of the image's brightness b.
-    b: f64,
-    /// Its standard error.
-    b_std_error: f64,
-    /// The probability of a large step.
-    p_large: f64,
-    /// The small step's smallest and largest offsets.
-    small_step: [f64; 2],
-    /// Each mutation's acceptance rate.
-    acceptance_rate: BTreeMap<String, f64>,
-    /// Each mutation's counts.
-    per_mutation: Vec<MutationCounts>,
-    /// The parts (path depths) that carry light.
-    parts: Vec<Part>,
-    /// The number of parts without light.
-    parts_without_light: usize,
-    /// Proposals of no contribution.
-    zero_contribution_proposals: u64,
-    /// Proposals of a non-finite target.
-    invalid_proposals: u64,
-    /// Bootstrap samples of a non-finite target.
-    bootstrap_invalid: u64,
-    /// Bootstrap samples without light.
-    bootstrap_zero: u64,
-    /// Chains that never accepted a proposal.
-    stuck_chains: usize,
-    /// Integrated autocorrelation times in the first chains.
-    diagnostics: Vec<Option<Diagnostic>>,
-    /// Expected-values recording (or plain).
-    expected_values: bool,
-}
-
-/// A part (path depth) of a PSSMLT or MMLT render.
-#[derive(Serialize)]
-struct Part {
-    /// The part.
-    name: String,
-    /// Its brightness.
-    b: f64,
-    /// Its standard error.
-    b_std_error: f64,
-    /// Its chains.
-    chains: u64,
-    /// Their mutations.
-    mutations: u64,
-}
-
-/// One mutation's counts.
-#[derive(Serialize)]
-struct MutationCounts {
-    /// The mutation.
-    name: String,
-    /// Its proposals.
-    proposals: u64,
-    /// Those accepted.
-    accepted: u64,
-    /// Those of a non-finite target.
-    invalid: u64,
-    /// Those that did not apply to the path.
-    not_applicable: u64,
-    /// Those of no contribution.
-    zero_contribution: u64,
-    /// The fraction accepted.
-    acceptance_rate: f64,
-}
-
-/// The integrated autocorrelation time of a statistic in one chain.
-#[derive(Serialize)]
-struct Diagnostic {
-    /// The statistic.
-    statistic: &'static str,
-    /// Its integrated autocorrelation time, in steps.
-    tau: f64,
-    /// The effective sample size.
-    ess: f64,
-    /// Steps.
-    steps: usize,
-    /// Whether the estimate is reliable.
-    reliable: bool,
-}
-
-/// An MLT render measured against an independent reference.
-#[derive(Serialize)]
-struct AgainstReference {
-    /// RMSE against the reference.
-    rmse: f64,
-    /// The scale of `error.png`.
-    error_image: super::ch05_compare::ErrorScale,
-    /// Where the error comes from.
-    diagnosis: Value,
-}
-
-/// The integrated autocorrelation times of `statistic` in the first chains, as
-/// `summary.json` reports them (`null` where it could not be estimated).
-fn diagnostics(d: &[Option<Iat>], statistic: &'static str) -> Vec<Option<Diagnostic>> {
-    d.iter()
-        .map(|d| {
-            d.as_ref().map(|iat| Diagnostic {
-                statistic,
-                tau: iat.tau,
-                ess: iat.ess(),
-                steps: iat.n,
-                reliable: iat.reliable(),
-            })
-        })
-        .collect()
-}
-
-/// A chain's counts per mutation as `summary.json` reports them: the acceptance rate of
-/// each, and each one's counts.
-fn mutation_stats(
-    stats: &[(String, MutationStats)],
-) -> (BTreeMap<String, f64>, Vec<MutationCounts>) {
-    let acceptance = stats
-        .iter()
-        .map(|(name, s)| (name.clone(), s.acceptance_rate()))
-        .collect();
-    let per_mutation = stats
-        .iter()
-        .map(|(name, s)| MutationCounts {
-            name: name.clone(),
-            proposals: s.proposals,
-            accepted: s.accepted,
-            invalid: s.invalid,
-            not_applicable: s.impossible,
-            zero_contribution: s.zero,
-            acceptance_rate: s.acceptance_rate(),
-        })
-        .collect();
-    (acceptance, per_mutation)
-}
-
-/// The `summary.json` fields of a PSSMLT or MMLT render.
-fn pss_summary(r: &PssRender, cfg: &Config) -> PssSummary {
-    let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
-    PssSummary {
-        mutations: r.mutations,
-        mutations_per_pixel: cfg.mutations_per_pixel,
-        chains: r.parts.iter().map(|p| p.chains).sum::<u64>(),
-        bootstrap: r.bootstrap,
-        bootstrap_seconds: r.bootstrap_seconds,
-        b_beyond_max_depth: r.b_beyond,
-        b_without_start: r.b_without_start,
-        b: r.b,
-        b_std_error: r.b_std_error,
-        p_large: cfg.p_large,
-        small_step: [cfg.small_step.s1, cfg.small_step.s2],
-        acceptance_rate,
-        per_mutation,
-        parts: r
-            .parts
-            .iter()
-            .filter(|p| p.b > 0.0)
-            .map(|p| Part {
-                name: p.name.to_string(),
-                b: p.b,
-                b_std_error: p.b_std_error,
-                chains: p.chains,
-                mutations: p.mutations,
-            })
-            .collect(),
-        parts_without_light: r.parts.iter().filter(|p| p.b <= 0.0).count(),
-        zero_contribution_proposals: r.stats.iter().map(|(_, s)| s.zero).sum::<u64>(),
-        invalid_proposals: r.stats.iter().map(|(_, s)| s.invalid).sum::<u64>(),
-        bootstrap_invalid: r.bootstrap_invalid,
-        bootstrap_zero: r.bootstrap_zero,
-        stuck_chains: r.stuck_chains,
-        diagnostics: diagnostics(&r.diagnostics, "share in the top half"),
-        expected_values: cfg.expected_values,
-    }
-}
 
 #[cfg(test)]
 mod shown_path_tests {

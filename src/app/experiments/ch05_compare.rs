@@ -27,15 +27,19 @@ use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 use serde::Serialize;
-use serde_json::{Value, json};
+use serde_json::Value;
 
 use super::Error;
 use super::ch05::{Config, Integrator};
+use super::ch05_summary::{
+    AblationRow, CompareSummary, DiagnosisSummary, EqualTime, PssAblationRow, ReferenceKey,
+    RunSummary, acceptance_rates,
+};
 use crate::app::cli::{parse_count, parse_positive, parse_spp};
-use crate::figures::output::{self, number};
+use crate::figures::output;
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
 use crate::film::{Film, luminance, rmse, srgb_decode};
-use crate::mlt::diagnosis::{Diagnosis, ErrorProbe};
+use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
 use crate::mlt::primary_sample::SmallStep;
 use crate::mlt::pssmlt::{PssConfig, PssRender, render_mmlt, render_pssmlt};
@@ -225,10 +229,14 @@ pub fn reference(
         scene.camera.width() as usize,
         scene.camera.height() as usize,
     );
-    let key = json!({
-        "scene": scene.name, "width": w, "height": h,
-        "spp": cfg.compare.reference_spp, "seed": cfg.seed, "integrator": "bdpt",
-    });
+    let key = output::to_json(&ReferenceKey {
+        scene: scene.name.clone(),
+        width: w,
+        height: h,
+        spp: cfg.compare.reference_spp,
+        seed: cfg.seed,
+        integrator: "bdpt",
+    })?;
     let (pa, pb, pj) = (
         out.join("reference_a.exr"),
         out.join("reference_b.exr"),
@@ -480,11 +488,16 @@ pub fn compare(
             "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5} (repeats {:.5} to {:.5})\n",
             r.effort, r.seconds, r.rmse, r.rmse_range.0, r.rmse_range.1
         ));
-        equal.push(json!({"method": method, "effort": r.effort, "seconds": number(r.seconds), "rmse": number(r.rmse)}));
+        equal.push(EqualTime {
+            method,
+            effort: r.effort,
+            seconds: r.seconds,
+            rmse: r.rmse,
+        });
     }
     let diagnosis = diagnose_equal_time(scene, cfg, &runs, &reference, &mask, out, cancel)?;
     if let Some(d) = &diagnosis {
-        report.push_str(&diagnosis_report(d));
+        report.push_str(&d.report());
     }
     reference.write_png(&out.join("reference.png"), 1.0)?;
     let ablation = ablation(scene, cfg, out, &reference, &mask, cancel)?;
@@ -492,45 +505,47 @@ pub fn compare(
     for a in &ablation_pss {
         report.push_str(&format!(
             "  ablation {:>30}: RMSE {:.5} in {:.2} s\n",
-            a["variant"].as_str().unwrap_or("?"),
-            a["rmse"].as_f64().unwrap_or(f64::NAN),
-            a["seconds"].as_f64().unwrap_or(f64::NAN),
+            a.variant, a.rmse, a.seconds,
         ));
     }
     for a in &ablation {
         report.push_str(&format!(
             "  ablation {:>22}: RMSE {:.5} in {:.2} s\n",
-            a["mix"].as_str().unwrap_or("?"),
-            a["rmse"].as_f64().unwrap_or(f64::NAN),
-            a["seconds"].as_f64().unwrap_or(f64::NAN),
+            a.mix, a.rmse, a.seconds,
         ));
     }
-    let summary = json!({
-        "chapter": "ch05_mlt",
-        "scene": scene.name,
-        "width": scene.camera.width(),
-        "height": scene.camera.height(),
-        "reference": source,
-        "reference_spp": cfg.compare.reference_spp,
-        "reference_rmse": number(noise),
-        "reference_mean": reference.mean().iter().map(|&m| number(m)).collect::<Vec<_>>(),
-        "repeats": cfg.compare.repeats.max(1),
-        "diagnosis": diagnosis,
-        "masked_pixels": mask.iter().filter(|&&m| !m).count(),
-        "error_image": ErrorScale::of(&reference, &mask),
-        "equal_time_seconds": cfg.compare.equal_time,
-        "equal_time": equal,
-        "ablation_mutations_per_pixel": cfg.compare.ablation_mpp,
-        "ablation": ablation,
-        "ablation_pss_mutations_per_pixel": cfg.compare.pss_ablation_mpp,
-        "ablation_pss": ablation_pss,
-        "runs": runs.iter().map(|r| json!({
-            "method": r.method, "effort": r.effort,
-            "seconds": number(r.seconds), "rmse": number(r.rmse),
-            "rmse_range": [number(r.rmse_range.0), number(r.rmse_range.1)],
-            "mean": r.mean.iter().map(|&m| number(m)).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-    });
+    let summary = CompareSummary {
+        chapter: "ch05_mlt",
+        scene: scene.name.clone(),
+        width: scene.camera.width(),
+        height: scene.camera.height(),
+        reference: source,
+        reference_spp: cfg.compare.reference_spp,
+        reference_rmse: noise,
+        reference_mean: reference.mean().to_vec(),
+        repeats: cfg.compare.repeats.max(1),
+        diagnosis,
+        masked_pixels: mask.iter().filter(|&&m| !m).count(),
+        error_image: ErrorScale::of(&reference, &mask),
+        equal_time_seconds: cfg.compare.equal_time,
+        equal_time: equal,
+        ablation_mutations_per_pixel: cfg.compare.ablation_mpp,
+        ablation,
+        ablation_pss_mutations_per_pixel: cfg.compare.pss_ablation_mpp,
+        ablation_pss,
+        runs: runs
+            .iter()
+            .map(|r| RunSummary {
+                method: r.method,
+                effort: r.effort,
+                seconds: r.seconds,
+                rmse: r.rmse,
+                rmse_range: [r.rmse_range.0, r.rmse_range.1],
+                mean: r.mean.to_vec(),
+            })
+            .collect(),
+    };
+    let summary = output::to_json(&summary)?;
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok((runs, report))
 }
@@ -615,7 +630,7 @@ fn diagnose_equal_time(
     mask: &[bool],
     out: &Path,
     cancel: &AtomicBool,
-) -> Result<Option<Value>, Error> {
+) -> Result<Option<DiagnosisSummary>, Error> {
     let Some((m, r)) = METHODS
         .iter()
         .position(|(name, _)| *name == "mlt")
@@ -653,71 +668,7 @@ fn diagnose_equal_time(
         .write_png(&out.join("diagnosed_mlt.png"), 1.0)?;
     error_image(&rendered.film, reference, mask)?
         .write_png(&out.join("diagnosed_mlt_error.png"), 0.0)?;
-    Ok(Some(diagnosis_json(&d, r.effort)))
-}
-
-/// The diagnosis as `summary.json` holds it: the classes with at least 0.1% of the image or
-/// of the error, the 10 chains with the largest error terms, and the shares of the worst
-/// 1% of chains and pixels.
-pub fn diagnosis_json(d: &Diagnosis, effort: f64) -> Value {
-    json!({
-        "mutations_per_pixel": effort,
-        "squared_error": number(d.squared_error),
-        "worst_1_percent_of_chains_share": number(d.worst_chains_share),
-        "worst_1_percent_of_pixels_share": number(d.worst_pixels_share),
-        "classes": d.classes.iter().filter(|c| c.image_share >= 1e-3 || c.error_share >= 1e-3).map(|c| json!({
-            "class": c.name,
-            "image_share": number(c.image_share),
-            "error_share": number(c.error_share),
-            "mutations": c.mutations.iter().map(|(n, s)| json!({
-                "name": n,
-                "proposals": s.proposals,
-                "not_applicable": s.not_applicable,
-                "acceptance_when_applicable": number(s.accepted as f64 / (s.proposals - s.not_applicable).max(1) as f64),
-            })).collect::<Vec<_>>(),
-        })).collect::<Vec<_>>(),
-        "worst_chains": d.chains.iter().take(10).map(|(c, share)| json!({
-            "chain": c.chain,
-            "error_share": number(*share),
-            "steps": c.steps,
-            "acceptance_rate": number(c.accepted as f64 / c.steps.max(1) as f64),
-            "start_class": crate::mlt::diagnosis::class_name(c.start_class),
-            "main_class": crate::mlt::diagnosis::class_name(c.main_class),
-        })).collect::<Vec<_>>(),
-    })
-}
-
-/// The diagnosis as lines of the report.
-pub fn diagnosis_report(d: &Value) -> String {
-    let mut s = format!(
-        "  where MLT's error comes from ({} mutations per pixel): worst 1% of chains {:.1}%, worst 1% of pixels {:.1}% of the squared error\n",
-        d["mutations_per_pixel"],
-        100.0 * d["worst_1_percent_of_chains_share"].as_f64().unwrap_or(0.0),
-        100.0 * d["worst_1_percent_of_pixels_share"].as_f64().unwrap_or(0.0),
-    );
-    for c in d["classes"].as_array().into_iter().flatten().take(8) {
-        let acc: Vec<String> = c["mutations"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter(|m| m["proposals"].as_u64() > m["not_applicable"].as_u64())
-            .map(|m| {
-                format!(
-                    "{} {:.2}",
-                    m["name"].as_str().unwrap_or("?"),
-                    m["acceptance_when_applicable"].as_f64().unwrap_or(0.0)
-                )
-            })
-            .collect();
-        s.push_str(&format!(
-            "    {:<20} {:5.1}% of the image, {:5.1}% of the error; acceptance: {}\n",
-            c["class"].as_str().unwrap_or("?"),
-            100.0 * c["image_share"].as_f64().unwrap_or(0.0),
-            100.0 * c["error_share"].as_f64().unwrap_or(0.0),
-            acc.join(", ")
-        ));
-    }
-    s
+    Ok(Some(DiagnosisSummary::new(&d, r.effort)))
 }
 
 /// The mixes of the ablation: the default mix, each of its mutations left out, the
@@ -767,7 +718,7 @@ fn ablation(
     reference: &Film,
     mask: &[bool],
     cancel: &AtomicBool,
-) -> Result<Vec<Value>, Error> {
+) -> Result<Vec<AblationRow>, Error> {
     if cfg.compare.ablation_mpp <= 0.0 {
         return Ok(Vec::new());
     }
@@ -787,23 +738,17 @@ fn ablation(
         let r = render_mlt(scene, &mlt, &|_| {}, cancel).map_err(|e| e.to_string())?;
         let seconds = start.elapsed().as_secs_f64();
         let e = rmse(&r.film, reference, Some(mask))?;
-        rows.push(json!({
-            "mix": name,
-            "rmse": number(e),
-            "seconds": number(seconds),
-            "acceptance_rate": r.stats.iter().map(|(n, s)| (n.clone(), number(s.acceptance_rate()))).collect::<serde_json::Map<_, _>>(),
-        }));
+        rows.push(AblationRow {
+            mix: name,
+            rmse: e,
+            seconds,
+            acceptance_rate: acceptance_rates(&r.stats),
+        });
     }
-    let categories: Vec<String> = rows
-        .iter()
-        .map(|r| r["mix"].as_str().unwrap_or("?").to_string())
-        .collect();
+    let categories: Vec<String> = rows.iter().map(|r| r.mix.to_string()).collect();
     let groups = [BarGroup {
         name: "RMSE".into(),
-        values: rows
-            .iter()
-            .map(|r| r["rmse"].as_f64().unwrap_or(f64::NAN))
-            .collect(),
+        values: rows.iter().map(|r| r.rmse).collect(),
     }];
     BarChart {
         title: &format!(
@@ -849,7 +794,7 @@ fn pss_ablation(
     reference: &Film,
     mask: &[bool],
     cancel: &AtomicBool,
-) -> Result<Vec<Value>, Error> {
+) -> Result<Vec<PssAblationRow>, Error> {
     if cfg.compare.pss_ablation_mpp <= 0.0 {
         return Ok(Vec::new());
     }
@@ -861,25 +806,19 @@ fn pss_ablation(
         let mpp = cfg.compare.pss_ablation_mpp;
         let r = render_pss_method(scene, cfg, method, mpp, p_large, small, seed, cancel)?;
         let seconds = start.elapsed().as_secs_f64();
-        rows.push(json!({
-            "variant": format!("{method}, {variant}"),
-            "p_large": p_large,
-            "small_step": [small.s1, small.s2],
-            "rmse": number(rmse(&r.film, reference, Some(mask))?),
-            "seconds": number(seconds),
-            "acceptance_rate": r.stats.iter().map(|(n, s)| (n.clone(), number(s.acceptance_rate()))).collect::<serde_json::Map<_, _>>(),
-        }));
+        rows.push(PssAblationRow {
+            variant: format!("{method}, {variant}"),
+            p_large,
+            small_step: [small.s1, small.s2],
+            rmse: rmse(&r.film, reference, Some(mask))?,
+            seconds,
+            acceptance_rate: acceptance_rates(&r.stats),
+        });
     }
-    let categories: Vec<String> = rows
-        .iter()
-        .map(|r| r["variant"].as_str().unwrap_or("?").to_string())
-        .collect();
+    let categories: Vec<String> = rows.iter().map(|r| r.variant.clone()).collect();
     let groups = [BarGroup {
         name: "RMSE".into(),
-        values: rows
-            .iter()
-            .map(|r| r["rmse"].as_f64().unwrap_or(f64::NAN))
-            .collect(),
+        values: rows.iter().map(|r| r.rmse).collect(),
     }];
     BarChart {
         title: &format!(

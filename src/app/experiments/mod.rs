@@ -10,6 +10,7 @@ pub mod ch03;
 pub mod ch04;
 pub mod ch05;
 pub mod ch05_compare;
+pub mod ch05_summary;
 
 /// An error of an experiment, with a message saying what and where.
 pub use crate::app::cli::Error;
