@@ -566,7 +566,7 @@ pub struct ErrorScale {
 
 impl ErrorScale {
     /// The error shown at full intensity, as a fraction of the reference's mean luminance.
-    pub const FULL: f64 = 0.5;
+    pub const FULL: f64 = 1.0;
 
     /// The scale of the errors against `reference` over the pixels `mask` keeps.
     pub fn of(reference: &Film, mask: &[bool]) -> ErrorScale {
