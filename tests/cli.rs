@@ -2,14 +2,10 @@
 //! `summary.json` with the documented keys and their figures, and reject bad flags with a
 //! message and a non-zero exit.
 
-use std::path::PathBuf;
 use std::process::Command;
 
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("metropolis-cli-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+mod common;
+use common::cli::{out_dir, read_summary, run_into};
 
 /// Runs a chapter 3 or 4 binary on a 32 × 24 image with the budgets `spp`, reference and
 /// study samples per pixel, quietly into `out`, with `extra` flags.
@@ -34,21 +30,16 @@ fn run_small_image(bin: &str, extra: &[&str], out: &std::path::Path) -> std::pro
     run_32x24(bin, ["1", "4", "1"], extra, out)
 }
 
-fn read_summary(dir: &std::path::Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
-    serde_json::from_str(&text).expect("summary.json is valid JSON")
-}
-
 #[test]
 fn ch01_runs_and_writes_its_summary() {
     let out = out_dir("ch01");
-    let status = Command::new(env!("CARGO_BIN_EXE_ch01_two_state"))
-        .args([
+    let status = run_into(
+        env!("CARGO_BIN_EXE_ch01_two_state"),
+        &[
             "--steps", "20000", "--chains", "2", "--quiet", "--seed", "5", "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(
         status.status.success(),
         "{}",
@@ -103,11 +94,12 @@ fn ch01_runs_and_writes_its_summary() {
 fn ch01_is_reproducible_for_a_seed() {
     let run = |name: &str| {
         let out = out_dir(name);
-        let st = Command::new(env!("CARGO_BIN_EXE_ch01_two_state"))
-            .args(["--steps", "5000", "--chains", "1", "--quiet", "--out"])
-            .arg(&out)
-            .status()
-            .unwrap();
+        let st = run_into(
+            env!("CARGO_BIN_EXE_ch01_two_state"),
+            &["--steps", "5000", "--chains", "1", "--quiet", "--out"],
+            &out,
+        )
+        .status;
         assert!(st.success());
         let s = read_summary(&out);
         std::fs::remove_dir_all(&out).unwrap();
@@ -124,8 +116,9 @@ fn ch01_is_reproducible_for_a_seed() {
 #[test]
 fn ch02_runs_and_writes_its_summary_csvs_and_figures() {
     let out = out_dir("ch02");
-    let status = Command::new(env!("CARGO_BIN_EXE_ch02_one_dimension"))
-        .args([
+    let status = run_into(
+        env!("CARGO_BIN_EXE_ch02_one_dimension"),
+        &[
             "--mutations",
             "2000",
             "--long",
@@ -136,10 +129,9 @@ fn ch02_runs_and_writes_its_summary_csvs_and_figures() {
             "2",
             "--quiet",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(
         status.status.success(),
         "{}",
@@ -212,11 +204,11 @@ fn bad_flags_are_rejected_with_a_message() {
 fn an_unwritable_output_folder_is_a_clear_error() {
     let file = std::env::temp_dir().join(format!("metropolis-cli-file-{}", std::process::id()));
     std::fs::write(&file, b"not a folder").unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_ch01_two_state"))
-        .args(["--steps", "100", "--quiet", "--out"])
-        .arg(&file)
-        .output()
-        .unwrap();
+    let o = run_into(
+        env!("CARGO_BIN_EXE_ch01_two_state"),
+        &["--steps", "100", "--quiet", "--out"],
+        &file,
+    );
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(&*file.to_string_lossy()), "{err}");
@@ -354,8 +346,9 @@ fn ch03_bad_flags_are_rejected_with_a_message() {
 #[test]
 fn ch04_runs_its_study_and_writes_its_summary() {
     let out = out_dir("ch04");
-    let o = Command::new(env!("CARGO_BIN_EXE_ch04_exponential"))
-        .args([
+    let o = run_into(
+        env!("CARGO_BIN_EXE_ch04_exponential"),
+        &[
             "--width",
             "32",
             "--height",
@@ -370,10 +363,9 @@ fn ch04_runs_its_study_and_writes_its_summary() {
             "4",
             "--quiet",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read_summary(&out);
     assert_eq!(s["chapter"], "ch04_exponential");
@@ -493,8 +485,9 @@ fn ch04_without_perturbations_skips_that_figure_and_still_writes_its_summary() {
 #[test]
 fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     let out = out_dir("ch05");
-    let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args([
+    let o = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &[
             "--integrator",
             "path",
             "--width",
@@ -507,10 +500,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "--seed",
             "3",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read_summary(&out);
     assert_eq!(s["chapter"], "ch05_mlt");
@@ -530,8 +522,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     for f in ["image.png", "image.exr"] {
         assert!(out.join(f).is_file(), "{f}");
     }
-    let bdpt = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args([
+    let bdpt = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &[
             "--integrator",
             "bdpt",
             "--width",
@@ -540,10 +533,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "4",
             "--quiet",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(
         bdpt.status.success(),
         "{}",
@@ -554,8 +546,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     assert!(s["rays_per_second"].as_f64().unwrap() > 0.0);
     assert!(s["rays"].as_u64().unwrap() >= 4 * 4 * 64);
     // MLT is the default.
-    let mlt = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args([
+    let mlt = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &[
             "--width",
             "16",
             "--height",
@@ -568,10 +561,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "2000",
             "--quiet",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(
         mlt.status.success(),
         "{}",
@@ -608,8 +600,9 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "{bad:?}"
         );
     }
-    let none = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args([
+    let none = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &[
             "--bidirectional",
             "0",
             "--lens",
@@ -624,17 +617,17 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "4",
             "--quiet",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
+        ],
+        &out,
+    );
     assert!(!none.status.success());
     assert!(String::from_utf8_lossy(&none.stderr).contains("all mutation probabilities are zero"));
     // Weights each finite but summing to infinity: an error before any work, not an empty
     // image reported as interrupted
     let huge_out = out_dir("ch05-huge-weights");
-    let huge = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args([
+    let huge = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &[
             "--bidirectional",
             "1e308",
             "--lens",
@@ -645,20 +638,19 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
             "4",
             "--quiet",
             "--out",
-        ])
-        .arg(&huge_out)
-        .output()
-        .unwrap();
+        ],
+        &huge_out,
+    );
     assert!(!huge.status.success());
     let err = String::from_utf8_lossy(&huge.stderr);
     assert!(err.contains("finite sum"), "{err}");
     assert!(!huge_out.join("image.png").exists());
     let _ = std::fs::remove_dir_all(&huge_out);
-    let missing = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
-        .args(["--scene", "/no/such/scene.json", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
+    let missing = run_into(
+        env!("CARGO_BIN_EXE_ch05_mlt"),
+        &["--scene", "/no/such/scene.json", "--quiet", "--out"],
+        &out,
+    );
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/no/such/scene.json"));
     std::fs::remove_dir_all(&out).unwrap();

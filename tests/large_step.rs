@@ -10,15 +10,15 @@
 //! over its standard error; `Σ z_k²` is chi-square with one degree of freedom per length
 //! under the hypothesis. False-alarm rate 1e-3, fixed seeds.
 
-mod path_candidates;
+mod common;
 
+use common::path_candidates::{bdpt_sample, image_region, scene, stationarity};
 use metropolis::mcmc::chain::Transition;
 use metropolis::mlt::driver::Bootstrap;
 use metropolis::mlt::mutations::large_step::{LargeStep, StrategyTable};
 use metropolis::mlt::path_space::{LightPath, PathSpace};
 use metropolis::rng;
 use metropolis::stats::gof::chi_square_p_value;
-use path_candidates::{bdpt_sample, image_region, scene, stationarity};
 
 const ALPHA: f64 = 1e-3;
 const SIZE: u32 = 16;

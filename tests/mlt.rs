@@ -3,6 +3,8 @@
 
 use std::sync::atomic::AtomicBool;
 
+mod common;
+use common::path_candidates::scene;
 use metropolis::film::luminance;
 use metropolis::mlt::driver::{MltConfig, render_mlt};
 use metropolis::mlt::path_space::{Generation, LightPath, Lobes, PathSpace};
@@ -11,25 +13,6 @@ use metropolis::render::integrators::bdpt::{
 };
 use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
-
-fn scene(name: &str, size: u32) -> Scene {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenes")
-        .join(name)
-        .join("scene.json");
-    let mut s = Scene::load(&path).unwrap();
-    let c = s.camera;
-    s.camera = metropolis::render::geometry::camera::Camera::look_at(
-        c.origin(),
-        c.origin() + c.forward(),
-        glam::DVec3::Y,
-        39.3077,
-        size,
-        size,
-    )
-    .unwrap();
-    s
-}
 
 #[test]
 fn ratio_equals_bdpt_contribution_for_every_strategy() {

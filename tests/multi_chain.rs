@@ -17,130 +17,20 @@
 //! drift of the quantity they get wrong instead: a chain with the densities multiplied by
 //! `h(y)` (forward) and `h(x)` (reverse) is stationary for `f / h`, so `ln h` drifts down.
 
-mod path_candidates;
+mod common;
 
-use metropolis::mcmc::chain::{Transition, acceptance};
+use common::path_candidates::{
+    check_proposals, find_path, image_region, not_applicable, scalar_drift, scene, stationarity,
+};
+use metropolis::mcmc::chain::Transition;
 use metropolis::mlt::mutations::multi_chain::MultiChainPerturbation;
 use metropolis::mlt::path_space::{LightPath, PathSpace};
 use metropolis::rng;
-use metropolis::stats::gof::chi_square_p_value;
-use path_candidates::{
-    Propose, bdpt_sample, check_proposals, find_path, image_region, not_applicable, scalar_drift,
-    scene, solve_quadratic_form,
-};
 
 const ALPHA: f64 = 1e-3;
 const SIZE: u32 = 16;
 const DEPTH: u32 = 6;
 const SAMPLES: u64 = 50_000;
-
-/// What one stationarity run measured.
-#[derive(Debug)]
-struct Outcome {
-    statistic: f64,
-    dof: usize,
-    p_value: f64,
-    candidates: usize,
-    applicable: usize,
-    /// The share of the candidates' weight on paths the mutation applies to.
-    applicable_weight: f64,
-    /// The summed acceptance probability of the applicable candidates' proposals.
-    accepted: f64,
-}
-
-impl Outcome {
-    fn report(&self, what: &str) {
-        println!(
-            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable \
-             ({:.1}% of the weight), mean acceptance of applicable {:.3}",
-            self.statistic,
-            self.dof,
-            self.p_value,
-            self.candidates,
-            self.applicable,
-            100.0 * self.applicable_weight,
-            self.accepted / self.applicable.max(1) as f64
-        );
-    }
-}
-
-/// One MH step from each candidate of `samples` BDPT samples (`repeats` proposals from each
-/// applicable one, averaged); the Hotelling statistic of the weighted change of `stat` (a
-/// region index below `bins`).
-fn stationarity(
-    space: &PathSpace,
-    samples: u64,
-    seed: u64,
-    bins: usize,
-    stat: &dyn Fn(&LightPath) -> usize,
-    repeats: usize,
-    propose: &Propose,
-) -> Outcome {
-    let mut total = vec![0.0; bins];
-    let mut s = vec![0.0; bins * bins];
-    let mut bufs = (Vec::new(), Vec::new());
-    let mut y = LightPath::default();
-    let mut d = vec![0.0; bins];
-    let (mut candidates, mut applicable, mut accepted) = (0, 0, 0.0);
-    let (mut weight, mut applicable_weight) = (0.0, 0.0);
-    for i in 0..samples {
-        let mut r = rng::stream(seed ^ 0x5eed, i);
-        d.iter_mut().for_each(|v| *v = 0.0);
-        bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
-            candidates += 1;
-            weight += w;
-            for rep in 0..repeats {
-                let t = propose(x, &mut y, &mut r);
-                if let Transition::Densities { forward: 0.0, .. } = t {
-                    assert!(
-                        MultiChainPerturbation::stop(&x.vertices).is_none(),
-                        "an applicable path reported as not applicable: {t:?}"
-                    );
-                    return;
-                }
-                if rep == 0 {
-                    applicable += 1;
-                    applicable_weight += w;
-                }
-                let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
-                assert!((0.0..=1.0).contains(&a), "acceptance {a}");
-                accepted += a / repeats as f64;
-                if a > 0.0 {
-                    let wa = w * a / repeats as f64;
-                    d[stat(&y)] += wa;
-                    d[stat(x)] -= wa;
-                }
-            }
-        });
-        for a in 0..bins {
-            total[a] += d[a];
-            for b in 0..bins {
-                s[a * bins + b] += d[a] * d[b];
-            }
-        }
-    }
-    // The bins that ever changed, less one (the changes sum to zero).
-    let mut active: Vec<usize> = (0..bins).filter(|&a| s[a * bins + a] > 0.0).collect();
-    active.pop();
-    let n = active.len();
-    assert!(n >= 2, "too few regions changed: {n}");
-    let mut m: Vec<f64> = active
-        .iter()
-        .flat_map(|&a| active.iter().map(move |&b| (a, b)))
-        .map(|(a, b)| s[a * bins + b])
-        .collect();
-    let mut v: Vec<f64> = active.iter().map(|&a| total[a]).collect();
-    let statistic = solve_quadratic_form(&mut m, &mut v, n);
-    Outcome {
-        statistic,
-        dof: n,
-        p_value: chi_square_p_value(statistic, n).unwrap(),
-        candidates,
-        applicable,
-        applicable_weight: applicable_weight / weight,
-        accepted,
-    }
-}
 
 /// `ln Π p_d` of a path the mutation applies to (0 for the others, which never move). The
 /// logarithm weights each change by how much it changes the wrong acceptance ratio
@@ -175,8 +65,17 @@ fn multi_chain_perturbation_is_stationary_on_the_glass_scene() {
             seed,
             16,
             &image_region(SIZE),
-            8,
-            &|x, y, r| m.propose(x, y, r),
+            &|_| 8,
+            &|x, y, r| {
+                let t = m.propose(x, y, r);
+                if let Transition::Densities { forward: 0.0, .. } = t {
+                    assert!(
+                        MultiChainPerturbation::stop(&x.vertices).is_none(),
+                        "an applicable path reported as not applicable: {t:?}"
+                    );
+                }
+                t
+            },
         );
         o.report(&format!(
             "multi-chain perturbation, θ2 = {theta2}, cornell-glass"

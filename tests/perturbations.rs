@@ -13,17 +13,17 @@
 //! components of `d` sum to zero), which is chi-square under the hypothesis. False-alarm
 //! rate 1e-3 (fixed seeds: a correct mutation fails for about one seed in a thousand).
 
-mod path_candidates;
+mod common;
 
+use common::path_candidates::{
+    check_proposals, find_path, image_region, not_applicable, scalar_drift, scene, stationarity,
+};
 use metropolis::mcmc::chain::Transition;
 use metropolis::mlt::mutations::caustic::CausticPerturbation;
 use metropolis::mlt::mutations::lens::LensPerturbation;
 use metropolis::mlt::mutations::lens_subpath::LensSubpath;
 use metropolis::mlt::path_space::{LightPath, Lobes, PathSpace};
 use metropolis::rng;
-use path_candidates::{
-    check_proposals, find_path, image_region, not_applicable, scalar_drift, scene, stationarity,
-};
 
 const ALPHA: f64 = 1e-3;
 

@@ -8,17 +8,13 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+mod common;
+use common::cli::{out_dir, read_summary, stderr};
 #[allow(dead_code)]
 mod scenes_for_tests;
 use scenes_for_tests::inward_cube_obj;
 
 const CH05: &str = env!("CARGO_BIN_EXE_ch05_mlt");
-
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("metropolis-rel-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
 
 /// Waits for `child` at most `secs` seconds; kills it and fails the test if it runs longer.
 fn wait_within(mut child: std::process::Child, secs: f64, what: &str) -> Output {
@@ -69,15 +65,6 @@ fn signal(child: &std::process::Child, sig: &str) {
         .status()
         .unwrap();
     assert!(kill.success());
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn read_summary(dir: &Path) -> serde_json::Value {
-    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written");
-    serde_json::from_str(&text).expect("summary.json is valid JSON")
 }
 
 /// A scene folder: the inside of the cube [-1, 1]^3 with the material `mtl` on every wall,

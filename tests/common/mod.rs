@@ -1,7 +1,12 @@
-//! What the integration tests of the image chain share: an analytic L(u, v, t) with exact
-//! pixel integrals and exact sampling, and the one-step stationarity check on it.
+//! What the integration tests share: here, for the image chain, an analytic L(u, v, t) with
+//! exact pixel integrals and exact sampling, and the one-step stationarity check on it;
+//! [`path_candidates`], the path-space mutations' stationarity harness on BDPT's weighted
+//! candidates; [`cli`], running the chapter binaries.
 // Each test crate includes this module and uses only part of it.
 #![allow(dead_code)]
+
+pub mod cli;
+pub mod path_candidates;
 
 use std::f64::consts::PI;
 

@@ -1,8 +1,6 @@
 //! What the path-space mutation tests share: the chapter's scenes at a small size, and
 //! BDPT's weighted candidate paths (each strategy's path with weight lum(w C)), whose
 //! weighted distribution is the MLT target itself.
-// Each test crate includes this module and uses only part of it.
-#![allow(dead_code)]
 
 use metropolis::film::luminance;
 use metropolis::mcmc::chain::{Transition, acceptance};
@@ -218,20 +216,24 @@ pub struct Outcome {
     pub p_value: f64,
     pub candidates: usize,
     pub applicable: usize,
+    /// The share of the candidates' weight on paths the mutation applies to.
+    pub applicable_weight: f64,
+    /// The summed acceptance probability of the applicable candidates' proposals.
     pub accepted: f64,
 }
 
 impl Outcome {
     pub fn report(&self, what: &str) {
         println!(
-            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable ({:.1}%), \
-             mean acceptance of applicable {:.3}",
+            "{what}: T² = {:.2} on {} dof, p = {:.3e}; {} candidates, {} applicable ({:.1}%, \
+             {:.1}% of the weight), mean acceptance of applicable {:.3}",
             self.statistic,
             self.dof,
             self.p_value,
             self.candidates,
             self.applicable,
             100.0 * self.applicable as f64 / self.candidates as f64,
+            100.0 * self.applicable_weight,
             self.accepted / self.applicable.max(1) as f64
         );
     }
@@ -255,11 +257,13 @@ pub fn stationarity(
     let mut y = LightPath::default();
     let mut d = vec![0.0; bins];
     let (mut candidates, mut applicable, mut accepted) = (0, 0, 0.0);
+    let (mut weight, mut applicable_weight) = (0.0, 0.0);
     for i in 0..samples {
         let mut r = rng::stream(seed ^ 0x5eed, i);
         d.iter_mut().for_each(|v| *v = 0.0);
         bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
             candidates += 1;
+            weight += w;
             let repeats = repeats(x);
             for rep in 0..repeats {
                 let t = propose(x, &mut y, &mut r);
@@ -268,6 +272,7 @@ pub fn stationarity(
                 }
                 if rep == 0 {
                     applicable += 1;
+                    applicable_weight += w;
                 }
                 let a = acceptance(x.lum, y.lum, t).unwrap_or(0.0);
                 assert!((0.0..=1.0).contains(&a), "acceptance {a}");
@@ -304,6 +309,7 @@ pub fn stationarity(
         p_value: chi_square_p_value(statistic, n).unwrap(),
         candidates,
         applicable,
+        applicable_weight: applicable_weight / weight,
         accepted,
     }
 }
