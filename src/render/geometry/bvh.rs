@@ -119,13 +119,13 @@ struct BinaryNode {
 }
 
 /// One node of the collapsed tree: four children's boxes in single precision, rounded
-/// outwards, as `bounds[side][axis][child]` (side 0 the lower corners, 1 the upper), and
+/// outwards, as `bounds[3 * side + axis][child]` (side 0 the lower corners, 1 the upper), and
 /// for each child a reference: an inner node's index, or [`LEAF`] plus the index of a
 /// leaf in [`Bvh::leaves`]. An unused slot holds the empty box and the empty leaf.
 #[derive(Clone, Copy, Debug)]
 #[repr(C, align(64))]
 struct Node {
-    bounds: [[[f32; WIDTH]; 3]; 2],
+    bounds: [[f32; WIDTH]; 6],
     child: [u32; WIDTH],
 }
 
@@ -147,7 +147,14 @@ const LEAF: u32 = 1 << 31;
 impl Node {
     /// A node whose four slots are unused.
     const UNUSED: Node = Node {
-        bounds: [[[f32::INFINITY; WIDTH]; 3], [[f32::NEG_INFINITY; WIDTH]; 3]],
+        bounds: [
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+            [f32::NEG_INFINITY; WIDTH],
+        ],
         child: [LEAF; WIDTH],
     };
 }
@@ -165,7 +172,8 @@ fn round_up(x: f64) -> f32 {
 }
 
 /// A ray prepared for the four-box test: per axis `1 / direction` in single precision,
-/// which face is entered first (`negative` where the direction is negative, `-0.0`
+/// which face is entered first and which left (`near` and `far`, rows of
+/// [`Node::bounds`]: the upper face is entered where the direction is negative, `-0.0`
 /// included), and the origin moved at least one unit in the last place past the exact one
 /// on each side: `origin[0]` towards the entry faces (so every entry parameter computed
 /// from it is at most the exact one's rounding), `origin[1]` away from the exit faces.
@@ -173,7 +181,8 @@ fn round_up(x: f64) -> f32 {
 struct BoxRay {
     origin: [[f32; 3]; 2],
     inv: [f32; 3],
-    negative: [bool; 3],
+    near: [usize; 3],
+    far: [usize; 3],
 }
 
 /// How much the exit parameter of a box is widened: four roundings (the reciprocal of the
@@ -210,13 +219,15 @@ impl BoxRay {
         let mut r = BoxRay {
             origin: [[0.0; 3]; 2],
             inv: [0.0; 3],
-            negative: [false; 3],
+            near: [0; 3],
+            far: [0; 3],
         };
         for a in 0..3 {
             // The sign is kept: -0.0 and -1e-310 give -∞.
             r.inv[a] = inv[a] as f32;
             let negative = r.inv[a] < 0.0;
-            r.negative[a] = negative;
+            let side = usize::from(negative);
+            (r.near[a], r.far[a]) = (3 * side + a, 3 * (1 - side) + a);
             // |o| ε is at least o's unit in the last place (and the smallest normal
             // number covers zero and subnormals); rounding to nearest keeps the order.
             let o = ray.origin[a] as f32;
@@ -237,9 +248,8 @@ impl BoxRay {
         let mut t_near = [0.0f32; WIDTH];
         let mut t_far = [t_max; WIDTH];
         for a in 0..3 {
-            let negative = usize::from(self.negative[a]);
-            let near = node.bounds[negative][a];
-            let far = node.bounds[1 - negative][a];
+            let near = node.bounds[self.near[a]];
+            let far = node.bounds[self.far[a]];
             t_near = max_lanes(slab_lanes(near, self.origin[0][a], self.inv[a]), t_near);
             t_far = min_lanes(slab_lanes(far, self.origin[1][a], self.inv[a]), t_far);
         }
@@ -355,8 +365,8 @@ impl Bvh {
             for a in 0..3 {
                 // One more unit in the last place outwards: a margin far above the
                 // double-precision rounding of the triangle test.
-                node.bounds[0][a][slot] = round_down(bounds.min[a]).next_down();
-                node.bounds[1][a][slot] = round_up(bounds.max[a]).next_up();
+                node.bounds[a][slot] = round_down(bounds.min[a]).next_down();
+                node.bounds[3 + a][slot] = round_up(bounds.max[a]).next_up();
             }
         }
         (index as u32, depth)
@@ -381,22 +391,26 @@ impl Bvh {
     /// Walks the tree with an explicit stack: at a node all four boxes are tested and the
     /// children hit are kept nearest on top, so the closest hit found so far prunes the
     /// others (a kept child whose entry lies beyond it is skipped). `ANY` stops at the
-    /// first hit. The stack is an array as small as the tree's depth allows (it is
-    /// cleared on every call: up to ten levels, 31 entries of 8 bytes, by a few vector
-    /// stores in place, where a larger one costs a call to `memset`).
+    /// first hit. The stack is an array as small as the tree's depth allows, a power of
+    /// two (it is cleared on every call: up to ten levels, 32 entries of 8 bytes, by a few
+    /// vector stores in place, where a larger one costs a call to `memset`).
     fn traverse<const ANY: bool>(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
         match self.depth {
             0 => None,
-            1..=4 => self.walk::<ANY, { 3 * 4 + 1 }>(ray, t_max),
-            5..=10 => self.walk::<ANY, { 3 * 10 + 1 }>(ray, t_max),
-            11..=20 => self.walk::<ANY, { 3 * 20 + 1 }>(ray, t_max),
-            _ => self.walk::<ANY, STACK>(ray, t_max),
+            1..=4 => self.walk::<ANY, 16>(ray, t_max),
+            5..=10 => self.walk::<ANY, 32>(ray, t_max),
+            11..=20 => self.walk::<ANY, 64>(ray, t_max),
+            _ => self.walk::<ANY, { STACK.next_power_of_two() }>(ray, t_max),
         }
     }
 
-    /// [`Bvh::traverse`] with a stack of `N` entries, enough for a tree of depth
-    /// `(N - 1) / 3`: each inner node visited replaces its entry by at most four.
+    /// [`Bvh::traverse`] with a stack of `N` entries, a power of two at least `3 d + 1`
+    /// for a tree of depth `d`: each inner node visited replaces its entry by at most
+    /// four, so the stack never holds more, and its positions are taken modulo `N` (a
+    /// mask, where an index checked against the length costs a compare and a branch).
     fn walk<const ANY: bool, const N: usize>(&self, ray: &Ray, t_max: f64) -> Option<Hit> {
+        const { assert!(N.is_power_of_two()) };
+        let pos = |k: usize| k & (N - 1);
         let sheared = ShearedRay::new(ray);
         let inv = ray.direction.recip();
         let box_ray = BoxRay::new(ray, inv);
@@ -412,7 +426,7 @@ impl Bvh {
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let (t, at) = stack[top];
+            let (t, at) = stack[pos(top)];
             if t > limit {
                 continue; // beyond the closest hit found since it was kept
             }
@@ -428,11 +442,11 @@ impl Bvh {
                     let kept = (entry[i], node.child[i]);
                     let mut k = top;
                     // Any hit will do: no order is worth its cost.
-                    while !ANY && k > base && stack[k - 1].0 < kept.0 {
-                        stack[k] = stack[k - 1];
+                    while !ANY && k > base && stack[pos(k - 1)].0 < kept.0 {
+                        stack[pos(k)] = stack[pos(k - 1)];
                         k -= 1;
                     }
-                    stack[k] = kept;
+                    stack[pos(k)] = kept;
                     top += 1;
                 }
             } else {
