@@ -38,6 +38,15 @@ pub fn uniform(rng: &mut Rng) -> f64 {
     rng.random::<f64>()
 }
 
+/// Number `i` of `n` stratified uniform numbers: `(i + u) / n`, with one offset `u` drawn
+/// from stream `index` of `seed` and shared by all `i` (systematic sampling): number `i`
+/// is uniform on `[i / n, (i + 1) / n)`, so the `n` numbers put exactly one in each of
+/// those intervals, and one of them chosen at random is uniform on [0, 1).
+pub fn systematic(seed: u64, index: u64, i: u64, n: u64) -> f64 {
+    let u = uniform(&mut stream(seed, index));
+    ((i as f64 + u) / n.max(1) as f64).min(1.0 - f64::EPSILON / 2.0)
+}
+
 // ANCHOR: sampler
 /// A source of uniform numbers in [0, 1), consumed one at a time in a fixed order.
 pub trait Sampler {
@@ -86,5 +95,31 @@ mod tests {
             let u = uniform(&mut r);
             assert!((0.0..1.0).contains(&u));
         }
+    }
+
+    #[test]
+    fn systematic_numbers_fill_every_stratum_once_and_each_is_uniform() {
+        // One number per stratum, for every seed
+        for seed in 0..100 {
+            let n = 7;
+            for i in 0..n {
+                let u = systematic(seed, 5, i, n);
+                assert!((i as f64 / n as f64..(i + 1) as f64 / n as f64).contains(&u));
+            }
+        }
+        // Each uniform on its interval over the seeds: KS at a false-alarm rate of 1e-4
+        let u: Vec<f64> = (0..20_000)
+            .map(|seed| 7.0 * systematic(seed, 5, 3, 7) - 3.0)
+            .collect();
+        let ks = crate::stats::gof::ks(&u, |x| x.clamp(0.0, 1.0)).unwrap();
+        assert!(ks.p_value > 1e-4, "{ks:?}");
+        // A shared offset that is not uniform fails
+        let wrong: Vec<f64> = u.iter().map(|&x| x * x).collect();
+        assert!(
+            crate::stats::gof::ks(&wrong, |x| x.clamp(0.0, 1.0))
+                .unwrap()
+                .p_value
+                < 1e-4
+        );
     }
 }

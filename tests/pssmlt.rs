@@ -341,7 +341,7 @@ use metropolis::mlt::pssmlt::{
     BEstimate, Integrand, Multiplexed, PssConfig, PssRender, Splat, render_mmlt, render_pss,
     render_pssmlt,
 };
-use metropolis::render::integrators::bdpt::{Bdpt, Subpaths};
+use metropolis::render::integrators::bdpt::{Bdpt, Subpaths, render_bdpt};
 use metropolis::render::integrators::path_tracer::render_path;
 use metropolis::render::scene::Scene;
 
@@ -475,6 +475,7 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
                 inner: Multiplexed {
                     bdpt: Bdpt::new(&scene, None, cfg.seed),
                     max_depth: 20,
+                    min_depth: 0,
                 },
                 count,
             };
@@ -500,6 +501,69 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
     assert!(
         z[0] < -bound,
         "the missing strategy count went unnoticed: {z:.2?}"
+    );
+}
+
+/// PSSMLT and MMLT with the direct lighting rendered on the side by BDPT agree with the
+/// path tracer on the Cornell box; chains that also render the direct lighting (counted
+/// twice) are rejected.
+#[test]
+fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer() {
+    let scene = cornell();
+    let never = AtomicBool::new(false);
+    let path: Vec<Film> = (0..RUNS)
+        .map(|i| render_path(&scene, 64, None, 1900 + i, &|_| {}))
+        .collect();
+    let with_direct = |i: u64| PssConfig {
+        direct_spp: Some(16),
+        ..config(64, 1100 + i)
+    };
+    let pssmlt: Vec<Film> = (0..RUNS)
+        .map(|i| {
+            let r = render_pssmlt(&scene, &with_direct(i), &|_| {}, &never).unwrap();
+            assert!(r.complete && r.film.check_finite().is_ok());
+            r.film
+        })
+        .collect();
+    let mmlt: Vec<Film> = (0..RUNS)
+        .map(|i| {
+            let cfg = PssConfig {
+                mutations: 4 * with_direct(i).mutations,
+                ..with_direct(i)
+            };
+            let r = render_mmlt(&scene, &cfg, &|_| {}, &never).unwrap();
+            // The emitters seen directly and the direct lighting get no chains
+            assert!(r.parts[..2].iter().all(|p| p.chains == 0 && p.b == 0.0));
+            assert!(r.parts[2].chains > 0);
+            r.film
+        })
+        .collect();
+    // Wrong: the chains render every path, and the direct lighting is added again
+    let twice: Vec<Film> = (0..RUNS)
+        .map(|i| {
+            let cfg = with_direct(i);
+            let integrand = metropolis::mlt::pssmlt::Kelemen {
+                bdpt: Bdpt::new(&scene, None, cfg.seed),
+                min_depth: 0,
+            };
+            let mut r = render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap();
+            r.film
+                .merge(&render_bdpt(&scene, 16, Some(1), cfg.seed, &|_| {}))
+                .unwrap();
+            r.film
+        })
+        .collect();
+    let bound = bound();
+    for (name, films) in [("pssmlt", &pssmlt), ("mmlt", &mmlt)] {
+        let z = z_scores(films, &path);
+        println!("{name}, direct on the side: z = {z:.2?} (bound {bound:.2})");
+        assert!(z.iter().all(|z| z.abs() < bound), "{name}: {z:.2?}");
+    }
+    let z = z_scores(&twice, &path);
+    println!("direct lighting counted twice: z = {z:.2?}");
+    assert!(
+        z[0] > bound,
+        "the doubled direct lighting went unnoticed: {z:.2?}"
     );
 }
 
@@ -542,6 +606,7 @@ fn non_finite_contributions_are_counted_and_never_reach_the_image() {
     let cfg = config(16, 7);
     let integrand = Poisoned(metropolis::mlt::pssmlt::Kelemen {
         bdpt: Bdpt::new(&scene, None, cfg.seed),
+        min_depth: 0,
     });
     let r = render_pss(&scene, &integrand, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
     assert!(r.film.check_finite().is_ok());

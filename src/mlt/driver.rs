@@ -139,6 +139,8 @@ pub const CHAINS_PER_EFFECTIVE_SAMPLE: f64 = 4.0;
 
 /// A salt that keeps the bootstrap's streams apart from the chains'.
 const BOOTSTRAP_STREAMS: u64 = 1 << 40;
+/// A salt for the stream of the chains' shared start offset.
+const START_STREAM: u64 = (1 << 40) + (1 << 39);
 
 /// Receives a candidate path (its camera part, its light part) and its weight.
 type Visit<'v> = dyn FnMut(&[Vertex], &[Vertex], f64) + 'v;
@@ -793,7 +795,11 @@ pub fn render_mlt_with(
                     break;
                 }
                 let mut rng = rng::stream(cfg.seed, chain as u64);
-                let u = [uniform(&mut rng), uniform(&mut rng)];
+                // Start paths stratified over the chains (one offset shared by all)
+                let u = [
+                    rng::systematic(cfg.seed, START_STREAM, chain as u64, chains as u64),
+                    uniform(&mut rng),
+                ];
                 let n = per_chain + u64::from((chain as u64) < extra);
                 let Some(mut x0) = boot.draw(&space, u) else {
                     out.unstarted += 1;

@@ -40,6 +40,7 @@ use crate::mlt::primary_sample::{
 use crate::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
+use crate::render::integrators::image_render;
 use crate::render::scene::Scene;
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Sampler};
@@ -135,6 +136,9 @@ fn bdpt_subpaths(bdpt: &Bdpt, x: &mut PrimarySample, paths: &mut Subpaths) -> (f
 pub struct Kelemen<'a> {
     /// The bidirectional path tracer (its `max_depth` bounds the subpaths).
     pub bdpt: Bdpt<'a>,
+    /// The smallest depth (bounces) the chains render: shallower strategies are left to
+    /// another estimator (0: every path).
+    pub min_depth: usize,
 }
 
 // ANCHOR: kelemen
@@ -156,10 +160,18 @@ impl Integrand for Kelemen<'_> {
     ) {
         splats.clear();
         let uv = bdpt_subpaths(&self.bdpt, x, paths);
-        // Every strategy: light tracing lands anywhere, the rest at the image point
-        let own = self
-            .bdpt
-            .connect_all(paths, &mut |u, v, l| splats.push(Splat { u, v, l }));
+        // Every strategy of depth min_depth or more: light tracing lands anywhere, the rest
+        // at the image point
+        let mut own = DVec3::ZERO;
+        self.bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
+            if s + t < self.min_depth + 2 {
+                return;
+            }
+            match c.image_point {
+                Some((u, v)) => splats.push(Splat { u, v, l: c.l * w }),
+                None => own += c.l * w,
+            }
+        });
         if own != DVec3::ZERO {
             splats.push(Splat {
                 u: uv.0,
@@ -178,6 +190,9 @@ pub struct Multiplexed<'a> {
     pub bdpt: Bdpt<'a>,
     /// The largest depth (bounces); parts are the depths `0..=max_depth`.
     pub max_depth: u32,
+    /// The smallest depth the chains render: shallower parts get no light and no chains
+    /// (left to another estimator).
+    pub min_depth: usize,
 }
 
 // ANCHOR: multiplexed
@@ -200,6 +215,9 @@ impl Integrand for Multiplexed<'_> {
         let bdpt = &self.bdpt;
         let (scene, cam) = (bdpt.scene, &bdpt.scene.camera);
         splats.clear();
+        if depth < self.min_depth {
+            return;
+        }
         // 1. The strategy (s, t), s + t = depth + 2, t ≥ 1, from the connection stream
         let n = depth + 2;
         let u = x.stream(CONNECTION_STREAM).next_1d();
@@ -271,7 +289,10 @@ impl Integrand for Multiplexed<'_> {
                         bdpt_subpaths(&bdpt, &mut PrimarySample::new(stream), paths);
                         per_depth.fill(0.0);
                         bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
-                            per_depth[(s + t - 2).min(parts)] += luminance((c.l * w).to_array());
+                            if s + t >= self.min_depth + 2 {
+                                per_depth[(s + t - 2).min(parts)] +=
+                                    luminance((c.l * w).to_array());
+                            }
                         });
                         if per_depth.iter().all(|f| f.is_finite()) {
                             for (sum, &f) in sums.iter_mut().zip(per_depth.iter()) {
@@ -412,6 +433,8 @@ impl Recorder<PssPath> for PssRecorder<'_> {
 /// Salts that keep the bootstrap's streams apart from the chains'.
 const BOOTSTRAP_STREAMS: u64 = 1 << 41;
 const B_STREAMS: u64 = 1 << 42;
+/// A salt for the streams of the chains' shared start offsets (one per part).
+const START_STREAM: u64 = 1 << 43;
 
 /// The fewest uniform points a part's chains start from (multiplexed MLT), per chain and
 /// in all; and the most tried while none carries light.
@@ -588,13 +611,17 @@ pub struct PssConfig {
     pub small: SmallStep,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
+    /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
+    /// many samples per pixel, and only the longer paths by the chains (`None`: the chains
+    /// render every path).
+    pub direct_spp: Option<usize>,
     /// The seed of all streams.
     pub seed: u64,
 }
 
 impl PssConfig {
     /// The defaults: `mutations` in 1024 chains from 100,000 bootstrap points, large steps
-    /// with probability 0.3, Kelemen's small step.
+    /// with probability 0.3, Kelemen's small step, every path rendered by the chains.
     pub fn new(mutations: u64, seed: u64) -> PssConfig {
         PssConfig {
             mutations,
@@ -604,6 +631,7 @@ impl PssConfig {
             p_large: 0.3,
             small: SmallStep::KELEMEN,
             recording: Recording::ExpectedValues,
+            direct_spp: None,
             seed,
         }
     }
@@ -763,8 +791,10 @@ pub fn render_pss<I: Integrand>(
                 let (mut done, mut stuck) = (0u64, 0usize);
                 let mut tau = Vec::new();
                 for c in (g as u64..n_chains).step_by(groups) {
-                    let mut rng = rng::stream(cfg.seed, offset + c);
-                    let Some(x0) = boot.draw(integrand, p, rng::uniform(&mut rng)) else {
+                    let rng = rng::stream(cfg.seed, offset + c);
+                    // Start points stratified over the chains of the part
+                    let u = rng::systematic(cfg.seed, START_STREAM + p as u64, c, n_chains);
+                    let Some(x0) = boot.draw(integrand, p, u) else {
                         continue;
                     };
                     let target = PssTarget { integrand, part: p };
@@ -867,9 +897,40 @@ pub fn render_pssmlt(
 ) -> Result<PssRender, MltError> {
     let integrand = Kelemen {
         bdpt: Bdpt::new(scene, cfg.max_depth, cfg.seed),
+        min_depth: direct_depth(cfg),
     };
-    render_pss(scene, &integrand, cfg, progress, cancel)
+    with_direct(scene, cfg, cancel, || {
+        render_pss(scene, &integrand, cfg, progress, cancel)
+    })
 }
+
+/// The smallest depth the chains render: 2 if the direct lighting is rendered on the side.
+fn direct_depth(cfg: &PssConfig) -> usize {
+    if cfg.direct_spp.is_some() { 2 } else { 0 }
+}
+
+/// Runs `render` and, if `cfg` asks for it, adds the direct lighting rendered by BDPT
+/// (paths of at most one bounce) with `cfg.direct_spp` samples per pixel.
+fn with_direct(
+    scene: &Scene,
+    cfg: &PssConfig,
+    cancel: &AtomicBool,
+    render: impl FnOnce() -> Result<PssRender, MltError>,
+) -> Result<PssRender, MltError> {
+    let Some(spp) = cfg.direct_spp else {
+        return render();
+    };
+    let bdpt = Bdpt::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
+    let direct = image_render::render(&bdpt, spp, &|_| {}, cancel);
+    let mut r = render()?;
+    r.film.merge(&direct.film).expect("same size");
+    r.rays += direct.rays;
+    r.complete &= direct.complete;
+    Ok(r)
+}
+
+/// A salt that keeps the direct lighting's streams apart from the bootstrap's.
+const DIRECT_SEED: u64 = 0xD1EC_7000_0000_0000;
 
 /// The largest depth multiplexed MLT renders when none is given: the path space's.
 pub const MMLT_MAX_DEPTH: u32 = MAX_VERTICES as u32 - 2;
@@ -885,6 +946,9 @@ pub fn render_mmlt(
     let integrand = Multiplexed {
         bdpt: Bdpt::new(scene, None, cfg.seed),
         max_depth: cfg.max_depth.unwrap_or(MMLT_MAX_DEPTH),
+        min_depth: direct_depth(cfg),
     };
-    render_pss(scene, &integrand, cfg, progress, cancel)
+    with_direct(scene, cfg, cancel, || {
+        render_pss(scene, &integrand, cfg, progress, cancel)
+    })
 }

@@ -86,11 +86,19 @@ pub fn default_bootstrap(mutations: u64) -> usize {
 // ANCHOR_END: default_bootstrap
 
 // ANCHOR: default_direct_spp
-/// MLT's samples per pixel of direct lighting rendered on the side unless told otherwise:
-/// half the mutations per pixel, at least 1 (measured with `tools/sweep.sh` against none,
-/// a sixteenth, an eighth and a quarter).
-pub fn default_direct_spp(mutations_per_pixel: f64) -> usize {
-    ((mutations_per_pixel / 2.0).round() as usize).max(1)
+/// The samples per pixel of direct lighting that `integrator` renders on the side unless
+/// told otherwise, at least 1: MLT half its mutations per pixel, MMLT as many, PSSMLT
+/// twice as many (each of its mutations is a whole BDPT sample). Measured with
+/// `tools/sweep.sh` on the three scenes: MLT against none, a sixteenth, an eighth and a
+/// quarter; PSSMLT against none, a half, one and four; MMLT against none, a quarter, a
+/// half and two.
+pub fn default_direct_spp(integrator: Integrator, mutations_per_pixel: f64) -> usize {
+    let per_mutation = match integrator {
+        Integrator::Pssmlt => 2.0,
+        Integrator::Mmlt => 1.0,
+        _ => 0.5,
+    };
+    ((mutations_per_pixel * per_mutation).round() as usize).max(1)
 }
 // ANCHOR_END: default_direct_spp
 
@@ -138,9 +146,10 @@ pub struct Config {
     /// [default: an eighth of the mutations, 10,000 to 100,000].
     #[arg(long, value_parser = bootstrap)]
     pub bootstrap: Option<usize>,
-    /// MLT: render direct lighting (paths of one or two edges) separately by BDPT with this
-    /// many samples per pixel, and the rest by MLT (as Veach does); 0: MLT renders every
-    /// path [default: half the mutations per pixel, at least 1].
+    /// MLT, PSSMLT and MMLT: render direct lighting (paths of one or two edges) separately
+    /// by BDPT with this many samples per pixel, and the rest by the chains (as Veach does);
+    /// 0: the chains render every path [default: per mutation per pixel, MLT a half, MMLT
+    /// one, PSSMLT two; at least 1].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1_000_000).map(|n| n as usize))]
     pub direct_spp: Option<usize>,
     /// Measure against an independent reference in DIR (`reference.exr` and its
@@ -240,7 +249,10 @@ impl Config {
         match self.direct_spp {
             Some(0) => None,
             Some(n) => Some(n),
-            None => Some(default_direct_spp(self.mutations_per_pixel)),
+            None => Some(default_direct_spp(
+                self.integrator,
+                self.mutations_per_pixel,
+            )),
         }
     }
 
@@ -476,6 +488,7 @@ pub fn run(
                 } else {
                     Recording::Plain
                 },
+                direct_spp: cfg.direct_spp(),
                 ..PssConfig::new(cfg.mutations(scene), cfg.seed)
             };
             let render = if cfg.integrator == Integrator::Pssmlt {

@@ -313,7 +313,7 @@ fn render_one(
                 bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
                 mix: cfg.mix,
                 direct_spp: (method == "mlt-direct")
-                    .then(|| super::ch05::default_direct_spp(effort)),
+                    .then(|| super::ch05::default_direct_spp(Integrator::Mlt, effort)),
                 ..MltConfig::new((effort * pixels) as u64, seed)
             };
             render_mlt(scene, &mlt, &|_| {}, cancel)
@@ -341,15 +341,21 @@ fn render_pss_method(
     cancel: &AtomicBool,
 ) -> Result<PssRender, Error> {
     let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
+    let integrator = if method == "pssmlt" {
+        Integrator::Pssmlt
+    } else {
+        Integrator::Mmlt
+    };
     let pss = PssConfig {
-        chains: cfg.chains_of(if method == "pssmlt" {
-            Integrator::Pssmlt
-        } else {
-            Integrator::Mmlt
-        }),
+        chains: cfg.chains_of(integrator),
         bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
         p_large,
         small,
+        direct_spp: match cfg.direct_spp {
+            Some(0) => None,
+            Some(n) => Some(n),
+            None => Some(super::ch05::default_direct_spp(integrator, effort)),
+        },
         ..PssConfig::new((effort * pixels) as u64, seed)
     };
     let render = if method == "pssmlt" {
@@ -765,22 +771,30 @@ fn ablation(
 }
 
 /// The variants of the primary-sample ablation: each integrator with its default mix of
-/// small and large steps, with small steps only, with large steps only, and with small steps
-/// four times as large.
+/// small and large steps, with small steps only, with large steps only, with small steps
+/// four times as large, and with the direct lighting rendered by the chains instead of on
+/// the side (the last field: whether it is on the side, as the settings say).
 pub fn pss_ablation_variants(
     p_large: f64,
     small: SmallStep,
-) -> Vec<(&'static str, &'static str, f64, SmallStep)> {
+) -> Vec<(&'static str, &'static str, f64, SmallStep, bool)> {
     let larger = SmallStep {
         s1: (4.0 * small.s1).min(0.5),
         s2: (4.0 * small.s2).min(0.5),
     };
     let mut v = Vec::new();
     for method in ["pssmlt", "mmlt"] {
-        v.push((method, "defaults", p_large, small));
-        v.push((method, "small steps only", 0.0, small));
-        v.push((method, "large steps only", 1.0, small));
-        v.push((method, "small steps x4", p_large, larger));
+        v.push((method, "defaults", p_large, small, true));
+        v.push((method, "small steps only", 0.0, small, true));
+        v.push((method, "large steps only", 1.0, small, true));
+        v.push((method, "small steps x4", p_large, larger, true));
+        v.push((
+            method,
+            "direct lighting in the chains",
+            p_large,
+            small,
+            false,
+        ));
     }
     v
 }
@@ -800,10 +814,14 @@ fn pss_ablation(
     }
     let mut rows = Vec::new();
     let variants = pss_ablation_variants(cfg.p_large, cfg.small_step);
-    for (i, (method, variant, p_large, small)) in variants.into_iter().enumerate() {
+    for (i, (method, variant, p_large, small, direct)) in variants.into_iter().enumerate() {
         let start = Instant::now();
         let seed = cfg.seed + 2000 + i as u64;
         let mpp = cfg.compare.pss_ablation_mpp;
+        let cfg = &Config {
+            direct_spp: if direct { cfg.direct_spp } else { Some(0) },
+            ..cfg.clone()
+        };
         let r = render_pss_method(scene, cfg, method, mpp, p_large, small, seed, cancel)?;
         let seconds = start.elapsed().as_secs_f64();
         rows.push(PssAblationRow {

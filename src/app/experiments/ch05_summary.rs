@@ -166,6 +166,8 @@ pub struct PssSummary {
     pub diagnostics: Vec<Option<Diagnostic>>,
     /// Expected-values recording (or plain).
     pub expected_values: bool,
+    /// Samples per pixel of direct lighting rendered by BDPT on the side (`null`: none).
+    pub separate_direct: Option<usize>,
 }
 
 /// A part (path depth) of a PSSMLT or MMLT render.
@@ -302,6 +304,7 @@ pub fn pss_summary(r: &PssRender, cfg: &super::ch05::Config) -> PssSummary {
         stuck_chains: r.stuck_chains,
         diagnostics: diagnostics(&r.diagnostics, "share in the top half"),
         expected_values: cfg.expected_values,
+        separate_direct: cfg.direct_spp(),
     }
 }
 
