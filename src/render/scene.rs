@@ -5,7 +5,7 @@
 //! panicking. The Cornell box of chapter 5 is embedded ([`Scene::cornell_box`]); its files are
 //! in `scenes/cornell-box/`. Book: chapter 5, *The three scenes*.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::path::{Path, PathBuf};
 
 use glam::DVec3;
@@ -253,30 +253,46 @@ impl Scene {
             .map_err(|e| SceneError(format!("{name}: {e}")))?;
         let obj_label = (source.label)(&description.obj);
         let obj_text = (source.read)(&description.obj).map_err(SceneError)?;
-        let mut warnings = Vec::new();
-        // 1. Our own pass over the OBJ: check vertices and faces with line numbers, load
-        //    the MTL files and note unknown materials.
-        let scan = scan_obj(&obj_text, &obj_label, source, &mut warnings).map_err(SceneError)?;
-        // 2. tobj for the faces (polygons cut into triangles); its material loader hands
-        //    back the names we already read, so its material ids index our list.
-        let calls = Cell::new(0usize);
-        let loader = |_: &Path| -> tobj::MTLLoadResult {
-            let k = calls.get();
-            calls.set(k + 1);
-            let names = scan.libraries.get(k).cloned().unwrap_or_default();
-            let map = names
+        // 1. tobj reads the OBJ (polygons cut into triangles); its material loader reads
+        //    each `mtllib` file with our MTL parser, so its material ids index our list.
+        let materials = RefCell::new(Vec::new());
+        let warnings = RefCell::new(Vec::new());
+        let mtl_error: RefCell<Option<String>> = RefCell::new(None);
+        let libraries = Cell::new(0usize);
+        let loader = |path: &Path| -> tobj::MTLLoadResult {
+            let k = libraries.get();
+            libraries.set(k + 1);
+            let file = path.to_string_lossy();
+            let read = (source.read)(&file).map_err(|e| {
+                let line = keyword_line(&obj_text, "mtllib", k).unwrap_or(0);
+                format!("{obj_label}:{line}: material library not found: {e}")
+            });
+            let mats = read.and_then(|text| {
+                parse_mtl(
+                    &text,
+                    &(source.label)(&file),
+                    source.exists,
+                    &mut warnings.borrow_mut(),
+                )
+            });
+            let mats = mats.map_err(|e| {
+                mtl_error.borrow_mut().get_or_insert(e);
+                tobj::LoadError::OpenFileFailed
+            })?;
+            let map = mats
                 .iter()
                 .enumerate()
-                .map(|(i, n)| (n.clone(), i))
+                .map(|(i, m)| (m.name.clone(), i))
                 .collect();
-            let mats = names
-                .into_iter()
-                .map(|name| tobj::Material {
-                    name,
+            let names = mats
+                .iter()
+                .map(|m| tobj::Material {
+                    name: m.name.clone(),
                     ..Default::default()
                 })
                 .collect();
-            Ok((mats, map))
+            materials.borrow_mut().extend(mats);
+            Ok((names, map))
         };
         let options = tobj::LoadOptions {
             triangulate: true,
@@ -284,10 +300,31 @@ impl Scene {
             ignore_lines: true,
             ..Default::default()
         };
-        let (models, _) = tobj::load_obj_buf(&mut obj_text.as_bytes(), &options, loader)
-            .map_err(|e| SceneError(format!("{obj_label}: malformed OBJ: {e}")))?;
+        let loaded = tobj::load_obj_buf(&mut obj_text.as_bytes(), &options, loader);
+        if let Some(e) = mtl_error.into_inner() {
+            return Err(SceneError(e));
+        }
+        // 2. What tobj refuses or lets through (coordinates that are not finite or beyond
+        //    the renderer's range) is explained by the first bad line.
+        let explain = |e: &dyn std::fmt::Display| {
+            SceneError(
+                obj_line_error(&obj_text, &obj_label)
+                    .unwrap_or_else(|| format!("{obj_label}: malformed OBJ: {e}")),
+            )
+        };
+        let (models, _) = loaded.map_err(|e| explain(&e))?;
+        if let Some(c) = models
+            .iter()
+            .flat_map(|m| &m.mesh.positions)
+            .find(|c| !c.is_finite() || c.abs() > MAX_COORDINATE)
+        {
+            return Err(explain(&format!("vertex coordinate {c} out of range")));
+        }
+        let mut warnings = warnings.into_inner();
+        let mut materials = materials.into_inner();
+        let unknown = models.iter().any(|m| m.mesh.material_id.is_none())
+            && warn_unknown_materials(&obj_text, &obj_label, &materials, &mut warnings);
         // 3. Triangles, dropping degenerate ones.
-        let mut materials = scan.materials;
         let mut fallback: Option<u32> = None;
         let mut triangles = Vec::new();
         let mut dropped = 0;
@@ -317,7 +354,7 @@ impl Scene {
                 }
             }
         }
-        if fallback.is_some() && !scan.warned_unknown {
+        if fallback.is_some() && !unknown {
             warnings.push(Warning {
                 file: obj_label.clone(),
                 line: None,
@@ -381,29 +418,45 @@ impl Scene {
     }
 }
 
-/// What our pass over an OBJ found.
-struct ObjScan {
-    /// All materials of all `mtllib` files, in order.
-    materials: Vec<Material>,
-    /// The material names of each `mtllib` line, in order (tobj asks for them in turn).
-    libraries: Vec<Vec<String>>,
-    /// Whether an unknown `usemtl` was warned about.
-    warned_unknown: bool,
+/// The line number of the `k`-th (from 0) line of `text` that starts with `keyword`.
+fn keyword_line(text: &str, keyword: &str, k: usize) -> Option<usize> {
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| l.split_whitespace().next() == Some(keyword))
+        .nth(k)
+        .map(|(i, _)| i + 1)
 }
 
-/// Checks `v` and `f` lines, loads the MTL files named by `mtllib` lines and warns about
-/// `usemtl` names no loaded MTL defines.
-fn scan_obj(
+/// Warns, with its line, about each `usemtl` name that no loaded MTL defines; returns
+/// whether there was one.
+fn warn_unknown_materials(
     text: &str,
     label: &str,
-    source: &Source,
+    materials: &[Material],
     warnings: &mut Vec<Warning>,
-) -> Result<ObjScan, String> {
-    let mut scan = ObjScan {
-        materials: Vec::new(),
-        libraries: Vec::new(),
-        warned_unknown: false,
-    };
+) -> bool {
+    let mut any = false;
+    for (k, raw) in text.lines().enumerate() {
+        if raw.split_whitespace().next() != Some("usemtl") {
+            continue;
+        }
+        let name = raw.trim_start()[6..].trim();
+        if !materials.iter().any(|m| m.name == name) {
+            any = true;
+            warnings.push(Warning {
+                file: label.into(),
+                line: Some(k + 1),
+                message: format!("unknown material '{name}'; grey Lambertian used"),
+            });
+        }
+    }
+    any
+}
+
+/// The first malformed `v` or `f` line of an OBJ, as a message naming the file and line:
+/// a vertex without three finite numbers in the renderer's range, a face of fewer than
+/// three vertices or with an index that is not one of the vertices so far.
+fn obj_line_error(text: &str, label: &str) -> Option<String> {
     let mut vertices = 0i64;
     for (k, raw) in text.lines().enumerate() {
         let line = k + 1;
@@ -415,19 +468,19 @@ fn scan_obj(
             "v" => {
                 let coords: Vec<f64> = rest.iter().take(3).filter_map(|s| s.parse().ok()).collect();
                 if coords.len() != 3 {
-                    return Err(format!(
+                    return Some(format!(
                         "{label}:{line}: vertex needs three numbers: '{}'",
                         raw.trim()
                     ));
                 }
                 if coords.iter().any(|c| !c.is_finite()) {
-                    return Err(format!(
+                    return Some(format!(
                         "{label}:{line}: vertex coordinate is not finite (NaN or infinite): '{}'",
                         raw.trim()
                     ));
                 }
                 if coords.iter().any(|c| c.abs() > MAX_COORDINATE) {
-                    return Err(format!(
+                    return Some(format!(
                         "{label}:{line}: vertex coordinate beyond ±{MAX_COORDINATE:e}, the range \
                          the renderer computes in: '{}'",
                         raw.trim()
@@ -437,7 +490,7 @@ fn scan_obj(
             }
             "f" => {
                 if rest.len() < 3 {
-                    return Err(format!(
+                    return Some(format!(
                         "{label}:{line}: face needs at least three vertices: '{}'",
                         raw.trim()
                     ));
@@ -447,37 +500,16 @@ fn scan_obj(
                     let ok = index
                         .is_some_and(|i| (i > 0 && i <= vertices) || (i < 0 && -i <= vertices));
                     if !ok {
-                        return Err(format!(
+                        return Some(format!(
                             "{label}:{line}: face vertex '{w}' is not one of the {vertices} vertices so far"
                         ));
                     }
                 }
             }
-            "mtllib" => {
-                let file = raw.trim_start()[6..].trim();
-                let mtl_text = (source.read)(file)
-                    .map_err(|e| format!("{label}:{line}: material library not found: {e}"))?;
-                let mtl_label = (source.label)(file);
-                let mats = parse_mtl(&mtl_text, &mtl_label, source.exists, warnings)?;
-                scan.libraries
-                    .push(mats.iter().map(|m| m.name.clone()).collect());
-                scan.materials.extend(mats);
-            }
-            "usemtl" => {
-                let name = raw.trim_start()[6..].trim();
-                if !scan.materials.iter().any(|m| m.name == name) {
-                    scan.warned_unknown = true;
-                    warnings.push(Warning {
-                        file: label.into(),
-                        line: Some(line),
-                        message: format!("unknown material '{name}'; grey Lambertian used"),
-                    });
-                }
-            }
             _ => {}
         }
     }
-    Ok(scan)
+    None
 }
 
 #[cfg(test)]
@@ -498,6 +530,36 @@ mod tests {
 
     const QUAD: &str =
         "mtllib t.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl light\nf 1 2 3 4\n";
+
+    #[test]
+    fn a_second_library_missing_names_its_line_and_materials_of_both_are_found() {
+        let two = QUAD.replace("mtllib t.mtl\n", "mtllib t.mtl\nmtllib u.mtl\n");
+        let e = load(&two, LIGHT_MTL).unwrap_err().0;
+        assert!(
+            e.starts_with("mem/t.obj:2: material library not found") && e.contains("u.mtl"),
+            "{e}"
+        );
+        let mut d = description();
+        d.obj = "t.obj".into();
+        let obj = two.replace("usemtl light", "usemtl grey\nf 1 2 3\nusemtl light");
+        let files = [
+            ("t.obj", obj.as_str()),
+            ("t.mtl", LIGHT_MTL),
+            ("u.mtl", "newmtl grey\nKd 0.5 0.5 0.5\n"),
+        ];
+        let s = Scene::from_memory(&d, "mem", &files).unwrap();
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        let used: Vec<&str> = s
+            .bvh
+            .triangles()
+            .iter()
+            .map(|t| s.material(t).name.as_str())
+            .collect();
+        assert!(
+            used.contains(&"grey") && used.contains(&"light"),
+            "{used:?}"
+        );
+    }
 
     #[test]
     fn a_quad_becomes_two_triangles_of_an_emitter() {
