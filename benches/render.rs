@@ -28,19 +28,22 @@
 //!
 //! Where a path sample's time goes: callgrind, `ch05_mlt --integrator path` at 64 × 64
 //! with 16 spp on one thread, millions of instructions of the whole process, each
-//! instruction charged to the source it came from (inlined code included), before the
-//! four-wide BVH (049e9aa) and after the triangle-test and sampling changes:
+//! instruction charged to the source it came from (inlined code included: the BVH's
+//! queries to "BVH traversal" but for the triangle test's lines), before the four-wide BVH
+//! (049e9aa) and now:
 //!
-//! | part                     | box before | box after | glass before | glass after |
-//! | ------------------------ | ---------: | --------: | -----------: | ----------: |
-//! | BVH traversal, all rays  |      487.3 |     319.8 |        767.3 |       413.0 |
-//! | triangle tests           |       94.4 |      48.0 |         72.6 |        42.4 |
-//! | path tracer's arithmetic |       79.3 |      72.0 |         82.9 |        75.0 |
-//! | shading, BSDF sampling   |       53.4 |      41.1 |         55.0 |        42.9 |
-//! | light sampling, RNG      |       46.8 |      39.2 |         47.3 |        39.7 |
-//! | film, render loop        |        2.0 |       2.0 |          2.0 |         2.0 |
-//! | load, output, threads    |        6.7 |      10.9 |         18.6 |        23.7 |
-//! | total                    |      770.0 |     533.0 |       1045.7 |       638.7 |
+//! | part                     | box before | box now | glass before | glass now |
+//! | ------------------------ | ---------: | ------: | -----------: | --------: |
+//! | BVH traversal, all rays  |      487.3 |   294.3 |        767.3 |     377.0 |
+//! | triangle tests           |       94.4 |    49.0 |         72.6 |      42.4 |
+//! | path tracer's arithmetic |       79.3 |    74.8 |         82.9 |      77.9 |
+//! | shading, BSDF sampling   |       53.4 |    39.9 |         55.0 |      41.6 |
+//! | light sampling, RNG      |       46.8 |    36.9 |         47.3 |      37.3 |
+//! | film, render loop        |        2.0 |     2.0 |          2.0 |       2.0 |
+//! | load, output, threads    |        6.7 |    11.1 |         18.6 |      24.1 |
+//! | total                    |      770.0 |   508.1 |       1045.7 |     602.3 |
+//!
+//! On the box that is 1,166 instructions per closest-hit query and 856 per shadow ray.
 //!
 //! Run it as
 //!
