@@ -751,23 +751,36 @@ fn ablation(
             acceptance_rate: acceptance_rates(&r.stats),
         });
     }
-    let categories: Vec<String> = rows.iter().map(|r| r.mix.to_string()).collect();
+    let title = format!(
+        "{}: MLT with one mutation left out, {} mutations per pixel",
+        scene.name, cfg.compare.ablation_mpp
+    );
+    let bars = rows.iter().map(|r| (r.mix.to_string(), r.rmse));
+    write_rmse_bars(out, "ablation", &title, bars)?;
+    Ok(rows)
+}
+
+/// The bar chart `<name>.svg/png` of each variant's RMSE.
+fn write_rmse_bars(
+    out: &Path,
+    name: &str,
+    title: &str,
+    bars: impl Iterator<Item = (String, f64)>,
+) -> Result<(), Error> {
+    let (categories, values): (Vec<String>, Vec<f64>) = bars.unzip();
     let groups = [BarGroup {
         name: "RMSE".into(),
-        values: rows.iter().map(|r| r.rmse).collect(),
+        values,
     }];
     BarChart {
-        title: &format!(
-            "{}: MLT with one mutation left out, {} mutations per pixel",
-            scene.name, cfg.compare.ablation_mpp
-        ),
+        title,
         y_label: "RMSE against the reference",
         categories: &categories,
         groups: &groups,
         ..Default::default()
     }
-    .write_svg_and_png(out, "ablation")?;
-    Ok(rows)
+    .write_svg_and_png(out, name)?;
+    Ok(())
 }
 
 /// The variants of the primary-sample ablation: each integrator with its default mix of
@@ -833,22 +846,12 @@ fn pss_ablation(
             acceptance_rate: acceptance_rates(&r.stats),
         });
     }
-    let categories: Vec<String> = rows.iter().map(|r| r.variant.clone()).collect();
-    let groups = [BarGroup {
-        name: "RMSE".into(),
-        values: rows.iter().map(|r| r.rmse).collect(),
-    }];
-    BarChart {
-        title: &format!(
-            "{}: PSSMLT and MMLT, small and large steps, {} mutations per pixel",
-            scene.name, cfg.compare.pss_ablation_mpp
-        ),
-        y_label: "RMSE against the reference",
-        categories: &categories,
-        groups: &groups,
-        ..Default::default()
-    }
-    .write_svg_and_png(out, "ablation_pss")?;
+    let title = format!(
+        "{}: PSSMLT and MMLT, small and large steps, {} mutations per pixel",
+        scene.name, cfg.compare.pss_ablation_mpp
+    );
+    let bars = rows.iter().map(|r| (r.variant.clone(), r.rmse));
+    write_rmse_bars(out, "ablation_pss", &title, bars)?;
     Ok(rows)
 }
 
