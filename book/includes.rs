@@ -7,7 +7,8 @@
 //! first and turns both mistakes (and a line range past the end of the file, or a misspelt
 //! directive) into build errors naming the chapter, the line and the directive.
 
-use anyhow::{Result, bail};
+use crate::chapters::check_chapters;
+use anyhow::Result;
 use mdbook_preprocessor::book::Book;
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
 use regex::Regex;
@@ -30,22 +31,13 @@ impl Preprocessor for IncludeCheck {
         "include-check"
     }
 
-    fn run(&self, ctx: &PreprocessorContext, book: Book) -> Result<Book> {
-        let src = ctx.root.join(&ctx.config.book.src);
-        let mut errors = Vec::new();
-        for chapter in book.chapters() {
-            let Some(path) = &chapter.source_path else {
-                continue;
-            };
-            let dir = src.join(path).parent().unwrap_or(&src).to_path_buf();
-            for (line, problem) in check(&chapter.content, &dir) {
-                let file = ctx.config.book.src.join(path);
-                errors.push(format!("{}:{line}: {problem}", file.display()));
-            }
-        }
-        if !errors.is_empty() {
-            bail!("broken includes in the book:\n{}", errors.join("\n"));
-        }
+    fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
+        check_chapters(
+            ctx,
+            &mut book,
+            "broken includes in the book",
+            |text, page| check(text, &page.dir),
+        )?;
         Ok(book)
     }
 }

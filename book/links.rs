@@ -7,7 +7,8 @@
 //! book), or is a Markdown file that `SUMMARY.md` does not list (no page is built for it).
 //! Links with a scheme (`https:`, `mailto:`) and links within a page (`#section`) are skipped.
 
-use anyhow::{Result, bail};
+use crate::chapters::check_chapters;
+use anyhow::Result;
 use mdbook_markdown::pulldown_cmark::{Event, Tag};
 use mdbook_markdown::{MarkdownOptions, new_cmark_parser};
 use mdbook_preprocessor::book::Book;
@@ -29,22 +30,12 @@ impl Preprocessor for LinkCheck {
         "link-check"
     }
 
-    fn run(&self, ctx: &PreprocessorContext, book: Book) -> Result<Book> {
+    fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
         let src = ctx.root.join(&ctx.config.book.src);
         let pages = Pages::new(&src, &book)?;
-        let mut errors = Vec::new();
-        for chapter in book.chapters() {
-            let Some(path) = &chapter.source_path else {
-                continue;
-            };
-            for (line, problem) in pages.check(&chapter.content, path) {
-                let file = ctx.config.book.src.join(path);
-                errors.push(format!("{}:{line}: {problem}", file.display()));
-            }
-        }
-        if !errors.is_empty() {
-            bail!("broken links in the book:\n{}", errors.join("\n"));
-        }
+        check_chapters(ctx, &mut book, "broken links in the book", |text, page| {
+            pages.check(text, page.path)
+        })?;
         Ok(book)
     }
 }

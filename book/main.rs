@@ -19,6 +19,7 @@
 //! published is the book that was written. The program exits non-zero with the list of
 //! problems, or prints where the book was written.
 
+mod chapters;
 mod includes;
 mod links;
 mod listings;

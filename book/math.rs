@@ -13,7 +13,8 @@
 //! The conversion runs before mdBook expands `{{#include}}`, so that error lines match the
 //! chapter files; text pulled in by an include (code, in this book) is not searched for math.
 
-use anyhow::{Result, bail};
+use crate::chapters::check_chapters;
+use anyhow::Result;
 use mdbook_markdown::pulldown_cmark::{Event, Tag};
 use mdbook_markdown::{MarkdownOptions, new_cmark_parser};
 use mdbook_preprocessor::book::Book;
@@ -32,22 +33,18 @@ impl Preprocessor for MathPreprocessor {
     }
 
     fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
-        let mut errors = Vec::new();
-        book.for_each_chapter_mut(|chapter| {
-            let Some(path) = &chapter.source_path else {
-                return; // a draft chapter has no text
-            };
-            match convert(&chapter.content) {
-                Ok(converted) => chapter.content = converted,
-                Err(e) => {
-                    let file = ctx.config.book.src.join(path);
-                    errors.push(format!("{}:{e}", file.display()));
+        check_chapters(
+            ctx,
+            &mut book,
+            "bad math in the book",
+            |text, _| match convert(text) {
+                Ok(converted) => {
+                    *text = converted;
+                    Vec::new()
                 }
-            }
-        });
-        if !errors.is_empty() {
-            bail!("bad math in the book:\n{}", errors.join("\n"));
-        }
+                Err(e) => vec![(e.line, e.message)],
+            },
+        )?;
         Ok(book)
     }
 }

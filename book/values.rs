@@ -24,7 +24,8 @@
 //! number is needed, or an unknown format stops the build with the chapter, the line and
 //! the directive. `\{{#value ...}}` writes the directive itself.
 
-use anyhow::{Result, bail};
+use crate::chapters::check_chapters;
+use anyhow::Result;
 use mdbook_preprocessor::book::Book;
 use mdbook_preprocessor::{Preprocessor, PreprocessorContext};
 use regex::Regex;
@@ -48,24 +49,13 @@ impl Preprocessor for ValuePreprocessor {
     }
 
     fn run(&self, ctx: &PreprocessorContext, mut book: Book) -> Result<Book> {
-        let src = ctx.root.join(&ctx.config.book.src);
-        let mut errors = Vec::new();
         let mut files = Files::default();
-        book.for_each_chapter_mut(|chapter| {
-            let Some(path) = &chapter.source_path else {
-                return;
-            };
-            let dir = src.join(path).parent().unwrap_or(&src).to_path_buf();
-            let (text, problems) = expand(&chapter.content, &dir, &mut files);
-            chapter.content = text;
-            for (line, problem) in problems {
-                let file = ctx.config.book.src.join(path);
-                errors.push(format!("{}:{line}: {problem}", file.display()));
-            }
-        });
-        if !errors.is_empty() {
-            bail!("values the data does not have:\n{}", errors.join("\n"));
-        }
+        let what = "values the data does not have";
+        check_chapters(ctx, &mut book, what, |text, page| {
+            let (expanded, problems) = expand(text, &page.dir, &mut files);
+            *text = expanded;
+            problems
+        })?;
         Ok(book)
     }
 }
