@@ -489,9 +489,8 @@ impl<'a> Bdpt<'a> {
 impl PixelIntegrator for Bdpt<'_> {
     type Scratch = Subpaths;
 
-    fn resolution(&self) -> (usize, usize) {
-        let cam = &self.scene.camera;
-        (cam.width() as usize, cam.height() as usize)
+    fn scene(&self) -> &Scene {
+        self.scene
     }
 
     fn splats(&self) -> bool {

@@ -21,14 +21,21 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::film::Film;
+use crate::render::scene::Scene;
 
 /// What the render loop needs from an integrator: one sample of one pixel.
 pub trait PixelIntegrator: Sync {
     /// Memory a worker reuses from sample to sample (subpath storage, say).
     type Scratch: Default + Send;
 
+    /// The scene rendered (its camera gives the image size).
+    fn scene(&self) -> &Scene;
+
     /// The image size in pixels, `(width, height)`.
-    fn resolution(&self) -> (usize, usize);
+    fn resolution(&self) -> (usize, usize) {
+        let cam = &self.scene().camera;
+        (cam.width() as usize, cam.height() as usize)
+    }
 
     /// Whether samples splat light-tracing contributions onto the film (each block then
     /// needs a film of its own).

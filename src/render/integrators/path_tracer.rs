@@ -150,9 +150,8 @@ impl<'a> PathTracer<'a> {
 impl PixelIntegrator for PathTracer<'_> {
     type Scratch = ();
 
-    fn resolution(&self) -> (usize, usize) {
-        let cam = &self.scene.camera;
-        (cam.width() as usize, cam.height() as usize)
+    fn scene(&self) -> &Scene {
+        self.scene
     }
 
     fn splats(&self) -> bool {
