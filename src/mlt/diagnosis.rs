@@ -285,7 +285,9 @@ pub fn diagnose(
             }
         }
     }
-    let lum_total: f64 = lum_of.values().sum();
+    // Summed in class order, so that the total (and every share) is the same run to run
+    // Summed in class order, so that the total (and every share) is the same run to run
+    let lum_total: f64 = codes.iter().filter_map(|c| lum_of.get(c)).sum();
     let mut classes: Vec<ClassReport> = codes
         .iter()
         .map(|&c| ClassReport {
@@ -362,6 +364,39 @@ mod tests {
         // Distinct patterns give distinct codes.
         assert_ne!(class_code(&path("SD")), class_code(&path("DS")));
         assert_ne!(class_code(&path("D")), class_code(&path("S")));
+    }
+
+    #[test]
+    fn class_shares_are_the_same_run_to_run() {
+        // Every tally's maps iterate in their own order; the shares must not depend on it.
+        // Twenty classes whose luminances span 17 decades make a sum's bits depend on its order.
+        let probe = ErrorProbe {
+            reference: vec![[1.0; 3]; 1],
+            mask: vec![true],
+        };
+        let shares = || {
+            let mut t = Tally::new(1);
+            for c in 0..20u32 {
+                t.splat(
+                    c + 2,
+                    0,
+                    [1.0; 3],
+                    10f64.powi(-(c as i32 % 17)) * (1.0 + c as f64 / 7.0),
+                );
+            }
+            let d = diagnose(&t, 1.0, &[[0.5; 3]], &probe, &["m".into()]);
+            let mut s: Vec<(String, u64)> = d
+                .classes
+                .iter()
+                .map(|c| (c.name.clone(), c.image_share.to_bits()))
+                .collect();
+            s.sort();
+            s
+        };
+        let first = shares();
+        for _ in 0..16 {
+            assert_eq!(shares(), first);
+        }
     }
 
     #[test]
