@@ -414,7 +414,7 @@ pub struct CompareSummary {
     pub width: u32,
     /// Image height in pixels.
     pub height: u32,
-    /// What the runs are measured against: "independent (Mitsuba 3)" or "BDPT <n> spp".
+    /// What the runs are measured against: `"independent (Mitsuba 3)"` or `"BDPT <n> spp"`.
     pub reference: String,
     /// Samples per pixel of the BDPT reference.
     pub reference_spp: usize,
