@@ -6,19 +6,18 @@
 
 use std::sync::atomic::AtomicBool;
 
+mod common;
+use common::path_candidates::bdpt_sample;
+
 use glam::DVec3;
-use metropolis::film::luminance;
 use metropolis::mcmc::chain::{Chain, Transition, acceptance};
 use metropolis::mcmc::recording::Recorder;
 use metropolis::mlt::driver::{MltConfig, PathMutation, PathTarget, render_mlt};
 use metropolis::mlt::mutations::bidirectional::Bidirectional;
 use metropolis::mlt::path_space::{LightPath, PathSpace};
-use metropolis::render::integrators::bdpt::{
-    connect, generate_camera_subpath, generate_light_subpath, mis_weight,
-};
 use metropolis::render::scene::{Scene, SceneDescription};
 use metropolis::render::vertex::Vertex;
-use metropolis::rng::{self, uniform};
+use metropolis::rng;
 use metropolis::stats::gof;
 use rayon::prelude::*;
 
@@ -59,48 +58,6 @@ fn stat_bins(space: &PathSpace, x: &LightPath) -> [usize; 3] {
     let face = 2 * axis + usize::from(n[axis] < 0.0);
     let surface = 6 * v.material.unwrap_or(0) as usize + face;
     [gy * 4 + gx, length, surface]
-}
-
-/// Hands every strategy's path of BDPT sample `i` (its own stream) to `visit` with its
-/// weight `lum(w_{s,t} C_{s,t})`: the weighted set has expectation `lum(f)` on path space.
-fn bdpt_candidates(space: &PathSpace, seed: u64, i: u64, visit: &mut dyn FnMut(LightPath, f64)) {
-    let scene = space.scene;
-    let cam = &scene.camera;
-    let mut r = rng::stream(seed, i);
-    let uv = (
-        uniform(&mut r) * cam.width() as f64,
-        uniform(&mut r) * cam.height() as f64,
-    );
-    let depth = Some((space.max_vertices - 2) as u32);
-    let (mut zs, mut ys) = (Vec::new(), Vec::new());
-    let nc = generate_camera_subpath(scene, cam, uv, depth, &mut r, &mut zs);
-    let nl = generate_light_subpath(scene, &space.lights, depth, &mut r, &mut ys);
-    for t in 1..=nc {
-        for s in 0..=nl {
-            if s + t < 2 || s + t > space.max_vertices {
-                continue;
-            }
-            let Some(c) = connect(scene, cam, &zs[..t], &ys[..s]) else {
-                continue;
-            };
-            let w = luminance(
-                (c.l * mis_weight(scene, &space.lights, cam, &zs[..t], &ys[..s])).to_array(),
-            );
-            if !(w > 0.0 && w.is_finite()) {
-                continue;
-            }
-            let mut path = LightPath::default();
-            path.vertices.extend_from_slice(&zs[..t]);
-            path.vertices.extend(ys[..s].iter().rev());
-            if !space.end_on_light(&mut path.vertices) {
-                continue;
-            }
-            space.evaluate(&mut path);
-            if path.lum > 0.0 {
-                visit(path, w);
-            }
-        }
-    }
 }
 
 /// Hotelling's `T² = Dᵀ S⁻¹ D` of paired differences with sum `d` and matrix of sums of
@@ -190,13 +147,14 @@ fn one_step(space: &PathSpace, mutation: &Bidirectional, n: u64, seed: u64) -> P
             let mut part = Paired::new(nb);
             let mut y = LightPath::default();
             let mut di: Vec<Vec<f64>> = nb.iter().map(|&b| vec![0.0; b]).collect();
+            let mut bufs = (Vec::new(), Vec::new());
             for i in c * chunk..((c + 1) * chunk).min(n) {
                 for v in di.iter_mut() {
                     v.fill(0.0);
                 }
                 let mut r = rng::stream(seed ^ 0x5eed, i);
-                bdpt_candidates(space, seed, i, &mut |x, w| {
-                    let t = mutation.propose(&x, &mut y, &mut r);
+                bdpt_sample(space, seed, i, &mut bufs, &mut |x, w| {
+                    let t = mutation.propose(x, &mut y, &mut r);
                     part.proposals += 1;
                     if let Transition::Densities { forward, reverse } = t
                         && (forward.is_nan() || reverse.is_nan())
@@ -210,7 +168,7 @@ fn one_step(space: &PathSpace, mutation: &Bidirectional, n: u64, seed: u64) -> P
                     }
                     if a > 0.0 {
                         part.accepted_weight += w * a;
-                        let (bx, by) = (stat_bins(space, &x), stat_bins(space, &y));
+                        let (bx, by) = (stat_bins(space, x), stat_bins(space, &y));
                         for q in 0..3 {
                             di[q][by[q]] += w * a;
                             di[q][bx[q]] -= w * a;
