@@ -567,6 +567,92 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
     );
 }
 
+/// Kelemen's PSSMLT whose proposals all say they came from a small step, so that large-step
+/// MIS weighs every sample by the balance heuristic but never counts a large step as a
+/// uniform sample of its own: a deliberately wrong weighting (the uniform estimator's share
+/// of the image is missing).
+struct LargeStepsUncounted<'a>(metropolis::mlt::pssmlt::Kelemen<'a>);
+
+impl Integrand for LargeStepsUncounted<'_> {
+    fn parts(&self) -> usize {
+        1
+    }
+    fn part_name(&self, p: usize) -> String {
+        self.0.part_name(p)
+    }
+    fn evaluate(&self, p: usize, x: &mut PrimarySample, paths: &mut Subpaths, s: &mut Vec<Splat>) {
+        self.0.evaluate(p, x, paths, s);
+        x.large_step = false;
+    }
+}
+
+/// Large-step MIS (with expected values and with plain recording, PSSMLT and MMLT) and
+/// PSSMLT without it agree with the path tracer on the Cornell box, in the image mean and
+/// each ninth; the MIS weights without the large steps counted as uniform samples are
+/// rejected.
+#[test]
+fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
+    let scene = cornell();
+    let never = AtomicBool::new(false);
+    let path: Vec<Film> = (0..RUNS)
+        .map(|i| render_path(&scene, 64, None, 2900 + i, &|_| {}))
+        .collect();
+    let mis = |mpp: u64, seed: u64| PssConfig {
+        large_step_mis: true,
+        ..config(mpp, seed)
+    };
+    let films = |f: &dyn Fn(u64) -> PssRender| -> Vec<Film> {
+        (0..RUNS)
+            .map(|i| {
+                let r = f(i);
+                assert!(r.complete && r.film.check_finite().is_ok());
+                r.film
+            })
+            .collect()
+    };
+    let pssmlt = films(&|i| render_pssmlt(&scene, &mis(64, 2100 + i), &|_| {}, &never).unwrap());
+    let plain = films(&|i| {
+        let cfg = PssConfig {
+            recording: metropolis::mcmc::recording::Recording::Plain,
+            ..mis(64, 2200 + i)
+        };
+        render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap()
+    });
+    let mmlt = films(&|i| render_mmlt(&scene, &mis(256, 2300 + i), &|_| {}, &never).unwrap());
+    let without = films(&|i| {
+        let cfg = PssConfig {
+            large_step_mis: false,
+            ..config(64, 2500 + i)
+        };
+        render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap()
+    });
+    let uncounted = films(&|i| {
+        let cfg = mis(64, 2400 + i);
+        let integrand = LargeStepsUncounted(metropolis::mlt::pssmlt::Kelemen {
+            bdpt: Bdpt::new(&scene, None, cfg.seed),
+            min_depth: 0,
+        });
+        render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap()
+    });
+    let bound = bound();
+    for (name, films) in [
+        ("pssmlt, large-step MIS", &pssmlt),
+        ("pssmlt, large-step MIS, plain recording", &plain),
+        ("mmlt, large-step MIS", &mmlt),
+        ("pssmlt without large-step MIS", &without),
+    ] {
+        let z = z_scores(films, &path);
+        println!("{name}: z = {z:.2?} (bound {bound:.2})");
+        assert!(z.iter().all(|z| z.abs() < bound), "{name}: {z:.2?}");
+    }
+    let z = z_scores(&uncounted, &path);
+    println!("large steps not counted as uniform samples: z = {z:.2?}");
+    assert!(
+        z[0] < -bound,
+        "the missing uniform samples went unnoticed: {z:.2?}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------
 // Extremes
 

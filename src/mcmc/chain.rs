@@ -383,6 +383,7 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
         let a = match acceptance(self.fx, fy, t) {
             Ok(a) => {
                 stats.zero += u64::from(fy == 0.0);
+                rec.proposed(&self.y, self.weight);
                 a
             }
             Err(Rejection::InvalidTarget) => {

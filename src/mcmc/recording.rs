@@ -33,12 +33,23 @@ impl Recording {
 pub trait Recorder<S> {
     /// Adds the state `x` with weight `w`.
     fn record(&mut self, x: &S, w: f64);
+
+    /// Sees every proposal `y` whose target is a valid number, with the chain's weight
+    /// `w`, before the chain accepts or rejects it: for estimators that also count
+    /// proposals as samples of their own (the large steps of primary-sample MLT). By
+    /// default nothing.
+    #[inline]
+    fn proposed(&mut self, _y: &S, _w: f64) {}
 }
 
 impl<S, R: Recorder<S> + ?Sized> Recorder<S> for &mut R {
     #[inline]
     fn record(&mut self, x: &S, w: f64) {
         (**self).record(x, w)
+    }
+    #[inline]
+    fn proposed(&mut self, y: &S, w: f64) {
+        (**self).proposed(y, w)
     }
 }
 
@@ -48,6 +59,11 @@ impl<S, A: Recorder<S>, B: Recorder<S>> Recorder<S> for (A, B) {
     fn record(&mut self, x: &S, w: f64) {
         self.0.record(x, w);
         self.1.record(x, w);
+    }
+    #[inline]
+    fn proposed(&mut self, y: &S, w: f64) {
+        self.0.proposed(y, w);
+        self.1.proposed(y, w);
     }
 }
 

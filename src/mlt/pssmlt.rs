@@ -19,6 +19,19 @@
 //! the pixel it lands on. Chains and mutations are dealt to the parts in proportion to
 //! `b_p`, at least one chain to every part that the bootstrap found light in.
 //!
+//! **Large-step MIS** (Kelemen et al. 2002, section 4). A large step's proposal `y` is a
+//! uniform point, whatever the chain's state: `N_p p_large` of them (on average) are an
+//! estimator of their own, with density 1, beside the `N_p` states of density `F / b_p`.
+//! The balance heuristic over the two sample sets weights a sample `z` of either by
+//! `1 / (N_p (p_large + F(z) / b_p))` in place of `c / F(z)` over the two densities'
+//! weighted sum; with expected values, a step records `x` with `1 - a` and `y` with `a`,
+//! plus 1 if `y` is a large step. Each of the two estimators is unbiased for its share of
+//! the integral (the uniform one exactly, the chains' as the plain estimate is), and the
+//! two shares' weights sum to one at every point, so their sum estimates the image. Where
+//! `F` is small against `b_p p_large` the estimate is the uniform sampler's, where it is
+//! large the chains'. Multiplexed MLT does this per depth, with each depth's `b_d`, `N_d`
+//! and its one-strategy uniform points.
+//!
 //! **Reproducible.** Chain `i` has its own stream; within a part the chains are dealt to
 //! groups with a film each, merged in group order, so the image does not depend on the
 //! number of threads.
@@ -413,22 +426,41 @@ impl<I: Integrand> Target<PssPath> for PssTarget<'_, I> {
     }
 }
 
-/// Splats each contribution `c` of a recorded state as `c / F`.
+// ANCHOR: pss_recorder
+/// Splats each contribution `c` of a recorded state with weight `w` as `w c / (F + m)`,
+/// and, with large-step MIS (`m = b_p p_large`), each large step's proposal once more as
+/// an independent sample, `w c / (F + m)`. Without it (`m = 0`): `w c / F`.
 struct PssRecorder<'f> {
     film: &'f mut Film,
+    m: f64,
 }
 
-impl Recorder<PssPath> for PssRecorder<'_> {
+impl PssRecorder<'_> {
     #[inline]
-    fn record(&mut self, x: &PssPath, w: f64) {
+    fn splat(&mut self, x: &PssPath, w: f64) {
         if w > 0.0 && x.lum > 0.0 {
-            let k = w / x.lum;
+            let k = w / (x.lum + self.m);
             for s in &x.splats {
                 self.film.splat(s.u, s.v, s.l.to_array(), k);
             }
         }
     }
 }
+
+impl Recorder<PssPath> for PssRecorder<'_> {
+    #[inline]
+    fn record(&mut self, x: &PssPath, w: f64) {
+        self.splat(x, w);
+    }
+
+    #[inline]
+    fn proposed(&mut self, y: &PssPath, w: f64) {
+        if self.m > 0.0 && y.x.large_step {
+            self.splat(y, w);
+        }
+    }
+}
+// ANCHOR_END: pss_recorder
 
 /// Salts that keep the bootstrap's streams apart from the chains'.
 const BOOTSTRAP_STREAMS: u64 = 1 << 41;
@@ -611,6 +643,10 @@ pub struct PssConfig {
     pub small: SmallStep,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
+    /// Kelemen's multiple importance sampling of the large steps: each large step's
+    /// proposal also counts as a uniform sample, and every sample is weighted by the
+    /// balance heuristic of the two estimators (see the module's notes).
+    pub large_step_mis: bool,
     /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
     /// many samples per pixel, and only the longer paths by the chains (`None`: the chains
     /// render every path).
@@ -621,7 +657,8 @@ pub struct PssConfig {
 
 impl PssConfig {
     /// The defaults: `mutations` in 1024 chains from 100,000 bootstrap points, large steps
-    /// with probability 0.3, Kelemen's small step, every path rendered by the chains.
+    /// with probability 0.3 and counted as uniform samples too (large-step MIS), Kelemen's
+    /// small step, every path rendered by the chains.
     pub fn new(mutations: u64, seed: u64) -> PssConfig {
         PssConfig {
             mutations,
@@ -631,6 +668,7 @@ impl PssConfig {
             p_large: 0.3,
             small: SmallStep::KELEMEN,
             recording: Recording::ExpectedValues,
+            large_step_mis: true,
             direct_spp: None,
             seed,
         }
@@ -802,7 +840,12 @@ pub fn render_pss<I: Integrand>(
                         .map_err(|e| MltError(format!("chain {}: {e}", offset + c)))?;
                     ch.set_recording(cfg.recording);
                     let n = per_chain + u64::from(c < extra);
-                    let mut rec = PssRecorder { film: &mut film };
+                    let m = if cfg.large_step_mis {
+                        boot.b[p] * cfg.p_large
+                    } else {
+                        0.0
+                    };
+                    let mut rec = PssRecorder { film: &mut film, m };
                     let diagnosed = p == brightest && (c as usize) < DIAGNOSED_CHAINS;
                     let mut series = Vec::new();
                     let top = h as f64 / 2.0;

@@ -173,6 +173,11 @@ pub struct Config {
     #[arg(long, default_value_t = PssConfig::new(0, 0).p_large, value_parser = parse_probability,
           help_heading = "PSSMLT and MMLT")]
     pub p_large: f64,
+    /// Multiple importance sampling of the large steps (Kelemen et al.): each large step
+    /// also counts as a BDPT sample, weighted against the chain's samples.
+    #[arg(long, default_value_t = PssConfig::new(0, 0).large_step_mis,
+          action = clap::ArgAction::Set, value_name = "BOOL", help_heading = "PSSMLT and MMLT")]
+    pub large_step_mis: bool,
     /// PSSMLT and MMLT: the small step's sizes.
     #[command(flatten, next_help_heading = "PSSMLT and MMLT")]
     pub small_step: SmallStep,
@@ -482,6 +487,7 @@ pub fn run(
                 bootstrap: cfg.bootstrap(scene),
                 max_depth: cfg.max_depth,
                 p_large: cfg.p_large,
+                large_step_mis: cfg.large_step_mis,
                 small: cfg.small_step,
                 recording: if cfg.expected_values {
                     Recording::ExpectedValues

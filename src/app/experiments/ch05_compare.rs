@@ -350,6 +350,7 @@ fn render_pss_method(
         chains: cfg.chains_of(integrator),
         bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
         p_large,
+        large_step_mis: cfg.large_step_mis,
         small,
         direct_spp: match cfg.direct_spp {
             Some(0) => None,

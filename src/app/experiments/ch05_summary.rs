@@ -142,6 +142,9 @@ pub struct PssSummary {
     pub b_std_error: f64,
     /// The probability of a large step.
     pub p_large: f64,
+    /// Whether the large steps were also counted as BDPT samples (multiple importance
+    /// sampling with the chains' samples).
+    pub large_step_mis: bool,
     /// The small step's smallest and largest offsets.
     pub small_step: [f64; 2],
     /// Each mutation's acceptance rate.
@@ -281,6 +284,7 @@ pub fn pss_summary(r: &PssRender, cfg: &super::ch05::Config) -> PssSummary {
         b: r.b,
         b_std_error: r.b_std_error,
         p_large: cfg.p_large,
+        large_step_mis: cfg.large_step_mis,
         small_step: [cfg.small_step.s1, cfg.small_step.s2],
         acceptance_rate,
         per_mutation,
