@@ -67,12 +67,12 @@ for ch in "${chapters[@]}"; do
             --max-seconds 16 --equal-time 4
         against door-ajar-128x128 2048
         run ch05_mlt ch05/compare_door --compare --scene scenes/door-ajar "${ref[@]}" \
-            --max-seconds 16 --equal-time 4
+            --max-seconds 16 --equal-time 4 --error-scale 1
         # The diagnosis and every method side by side need the Mitsuba references
         glass=$refs/cornell-glass-128x128
         if [ -f "$glass/reference.exr" ]; then
             diag=(--scene scenes/cornell-glass --mutations-per-pixel 256 --direct-spp 0
-                --chains 1024 --bootstrap 100000 --mitsuba-reference "$glass")
+                --chains 1024 --bootstrap 100000 --mitsuba-reference "$glass" --error-scale 0.5)
             run ch05_mlt ch05/diagnosis_glass "${diag[@]}"
             run ch05_mlt ch05/diagnosis_glass_large_step "${diag[@]}" --large-step 0.1
             # Every method, path space and primary sample space, three seeds per budget

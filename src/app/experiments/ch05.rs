@@ -12,7 +12,7 @@ use std::time::Instant;
 use clap::builder::TypedValueParser as _;
 use serde_json::Value;
 
-use super::ch05_compare::{CompareConfig, read_independent_reference, reference_mask};
+use super::ch05_compare::{CompareConfig, ErrorScale, read_independent_reference, reference_mask};
 use super::ch05_summary::{
     AgainstReference, ChainSummary, DiagnosisSummary, MltSummary, RenderSummary, diagnostics,
     finite_or_zero, mutation_stats, pss_summary,
@@ -159,6 +159,11 @@ pub struct Config {
     /// reference.png).
     #[arg(long = "mitsuba-reference", value_name = "DIR")]
     pub reference: Option<PathBuf>,
+    /// Error images (against a reference): full red or blue at an error of this fraction of
+    /// the reference's mean luminance.
+    #[arg(long, value_name = "FRACTION", default_value_t = ErrorScale::DEFAULT,
+          value_parser = parse_positive)]
+    pub error_scale: f64,
     /// MLT: the mutations' selection weights and sizes.
     #[command(flatten, next_help_heading = "MLT mutations")]
     pub mix: MutationMix,
@@ -442,13 +447,14 @@ pub fn run(
             let r = render_mlt_with(scene, &mlt, probe.as_ref(), progress, cancel)
                 .map_err(|e| e.to_string())?;
             if let (Some((reference, mask)), Some(d)) = (&reference, &r.diagnosis) {
-                super::ch05_compare::error_image(&r.film, reference, mask)?
+                let scale = ErrorScale::of(reference, mask, cfg.error_scale);
+                super::ch05_compare::error_image(&r.film, reference, mask, &scale)?
                     .write_png(&out.join("error.png"), 0.0)?;
                 reference.write_png(&out.join("reference.png"), 1.0)?;
                 let e = crate::film::rmse(&r.film, reference, Some(mask))?;
                 diagnosis = Some(AgainstReference {
                     rmse: e,
-                    error_image: super::ch05_compare::ErrorScale::of(reference, mask),
+                    error_image: scale,
                     diagnosis: DiagnosisSummary::new(d, cfg.mutations_per_pixel),
                 });
             }

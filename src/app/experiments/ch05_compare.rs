@@ -480,6 +480,7 @@ pub fn compare(
         cfg.compare.repeats.max(1),
     );
     let mut equal = Vec::new();
+    let scale = ErrorScale::of(&reference, &mask, cfg.error_scale);
     for (method, _) in METHODS {
         let Some(r) = runs.iter().filter(|r| r.method == method).min_by(|a, b| {
             let d = |r: &CompareRun| (r.seconds / cfg.compare.equal_time).ln().abs();
@@ -489,7 +490,7 @@ pub fn compare(
         };
         r.film
             .write_png(&out.join(format!("equal_time_{method}.png")), 1.0)?;
-        error_image(&r.film, &reference, &mask)?
+        error_image(&r.film, &reference, &mask, &scale)?
             .write_png(&out.join(format!("equal_time_{method}_error.png")), 0.0)?;
         report.push_str(&format!(
             "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5} (repeats {:.5} to {:.5})\n",
@@ -533,7 +534,7 @@ pub fn compare(
         repeats: cfg.compare.repeats.max(1),
         diagnosis,
         masked_pixels: mask.iter().filter(|&&m| !m).count(),
-        error_image: ErrorScale::of(&reference, &mask),
+        error_image: scale,
         equal_time_seconds: cfg.compare.equal_time,
         equal_time: equal,
         ablation_mutations_per_pixel: cfg.compare.ablation_mpp,
@@ -560,9 +561,10 @@ pub fn compare(
 
 // ANCHOR: error_image
 /// The scale of the error images: brightness in proportion to the error, full red or blue
-/// at an error of luminance `full` or more. `full` is a fixed fraction of the reference's
-/// mean luminance over the kept pixels, so every image measured against one reference, one
-/// per method, shares the scale and shows which method errs where, and by how much.
+/// at an error of luminance `full` or more. `full` is a fraction of the reference's mean
+/// luminance over the kept pixels (`--error-scale`), so every image measured against one
+/// reference, one per method, shares the scale and shows which method errs where, and by
+/// how much.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct ErrorScale {
     /// The smallest error shown at full intensity.
@@ -572,11 +574,12 @@ pub struct ErrorScale {
 }
 
 impl ErrorScale {
-    /// The error shown at full intensity, as a fraction of the reference's mean luminance.
-    pub const FULL: f64 = 1.0;
+    /// The default `full_over_mean`: a quarter of the reference's mean luminance.
+    pub const DEFAULT: f64 = 0.25;
 
-    /// The scale of the errors against `reference` over the pixels `mask` keeps.
-    pub fn of(reference: &Film, mask: &[bool]) -> ErrorScale {
+    /// The scale of the errors against `reference` over the pixels `mask` keeps, full at
+    /// `full_over_mean` times the reference's mean luminance there.
+    pub fn of(reference: &Film, mask: &[bool], full_over_mean: f64) -> ErrorScale {
         let kept: Vec<f64> = reference
             .pixels()
             .iter()
@@ -587,8 +590,8 @@ impl ErrorScale {
         let mean = kept.iter().sum::<f64>() / kept.len().max(1) as f64;
         let mean = if mean > 0.0 { mean } else { 1.0 };
         ErrorScale {
-            full: Self::FULL * mean,
-            full_over_mean: Self::FULL,
+            full: full_over_mean * mean,
+            full_over_mean,
         }
     }
 
@@ -599,11 +602,15 @@ impl ErrorScale {
 }
 
 /// The signed error of `film` against `reference` as a picture: red where the image is too
-/// bright, blue where it is too dark (luminance), on the [`ErrorScale`] of the reference;
-/// left-out pixels are grey. Its values are the intensities: write it at exposure 0.
-pub fn error_image(film: &Film, reference: &Film, mask: &[bool]) -> Result<Film, Error> {
+/// bright, blue where it is too dark (luminance), on `scale`; left-out pixels are grey. Its
+/// values are the intensities: write it at exposure 0.
+pub fn error_image(
+    film: &Film,
+    reference: &Film,
+    mask: &[bool],
+    scale: &ErrorScale,
+) -> Result<Film, Error> {
     let (w, h) = (film.width(), film.height());
-    let scale = ErrorScale::of(reference, mask);
     let e: Vec<f64> = film
         .pixels()
         .iter()
@@ -673,7 +680,8 @@ fn diagnose_equal_time(
     rendered
         .film
         .write_png(&out.join("diagnosed_mlt.png"), 1.0)?;
-    error_image(&rendered.film, reference, mask)?
+    let scale = ErrorScale::of(reference, mask, cfg.error_scale);
+    error_image(&rendered.film, reference, mask, &scale)?
         .write_png(&out.join("diagnosed_mlt_error.png"), 0.0)?;
     Ok(Some(DiagnosisSummary::new(&d, r.effort)))
 }
@@ -865,8 +873,9 @@ mod tests {
         // A reference of luminance 0.5 everywhere but one left-out pixel of 100
         let reference = Film::from_fn(4, 1, |x, _| [if x == 3 { 100.0 } else { 0.5 }; 3]).unwrap();
         let mask = [true, true, true, false];
-        let scale = ErrorScale::of(&reference, &mask);
-        assert!((scale.full - ErrorScale::FULL * 0.5).abs() < 1e-12);
+        let scale = ErrorScale::of(&reference, &mask, 0.25);
+        assert!((scale.full - 0.25 * 0.5).abs() < 1e-12);
+        assert_eq!(scale.full_over_mean, 0.25);
         assert_eq!(scale.intensity(0.0), 0.0);
         assert!((scale.intensity(scale.full / 4.0) - 0.25).abs() < 1e-12);
         assert!((scale.intensity(scale.full) - 1.0).abs() < 1e-12);
@@ -878,7 +887,7 @@ mod tests {
             _ => [0.5; 3],
         })
         .unwrap();
-        let image = error_image(&film, &reference, &mask).unwrap();
+        let image = error_image(&film, &reference, &mask, &scale).unwrap();
         let bytes = image.to_srgb8(0.0).unwrap();
         assert!(bytes[0].abs_diff(128) <= 1 && bytes[1] == 0 && bytes[2] == 0);
         assert_eq!(&bytes[3..6], &[0, 0, 255]);
