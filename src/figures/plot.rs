@@ -14,6 +14,10 @@ use super::drawing::*;
 /// Default figure size in pixels (width, height): readable on a page and on a screen.
 pub const DEFAULT_SIZE: (u32, u32) = (800, 500);
 
+/// Size of a figure shown in one of two columns (about 400 pixels wide on the page): drawn
+/// this small, its text keeps a readable size when the page scales it down.
+pub const HALF_WIDTH_SIZE: (u32, u32) = (480, 360);
+
 /// Why a figure could not be written: the output path and what went wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("figure {}: {message}", path.display())]

@@ -11,7 +11,9 @@ use serde_json::Value;
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability};
 use crate::figures::output;
-use crate::figures::plot::{HistogramChart, LineChart, Series, with_shifted_power_law};
+use crate::figures::plot::{
+    DEFAULT_SIZE, HALF_WIDTH_SIZE, HistogramChart, LineChart, Series, with_shifted_power_law,
+};
 use crate::mcmc::checkpoints::log_checkpoints;
 use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, RunConfig, RunResult, Strategy};
@@ -356,6 +358,7 @@ fn write_histogram(
         density: &density,
         exact_pdf: Some(&exact),
         exact_name: "exact pdf 12 (x - 0.5)^2",
+        size: HALF_WIDTH_SIZE,
         ..Default::default()
     }
     .write(&out.join(format!("{name}.svg")))?;
@@ -386,6 +389,7 @@ fn write_trace(out: &Path, strategy: &Strategy, trace: &[f64]) -> Result<(), Err
         x_label: "step i",
         y_label: "state x_i",
         series: &[x, middle],
+        size: HALF_WIDTH_SIZE,
         ..Default::default()
     }
     .write_svg_and_png(out, &format!("trace_{}", strategy.slug()))?;
@@ -430,13 +434,15 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
         -1.0,
         GUIDE_SHIFT,
     );
-    for (file, title, x_label, y_label, series) in [
+    // Figures 2.11 and 2.12 share a row of the page; 2.13 has the page's width
+    for (file, title, x_label, y_label, series, size) in [
         (
             "tv_vs_mutations",
             "Histogram error against mutations",
             "mutations",
             "total variation distance",
             &tv_steps,
+            HALF_WIDTH_SIZE,
         ),
         (
             "tv_vs_seconds",
@@ -444,6 +450,7 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
             "seconds",
             "total variation distance",
             &tv_secs,
+            DEFAULT_SIZE,
         ),
         (
             "chi2_vs_mutations",
@@ -451,6 +458,7 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
             "mutations",
             "chi-square divergence",
             &chi_steps,
+            HALF_WIDTH_SIZE,
         ),
     ] {
         let chart = LineChart {
@@ -460,6 +468,7 @@ fn write_error_figures(out: &Path, curves: &[Curve]) -> Result<(), Error> {
             series,
             log_x: true,
             log_y: true,
+            size,
             ..Default::default()
         };
         chart.write_svg_and_png(out, file)?;
