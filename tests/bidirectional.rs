@@ -8,6 +8,7 @@ use std::sync::atomic::AtomicBool;
 
 mod common;
 use common::path_candidates::bdpt_sample;
+use common::stats_table;
 
 use glam::DVec3;
 use metropolis::mcmc::chain::{Chain, Transition, acceptance};
@@ -222,6 +223,18 @@ fn report(label: &str, p: &Paired, tests: &[(f64, usize, f64)]) {
     }
 }
 
+/// Writes the stationarity tests' statistics of a run of `samples` BDPT samples as the
+/// book's table `name` (see [`stats_table`]).
+fn record_stationarity(name: &str, samples: u64, tests: &[(f64, usize, f64)]) {
+    let keys = ["pixel_region", "path_length", "first_bounce_surface"];
+    let mut table = serde_json::Map::new();
+    table.insert("samples".into(), samples.into());
+    for (key, &(t2, dof, p)) in keys.iter().zip(tests) {
+        table.insert(key.to_string(), stats_table::statistic(t2, dof, p));
+    }
+    stats_table::record(name, table.into());
+}
+
 /// False-alarm rate per statistic of the stationarity tests.
 const ALPHA: f64 = 1e-3;
 
@@ -234,9 +247,11 @@ fn one_step_keeps_the_cornell_box_path_distribution() {
     let space = PathSpace::new(&scene, Some(4));
     let mutation = Bidirectional::new(&space);
     let start = std::time::Instant::now();
-    let p = one_step(&space, &mutation, 600_000, 1);
+    let samples = 600_000;
+    let p = one_step(&space, &mutation, samples, 1);
     let tests = stationarity_tests(&p);
     report("cornell-box, right T", &p, &tests);
+    record_stationarity("bidirectional_stationarity_cornell-box", samples, &tests);
     println!("  {:.1} s", start.elapsed().as_secs_f64());
     assert_eq!(p.nan, 0, "NaN transition densities");
     assert!(
@@ -261,9 +276,11 @@ fn one_step_keeps_the_cornell_glass_path_distribution() {
     let space = PathSpace::new(&scene, Some(4));
     let mutation = Bidirectional::new(&space);
     let start = std::time::Instant::now();
-    let p = one_step(&space, &mutation, 200_000, 2);
+    let samples = 200_000;
+    let p = one_step(&space, &mutation, samples, 2);
     let tests = stationarity_tests(&p);
     report("cornell-glass, right T", &p, &tests);
+    record_stationarity("bidirectional_stationarity_cornell-glass", samples, &tests);
     let specular = p.specular_weight / p.total_weight;
     println!(
         "  {specular:.3} of the weight on paths through glass, {:.1} s",
@@ -295,9 +312,11 @@ fn one_step_with_the_light_split_left_out_breaks_stationarity() {
         leave_out_split: Some(0),
         ..Bidirectional::new(&space)
     };
-    let p = one_step(&space, &mutation, 40_000, 3);
+    let samples = 40_000;
+    let p = one_step(&space, &mutation, samples, 3);
     let tests = stationarity_tests(&p);
     report("cornell-box, split 0 left out", &p, &tests);
+    record_stationarity("bidirectional_stationarity_split_left_out", samples, &tests);
     for q in [0, 1] {
         let (t2, dof, pv) = tests[q];
         assert!(
@@ -550,6 +569,8 @@ fn replaced_vertex_lands_by_the_reported_density() {
     let (n, seed) = (4_000_000, 21);
     let start = std::time::Instant::now();
     let counts = replaced_vertex_counts(&right, &x, n, seed);
+    let mut table = serde_json::Map::new();
+    table.insert("proposals".into(), n.into());
     for j in 1..3 {
         let c = &counts[j - 1];
         let [right_p, wrong_p]: [Vec<f64>; 2] = cell_probabilities(&[&right, &wrong], &x, j, QUAD)
@@ -568,6 +589,13 @@ fn replaced_vertex_lands_by_the_reported_density() {
             bad.statistic,
             bad.p_value
         );
+        table.insert(
+            format!("vertex_{j}"),
+            serde_json::json!({
+                "right": stats_table::statistic(ok.statistic, ok.dof, ok.p_value),
+                "split_left_out": stats_table::statistic(bad.statistic, bad.dof, bad.p_value),
+            }),
+        );
         assert!(ok.dof >= 20, "vertex {j}: only {} dof", ok.dof);
         assert!(ok.p_value > 1e-3, "vertex {j}: {ok:?}");
         assert!(
@@ -575,6 +603,7 @@ fn replaced_vertex_lands_by_the_reported_density() {
             "vertex {j}: the wrong density passed: {bad:?}"
         );
     }
+    stats_table::record("bidirectional_replaced_vertex", table.into());
     println!("  {:.1} s", start.elapsed().as_secs_f64());
 }
 

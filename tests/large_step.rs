@@ -13,6 +13,7 @@
 mod common;
 
 use common::path_candidates::{bdpt_sample, image_region, scene, stationarity};
+use common::stats_table;
 use metropolis::mcmc::chain::Transition;
 use metropolis::mlt::driver::Bootstrap;
 use metropolis::mlt::mutations::large_step::{LargeStep, StrategyTable};
@@ -118,6 +119,10 @@ fn large_step_proposes_with_the_density_it_reports() {
         let m = LargeStep::new(&space, table(&space, 20_000));
         let (chi2, dof, p) = density_test(&m, 400_000, 5);
         println!("{name}, right T: chi2 = {chi2:.2} on {dof} dof, p = {p:.3e}");
+        stats_table::record(
+            &format!("large_step_density_{name}"),
+            stats_table::statistic(chi2, dof, p),
+        );
         assert!(dof >= 4, "{dof} lengths");
         assert!(p > ALPHA, "{name}: chi2 = {chi2} on {dof} dof, p = {p:e}");
     }
@@ -133,6 +138,10 @@ fn large_step_with_a_strategy_left_out_of_its_density_fails_the_density_test() {
     };
     let (chi2, dof, p) = density_test(&m, 100_000, 6);
     println!("cornell-box, s = 1 left out: chi2 = {chi2:.2} on {dof} dof, p = {p:.3e}");
+    stats_table::record(
+        "large_step_density_left_out",
+        stats_table::statistic(chi2, dof, p),
+    );
     assert!(p < 1e-6, "wrong T not caught: chi2 = {chi2} on {dof} dof");
 }
 
@@ -143,14 +152,29 @@ fn large_step_is_stationary_on_both_scenes() {
         let space = PathSpace::new(&scene, Some(DEPTH));
         let m = LargeStep::new(&space, table(&space, 20_000));
         let region = image_region(SIZE);
-        for (what, bins, stat) in [
-            ("pixel region", 16, &region as &dyn Fn(&LightPath) -> usize),
-            ("path length", space.max_vertices, &path_length),
+        let mut stats = serde_json::Map::new();
+        for (what, key, bins, stat) in [
+            (
+                "pixel region",
+                "pixel_region",
+                16,
+                &region as &dyn Fn(&LightPath) -> usize,
+            ),
+            (
+                "path length",
+                "path_length",
+                space.max_vertices,
+                &path_length,
+            ),
         ] {
             let o = stationarity(&space, 60_000, seed, bins, stat, &once, &|x, y, r| {
                 m.propose(x, y, r)
             });
             o.report(&format!("{name}, large step, {what}"));
+            stats.insert(
+                key.into(),
+                stats_table::statistic(o.statistic, o.dof, o.p_value),
+            );
             assert!(
                 o.applicable == o.candidates,
                 "the large step always applies"
@@ -161,6 +185,7 @@ fn large_step_is_stationary_on_both_scenes() {
             );
             assert!(o.p_value > ALPHA, "{name} {what}: {o:?}");
         }
+        stats_table::record(&format!("large_step_stationarity_{name}"), stats.into());
     }
 }
 
@@ -182,6 +207,12 @@ fn large_step_with_a_strategy_left_out_breaks_stationarity() {
         &|x, y, r| m.propose(x, y, r),
     );
     o.report("cornell-box, large step with s = 1 left out, path length");
+    stats_table::record(
+        "large_step_stationarity_left_out",
+        serde_json::json!({
+            "path_length": stats_table::statistic(o.statistic, o.dof, o.p_value),
+        }),
+    );
     assert!(o.p_value < 1e-6, "wrong T not caught: {o:?}");
 }
 

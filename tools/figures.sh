@@ -86,6 +86,8 @@ for ch in "${chapters[@]}"; do
         else
             echo "no Mitsuba reference in $glass: the diagnosis figures are not remade" >&2
         fi
+        # The statistics of the tests that chapter 5b's tables quote
+        bash tools/test_stats.sh
         ;;
     *)
         echo "unknown chapter '$ch' (expected ch01 to ch05)" >&2
