@@ -792,31 +792,69 @@ fn write_rmse_bars(
     Ok(())
 }
 
+/// A variant of the primary-sample ablation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PssVariant {
+    /// "pssmlt" or "mmlt".
+    pub method: &'static str,
+    /// What differs from the defaults.
+    pub variant: &'static str,
+    /// The probability of a large step.
+    pub p_large: f64,
+    /// The small step.
+    pub small: SmallStep,
+    /// Whether the direct lighting is on the side, as the settings say (else in the chains).
+    pub direct: bool,
+    /// Whether the large steps are weighted against the chains by MIS, as the settings say
+    /// (else the chains' samples alone).
+    pub large_step_mis: bool,
+}
+
 /// The variants of the primary-sample ablation: each integrator with its default mix of
 /// small and large steps, with small steps only, with large steps only, with small steps
-/// four times as large, and with the direct lighting rendered by the chains instead of on
-/// the side (the last field: whether it is on the side, as the settings say).
-pub fn pss_ablation_variants(
-    p_large: f64,
-    small: SmallStep,
-) -> Vec<(&'static str, &'static str, f64, SmallStep, bool)> {
+/// four times as large, with the direct lighting rendered by the chains instead of on the
+/// side, and without large-step MIS.
+pub fn pss_ablation_variants(p_large: f64, small: SmallStep) -> Vec<PssVariant> {
     let larger = SmallStep {
         s1: (4.0 * small.s1).min(0.5),
         s2: (4.0 * small.s2).min(0.5),
     };
     let mut v = Vec::new();
     for method in ["pssmlt", "mmlt"] {
-        v.push((method, "defaults", p_large, small, true));
-        v.push((method, "small steps only", 0.0, small, true));
-        v.push((method, "large steps only", 1.0, small, true));
-        v.push((method, "small steps x4", p_large, larger, true));
-        v.push((
+        let defaults = PssVariant {
             method,
-            "direct lighting in the chains",
+            variant: "defaults",
             p_large,
             small,
-            false,
-        ));
+            direct: true,
+            large_step_mis: true,
+        };
+        v.push(defaults);
+        v.push(PssVariant {
+            variant: "small steps only",
+            p_large: 0.0,
+            ..defaults
+        });
+        v.push(PssVariant {
+            variant: "large steps only",
+            p_large: 1.0,
+            ..defaults
+        });
+        v.push(PssVariant {
+            variant: "small steps x4",
+            small: larger,
+            ..defaults
+        });
+        v.push(PssVariant {
+            variant: "direct lighting in the chains",
+            direct: false,
+            ..defaults
+        });
+        v.push(PssVariant {
+            variant: "without large-step MIS",
+            large_step_mis: false,
+            ..defaults
+        });
     }
     v
 }
@@ -836,12 +874,20 @@ fn pss_ablation(
     }
     let mut rows = Vec::new();
     let variants = pss_ablation_variants(cfg.p_large, cfg.small_step);
-    for (i, (method, variant, p_large, small, direct)) in variants.into_iter().enumerate() {
+    for (i, v) in variants.into_iter().enumerate() {
+        let PssVariant {
+            method,
+            variant,
+            p_large,
+            small,
+            ..
+        } = v;
         let start = Instant::now();
         let seed = cfg.seed + 2000 + i as u64;
         let mpp = cfg.compare.pss_ablation_mpp;
         let cfg = &Config {
-            direct_spp: if direct { cfg.direct_spp } else { Some(0) },
+            direct_spp: if v.direct { cfg.direct_spp } else { Some(0) },
+            large_step_mis: cfg.large_step_mis && v.large_step_mis,
             ..cfg.clone()
         };
         let r = render_pss_method(scene, cfg, method, mpp, p_large, small, seed, cancel)?;
@@ -849,6 +895,7 @@ fn pss_ablation(
         rows.push(PssAblationRow {
             variant: format!("{method}, {variant}"),
             p_large,
+            large_step_mis: cfg.large_step_mis,
             small_step: [small.s1, small.s2],
             rmse: rmse(&r.film, reference, Some(mask))?,
             seconds,

@@ -500,6 +500,8 @@ pub struct PssAblationRow {
     pub variant: String,
     /// The probability of a large step.
     pub p_large: f64,
+    /// Whether the large steps were weighted against the chains by MIS.
+    pub large_step_mis: bool,
     /// The small step's smallest and largest offsets.
     pub small_step: [f64; 2],
     /// RMSE against the reference.
