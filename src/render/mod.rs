@@ -7,5 +7,6 @@ pub mod geometry;
 pub mod integrators;
 pub mod light;
 pub mod material;
+pub mod sampler;
 pub mod scene;
 pub mod vertex;

@@ -2,7 +2,8 @@
 //!
 //! Next-event estimation and BSDF sampling at every non-specular vertex, combined by the power
 //! heuristic; Russian roulette ([`roulette`]) from the fourth vertex (or an optional maximum
-//! depth). Sample s of a pixel uses its own random stream, so images do not depend on the
+//! depth). Sample s of a pixel draws its numbers from the pixel and s alone, the first ones
+//! stratified over the pixel's samples ([`PixelSampler`]), so images do not depend on the
 //! number of threads; the render loop is [`image_render::render`].
 //! Book: chapter 5, *Sampling f with a path tracer*.
 
@@ -16,8 +17,9 @@ use crate::render::geometry::ray::{Ray, offset_origin};
 use crate::render::integrators::image_render::{self, PixelIntegrator};
 use crate::render::integrators::roulette;
 use crate::render::light::{LightSampler, area_to_solid_angle, emitted};
+use crate::render::sampler::PixelSampler;
 use crate::render::scene::Scene;
-use crate::rng::{self, Rng, uniform};
+use crate::rng::{self, Rng, Sampler};
 
 /// The path tracer for one scene: its light sampler and settings.
 #[derive(Clone, Debug)]
@@ -60,18 +62,23 @@ impl<'a> PathTracer<'a> {
     }
 
     /// One radiance estimate for pixel `(px, py)` (a uniform point in the pixel, box filter)
-    /// from its stream number `sample`.
+    /// from its sample number `sample`: the first numbers stratified over the pixel's
+    /// samples ([`PixelSampler`]), the rest from the sample's stream.
     pub fn pixel_sample(&self, px: usize, py: usize, sample: usize) -> DVec3 {
-        let mut rng = self.stream(px, py, sample);
-        let u = px as f64 + uniform(&mut rng);
-        let v = py as f64 + uniform(&mut rng);
-        let ray = self.scene.camera.generate_ray(u, v);
-        self.li(ray, &mut rng)
+        let pixel = (py * self.scene.camera.width() as usize + px) as u64;
+        let key = rng::mix64(rng::mix64(self.seed) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut sampler = PixelSampler::new(key, sample as u32, self.stream(px, py, sample));
+        let [du, dv] = sampler.next_2d();
+        let ray = self
+            .scene
+            .camera
+            .generate_ray(px as f64 + du, py as f64 + dv);
+        self.li(ray, &mut sampler)
     }
 
     // ANCHOR: li
     /// The radiance arriving along `ray` (unit direction), estimated with one path.
-    pub fn li(&self, mut ray: Ray, rng: &mut Rng) -> DVec3 {
+    pub fn li(&self, mut ray: Ray, sampler: &mut impl Sampler) -> DVec3 {
         let scene = self.scene;
         let mut radiance = DVec3::ZERO;
         let mut beta = DVec3::ONE;
@@ -102,9 +109,9 @@ impl<'a> PathTracer<'a> {
             let surface = &material.surface;
             // 2. Next-event estimation: a point on a light, MIS-weighted against the BSDF.
             if self.nee && !bsdf::is_specular(surface) {
-                let ls = self
-                    .lights
-                    .sample(scene, [uniform(rng), uniform(rng), uniform(rng)]);
+                let pick = sampler.next_1d();
+                let [u, v] = sampler.next_2d();
+                let ls = self.lights.sample(scene, [pick, u, v]);
                 let to_light = ls.p - p;
                 let dist = to_light.length();
                 let wi = to_light / dist;
@@ -126,7 +133,7 @@ impl<'a> PathTracer<'a> {
                 }
             }
             // 3. The next direction from the BSDF.
-            let Some(bs) = bsdf::sample_f(surface, wo, n, [uniform(rng), uniform(rng)]) else {
+            let Some(bs) = bsdf::sample_f(surface, wo, n, sampler.next_2d()) else {
                 break;
             };
             if bs.pdf <= 0.0 || bs.f == DVec3::ZERO {
@@ -138,7 +145,7 @@ impl<'a> PathTracer<'a> {
             ray = Ray::new(offset_origin(p, n, bs.wi), bs.wi);
             depth += 1;
             // 4. Russian roulette (only for unbounded paths).
-            if self.max_depth.is_none() && !roulette::survives(&mut beta, depth, rng) {
+            if self.max_depth.is_none() && !roulette::survives(&mut beta, depth, sampler) {
                 break;
             }
         }
