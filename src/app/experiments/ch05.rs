@@ -78,8 +78,9 @@ impl Integrator {
 // ANCHOR: default_bootstrap
 /// The bootstrap's size unless told otherwise: an eighth of the mutations, from 10,000 to
 /// 100,000 samples. Its error in `b` and its time then stay in proportion to the chains'
-/// (measured with `tools/sweep.sh`: a smaller bootstrap at short budgets changes the RMSE
-/// little and saves much of the time).
+/// (measured with `tools/sweep.sh`: for PSSMLT and MMLT a smaller bootstrap at short
+/// budgets changes the RMSE little and saves much of the time; MLT's chains, which stay
+/// near the samples they start from, lose more).
 pub fn default_bootstrap(mutations: u64) -> usize {
     (mutations / 8).clamp(10_000, 100_000) as usize
 }
