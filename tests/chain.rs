@@ -1,7 +1,9 @@
 //! The chain's guards and its recorders' edges, each a line that a wrong version of the
 //! chain would get wrong: bad start and reset values, burn-in, what a rejection records,
-//! the acceptance ratio's fallback for subnormal intermediate ratios, forwarding recorders
-//! and the fraction of an empty tally.
+//! the acceptance ratio's fallback for subnormal intermediate ratios, forwarding recorders,
+//! which proposals a recorder is shown, and the fraction of an empty tally.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use metropolis::mcmc::chain::{BoxedMutation, Chain, Mutation, Transition, acceptance};
 use metropolis::mcmc::recording::{Discard, Recorder, Recording, Tally};
@@ -115,6 +117,63 @@ fn a_subnormal_ratio_of_f_with_a_normal_product_keeps_its_digits() {
     };
     let a = acceptance(1e-22, 1.0, t).unwrap();
     assert!((a / 1e-300 - 1.0).abs() < 1e-12, "{a:e}");
+}
+
+/// Proposes the values of a list in turn, each with its own transition.
+struct Cycle(Vec<(f64, Transition)>, AtomicUsize);
+
+impl Mutation<f64> for Cycle {
+    fn name(&self) -> &str {
+        "cycle"
+    }
+    fn propose(&self, _x: &f64, y: &mut f64, _rng: &mut Rng) -> Transition {
+        let i = self.1.fetch_add(1, Ordering::Relaxed) % self.0.len();
+        *y = self.0[i].0;
+        self.0[i].1
+    }
+}
+
+/// The proposals it was shown, with their weights.
+#[derive(Default)]
+struct Proposals(Vec<(f64, f64)>);
+
+impl Recorder<f64> for Proposals {
+    fn record(&mut self, _x: &f64, _w: f64) {}
+    fn proposed(&mut self, y: &f64, w: f64) {
+        self.0.push((*y, w));
+    }
+}
+
+#[test]
+fn every_proposal_with_a_valid_target_is_shown_once_with_the_chains_weight() {
+    let sym = Transition::Symmetric;
+    let impossible = Transition::Densities {
+        forward: 0.0,
+        reverse: 1.0,
+    };
+    for recording in [Recording::ExpectedValues, Recording::Plain] {
+        // f = identity: 0.25 and 0.0 are valid targets (the second of acceptance zero), NaN
+        // and -1 invalid ones, and 0.75 an impossible proposal
+        let values = vec![
+            (0.25, sym),
+            (f64::NAN, sym),
+            (0.0, sym),
+            (-1.0, sym),
+            (0.75, impossible),
+        ];
+        let m: BoxedMutation<f64> = Box::new(Cycle(values, AtomicUsize::new(0)));
+        let f = (|x: &f64| *x) as fn(&f64) -> f64;
+        let mut c = Chain::new(f, vec![(1.0, m)], 0.5, rng::stream(4, 0)).unwrap();
+        c.set_recording(recording);
+        c.set_weight(3.0);
+        // Through the pair, which forwards to both
+        let mut pair = (Proposals::default(), Proposals::default());
+        c.run(10, &mut pair);
+        for shown in [&pair.0.0, &pair.1.0] {
+            assert_eq!(shown, &[(0.25, 3.0), (0.0, 3.0), (0.25, 3.0), (0.0, 3.0)]);
+        }
+        assert_eq!(c.stats()[0].invalid + c.stats()[0].impossible, 6);
+    }
 }
 
 /// Feeds two samples to any recorder.
