@@ -70,6 +70,23 @@ pub trait ChapterFlags: clap::Args {
     fn config(self, common: &CommonArgs) -> Result<Self::Config, String>;
 }
 
+/// [`ChapterFlags`] for a chapter whose settings are its own flags, with the seed (its
+/// `seed` field) from `--seed`.
+macro_rules! flags_with_seed {
+    ($config:ty) => {
+        impl $crate::app::cli::ChapterFlags for $config {
+            type Config = $config;
+            fn config(self, common: &$crate::app::cli::CommonArgs) -> Result<$config, String> {
+                Ok(Self {
+                    seed: common.seed,
+                    ..self
+                })
+            }
+        }
+    };
+}
+pub(crate) use flags_with_seed;
+
 /// A chapter binary's command line: the [`CommonArgs`] and the flags `C` of the chapter's
 /// settings.
 #[derive(clap::Parser, Clone, Debug)]

@@ -29,15 +29,7 @@ pub struct Config {
     pub chains: usize,
 }
 
-impl crate::app::cli::ChapterFlags for Config {
-    type Config = Config;
-    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
-        Ok(Config {
-            seed: common.seed,
-            ..self
-        })
-    }
-}
+crate::app::cli::flags_with_seed!(Config);
 
 /// What the chapter prints and writes.
 pub struct Outcome {
