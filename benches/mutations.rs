@@ -12,38 +12,61 @@
 //! - *Four hand loops in turn*: four independent chains, each with its own stream and bins,
 //!   stepped alternately in one loop, next to the limit for four streams. The processor can
 //!   overlap their dependency chains; what they still cost is the arithmetic.
-//! - *The library's pieces*, swapped into the hand loop one at a time: its accept test
+//! - *The library's pieces*, swapped into the hand loop one at a time: its [`accept_test`]
 //!   (draw the uniform only when 0 < a < 1, which keeps every chain's random stream as it
-//!   is, but branches on a ≥ 1, a coin toss for this target); its [`Histogram`] (blocked
+//!   is, but makes where the stream goes on depend on a: the processor follows a forecast
+//!   from f, right about as often as a coin toss for this target); its [`Histogram`] (blocked
 //!   compensated sums and counts per bin); its [`acceptance`] (checks for NaN, zero and
 //!   ranges where the ratio would lose digits); its per-mutation statistics. The last row
 //!   has all four and matches the library chain.
 //! - *The library chain* itself, with expected-values and with plain recording.
 //!
-//! Every rate is measured [`REPEATS`] times, round-robin (this machine's speed wanders by
+//! Every rate is measured [`repeats`] times, round-robin (this machine's speed wanders by
 //! tens of percent over seconds, so each repeat sees all variants at about the same
-//! speed), and the best of each is reported with its ratio to the limit's best.
+//! speed), and the best of each is reported with its ratio to the first row's best.
+//! Arguments choose the rows whose names contain them; the environment can shorten the
+//! runs, e.g. for callgrind:
 //!
 //!     cargo bench --bench mutations
+//!     MUTATIONS_BENCH_STEPS=2000000 MUTATIONS_BENCH_REPEATS=1 valgrind --tool=callgrind \
+//!         target/release/deps/mutations-* "library chain, expected"
 
 use std::hint::black_box;
 use std::time::Instant;
 
-use metropolis::mcmc::chain::{Transition, acceptance};
+use metropolis::mcmc::chain::{Transition, accept_test, acceptance, likely_partial};
 use metropolis::mcmc::recording::Recording;
 use metropolis::one_dim::Strategy;
 use metropolis::rng::{self, Rng};
 use metropolis::stats::histogram::Histogram;
 use metropolis::stats::sum::BlockedSum;
 
-const STEPS: u64 = 20_000_000;
-const REPEATS: usize = 5;
+/// Steps per variant and run, unless `MUTATIONS_BENCH_STEPS` says otherwise (a few million
+/// under callgrind).
+fn steps() -> u64 {
+    static STEPS: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *STEPS.get_or_init(|| env_or("MUTATIONS_BENCH_STEPS", 20_000_000))
+}
 
-/// Steps per second of `body`, which runs all [`STEPS`].
+/// Runs of each variant, unless `MUTATIONS_BENCH_REPEATS` says otherwise.
+fn repeats() -> usize {
+    env_or("MUTATIONS_BENCH_REPEATS", 5)
+}
+
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    match std::env::var(name) {
+        Ok(v) => v
+            .parse()
+            .unwrap_or_else(|_| panic!("{name}={v} is not a valid count")),
+        Err(_) => default,
+    }
+}
+
+/// Steps per second of `body`, which runs all [`steps`].
 fn rate(body: impl FnOnce()) -> f64 {
     let t = Instant::now();
     body();
-    STEPS as f64 / t.elapsed().as_secs_f64()
+    steps() as f64 / t.elapsed().as_secs_f64()
 }
 
 fn chain_rate(recording: Recording) -> f64 {
@@ -51,7 +74,7 @@ fn chain_rate(recording: Recording) -> f64 {
         .chain(recording, rng::stream(1, 0))
         .unwrap();
     let mut h = Histogram::new(0.0, 1.0, 50).unwrap();
-    let r = rate(|| chain.run(STEPS, &mut h));
+    let r = rate(|| chain.run(steps(), &mut h));
     black_box(h.total_weight());
     r
 }
@@ -83,7 +106,7 @@ fn hand_written_rate(record: bool) -> f64 {
     let mut bins = [0.0f64; 50];
     let (mut x, mut fx) = (0.3, f(0.3));
     let rate = rate(|| {
-        for _ in 0..STEPS {
+        for _ in 0..steps() {
             let (_, y) = propose(x, &mut r);
             let fy = f(y);
             let a = if fx == 0.0 { 1.0 } else { (fy / fx).min(1.0) };
@@ -115,7 +138,7 @@ fn interleaved_rate(record: bool) -> f64 {
     let mut x = [0.3; LANES];
     let mut fx = [f(0.3); LANES];
     let rate = rate(|| {
-        for _ in 0..STEPS / LANES as u64 {
+        for _ in 0..steps() / LANES as u64 {
             for k in 0..LANES {
                 let (_, y) = propose(x[k], &mut r[k]);
                 let fy = f(y);
@@ -159,7 +182,7 @@ fn pieces_rate(p: Pieces) -> f64 {
     let mut stats = [(0u64, 0u64, BlockedSum::ZERO); 2];
     let (mut x, mut fx) = (0.3, f(0.3));
     let rate = rate(|| {
-        for _ in 0..STEPS {
+        for _ in 0..steps() {
             let (i, y) = propose(x, &mut r);
             let fy = f(y);
             let a = if p.acceptance {
@@ -185,7 +208,10 @@ fn pieces_rate(p: Pieces) -> f64 {
                 }
             }
             let accepted = if p.accept_test {
-                a >= 1.0 || (a > 0.0 && rng::uniform(&mut r) < a)
+                let guess = likely_partial(fx, fy, Transition::Symmetric);
+                let accepted;
+                (r, accepted) = accept_test(r.clone(), a, guess);
+                accepted
             } else {
                 rng::uniform(&mut r) < a
             };
@@ -206,7 +232,7 @@ fn rng_rate() -> f64 {
     let mut r = rng::stream(1, 0);
     let mut acc = [0.0; 3];
     let rate = rate(|| {
-        for _ in 0..STEPS {
+        for _ in 0..steps() {
             acc[0] += rng::uniform(&mut r);
             acc[1] += rng::uniform(&mut r);
             acc[2] += rng::uniform(&mut r);
@@ -222,7 +248,7 @@ fn interleaved_rng_rate() -> f64 {
     let mut r: [Rng; LANES] = std::array::from_fn(|k| rng::stream(1, k as u64));
     let mut acc = [[0.0; 3]; LANES];
     let rate = rate(|| {
-        for _ in 0..STEPS / LANES as u64 {
+        for _ in 0..steps() / LANES as u64 {
             for (r, acc) in r.iter_mut().zip(&mut acc) {
                 acc[0] += rng::uniform(r);
                 acc[1] += rng::uniform(r);
@@ -315,13 +341,25 @@ fn main() {
             Box::new(|| interleaved_rate(true)),
         ),
     ];
+    let filter: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let variants: Vec<Variant> = variants
+        .into_iter()
+        .filter(|(n, _)| filter.is_empty() || filter.iter().any(|f| n.contains(f.as_str())))
+        .collect();
     let mut best = vec![0.0f64; variants.len()];
-    for _ in 0..REPEATS {
+    for _ in 0..repeats() {
         for (b, (_, run)) in best.iter_mut().zip(&variants) {
             *b = b.max(run());
         }
     }
-    println!("ch02 mix, {STEPS} steps, best of {REPEATS} (round-robin):");
+    println!(
+        "ch02 mix, {} steps, best of {} (round-robin):",
+        steps(),
+        repeats()
+    );
     for ((name, _), b) in variants.iter().zip(&best) {
         println!(
             "  {name:<40} {:>7.1} M steps/s  ({:.2}x slower than the limit)",
