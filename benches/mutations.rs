@@ -12,10 +12,9 @@
 //! - *Four hand loops in turn*: four independent chains, each with its own stream and bins,
 //!   stepped alternately in one loop, next to the limit for four streams. The processor can
 //!   overlap their dependency chains; what they still cost is the arithmetic.
-//! - *The library's pieces*, swapped into the hand loop one at a time: its [`accept_test`]
+//! - *The library's pieces*, swapped into the hand loop one at a time: its accept test
 //!   (draw the uniform only when 0 < a < 1, which keeps every chain's random stream as it
-//!   is, but makes where the stream goes on depend on a: the processor follows a forecast
-//!   from f, right about as often as a coin toss for this target); its [`Histogram`] (blocked
+//!   is, but branches on a ≥ 1, a coin toss for this target); its [`Histogram`] (blocked
 //!   compensated sums and counts per bin); its [`acceptance`] (checks for NaN, zero and
 //!   ranges where the ratio would lose digits); its per-mutation statistics. The last row
 //!   has all four and matches the library chain.
@@ -34,7 +33,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use metropolis::mcmc::chain::{Transition, accept_test, acceptance, likely_partial};
+use metropolis::mcmc::chain::{Transition, acceptance};
 use metropolis::mcmc::recording::Recording;
 use metropolis::one_dim::Strategy;
 use metropolis::rng::{self, Rng};
@@ -208,10 +207,7 @@ fn pieces_rate(p: Pieces) -> f64 {
                 }
             }
             let accepted = if p.accept_test {
-                let guess = likely_partial(fx, fy, Transition::Symmetric);
-                let accepted;
-                (r, accepted) = accept_test(r.clone(), a, guess);
-                accepted
+                a >= 1.0 || (a > 0.0 && rng::uniform(&mut r) < a)
             } else {
                 rng::uniform(&mut r) < a
             };

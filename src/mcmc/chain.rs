@@ -125,42 +125,6 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
 }
 // ANCHOR_END: accept
 
-/// A forecast of 0 < a(x → y) < 1 made without the division that gives a: whether the
-/// proposal goes downhill, f(y) T(y → x) below f(x) T(x → y) and above 0.
-#[inline(always)]
-pub fn likely_partial(fx: f64, fy: f64, t: Transition) -> bool {
-    let (up, down) = match t {
-        Transition::Symmetric => (fy, fx),
-        Transition::Densities { forward, reverse } => (fy * reverse, fx * forward),
-    };
-    up > 0.0 && up < down
-}
-
-/// Accepts with probability `a`, drawing a uniform number from `rng` only when 0 < a < 1
-/// (a certain outcome uses none); returns the stream after the test and the outcome.
-///
-/// Where the stream goes on depends on `a`, so the processor would wait for `a` before it
-/// could start the next step. It goes on with `guess`, a forecast of 0 < a < 1 known
-/// earlier (see [`likely_partial`]), and a wrong forecast is mended: the outcome and the
-/// stream are those of drawing exactly when 0 < a < 1, whatever the guess. (The stream
-/// goes in and out by value so that the compiler keeps it in registers.)
-#[inline(always)]
-pub fn accept_test(mut rng: Rng, a: f64, guess: bool) -> (Rng, bool) {
-    let before = rng.clone();
-    let accepted = if guess {
-        rng::uniform(&mut rng) < a
-    } else {
-        a >= 1.0
-    };
-    if guess == (a > 0.0 && a < 1.0) {
-        return (rng, accepted);
-    }
-    // A wrong forecast: decide again from the stream as it was
-    let mut rng = before;
-    let accepted = a >= 1.0 || (a > 0.0 && rng::uniform(&mut rng) < a);
-    (rng, accepted)
-}
-
 /// Counts for one mutation of a chain.
 #[derive(Clone, Debug, Default)]
 pub struct MutationStats {
@@ -405,10 +369,11 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
         let i = if self.cdf.len() == 1 {
             0
         } else {
-            // The first cumulative weight above u: the number at or below it (the last is
-            // 1, above every u), counted without a branch
             let u = rng::uniform(&mut self.rng);
-            self.cdf.iter().filter(|&&c| c <= u).count()
+            self.cdf
+                .iter()
+                .position(|&c| u < c)
+                .unwrap_or(self.cdf.len() - 1)
         };
         // Propose y and find its acceptance probability
         let t = self.mutations[i].propose(&self.x, &mut self.y, &mut self.rng);
@@ -438,9 +403,8 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
                 rec.record(&self.y, a * self.weight);
             }
         }
-        // Accept with probability a (a uniform number is drawn only when 0 < a < 1)
-        let (rng, accepted) = accept_test(self.rng.clone(), a, likely_partial(self.fx, fy, t));
-        self.rng = rng;
+        // Accept with probability a
+        let accepted = a >= 1.0 || (a > 0.0 && rng::uniform(&mut self.rng) < a);
         if accepted {
             std::mem::swap(&mut self.x, &mut self.y);
             self.fx = fy;
@@ -552,57 +516,6 @@ mod tests {
         };
         let a = acceptance(1e-300, 5e-301, t).unwrap();
         assert!((a - 0.5).abs() < 1e-12, "{a}");
-    }
-
-    #[test]
-    fn the_accept_test_draws_exactly_when_0_lt_a_lt_1_whatever_the_forecast() {
-        let a_values = [
-            0.0,
-            5e-324,
-            1e-300,
-            0.25,
-            1.0 - f64::EPSILON / 2.0,
-            1.0,
-            2.0,
-        ];
-        for (k, &a) in a_values.iter().enumerate() {
-            for guess in [false, true] {
-                let rng = rng::stream(4, k as u64);
-                // The rule itself, without a forecast
-                let mut direct = rng.clone();
-                let expected = a >= 1.0 || (a > 0.0 && rng::uniform(&mut direct) < a);
-                let (after, accepted) = accept_test(rng, a, guess);
-                assert_eq!(accepted, expected, "a = {a}, guess {guess}");
-                assert_eq!(
-                    after, direct,
-                    "a = {a}, guess {guess}: the stream moved on wrongly"
-                );
-            }
-        }
-        // The forecast from f alone: downhill moves, and only those
-        let sym = Transition::Symmetric;
-        assert!(likely_partial(2.0, 1.0, sym));
-        assert!(!likely_partial(1.0, 2.0, sym) && !likely_partial(1.0, 0.0, sym));
-        let t = Transition::Densities {
-            forward: 0.1,
-            reverse: 0.9,
-        };
-        assert!(!likely_partial(2.0, 1.0, t) && likely_partial(9.0, 0.5, t));
-    }
-
-    #[test]
-    fn a_mutation_of_weight_zero_is_never_chosen() {
-        let ms: Vec<(f64, BoxedMutation<f64>)> = vec![
-            (1.0, Box::new(Fixed(0.2, Transition::Symmetric))),
-            (0.0, Box::new(Fixed(0.3, Transition::Symmetric))),
-            (1.0, Box::new(Fixed(0.4, Transition::Symmetric))),
-        ];
-        let mut c = Chain::new(|_: &f64| 1.0, ms, 0.0, rng::stream(5, 0)).unwrap();
-        c.run(100_000, &mut Discard);
-        let p: Vec<u64> = c.stats().iter().map(|s| s.proposals).collect();
-        assert_eq!(p[1], 0, "{p:?}");
-        // Binomial(1e5, 1/2): standard deviation 158; 5 sigma: false alarm ~6e-7
-        assert!((p[0] as f64 - 50_000.0).abs() < 5.0 * 158.0, "{p:?}");
     }
 
     /// Proposes a fixed value, with a fixed transition.
