@@ -22,9 +22,10 @@ use crate::rng::{Rng, Sampler, mix64, uniform};
 /// stream.
 pub const STRATIFIED_SLOTS: u32 = 4;
 
-/// The Sobol sequence's first coordinate is the bit-reversed index (van der Corput). Its
-/// second's generator matrix has column `j` is `v_j`, with `v_0 = 2^31` and `v_j = v_(j-1) ^ (v_(j-1) >> 1)`
-/// (Pascal's triangle modulo 2), applied a byte of the index at a time by tables.
+/// The Sobol sequence's first coordinate is the bit-reversed index (van der Corput). The
+/// second coordinate's generator matrix has column `j` equal to `v_j`, with `v_0 = 2^31`
+/// and `v_j = v_(j-1) ^ (v_(j-1) >> 1)` (Pascal's triangle modulo 2), applied a byte of the
+/// index at a time by tables.
 const SECOND: [[u32; 256]; 4] = second_dimension_tables();
 
 const fn second_dimension_tables() -> [[u32; 256]; 4] {
