@@ -285,8 +285,7 @@ pub fn diagnose(
             }
         }
     }
-    // Summed in class order, so that the total (and every share) is the same run to run
-    // Summed in class order, so that the total (and every share) is the same run to run
+    // Summed in class order, so that the total (and every share) is the same run to run.
     let lum_total: f64 = codes.iter().filter_map(|c| lum_of.get(c)).sum();
     let mut classes: Vec<ClassReport> = codes
         .iter()
