@@ -45,6 +45,19 @@ fn error(message: impl Into<String>) -> FilmError {
     }
 }
 
+/// A rectangle of a film's pixels: `width × height` of them from the corner `(x, y)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Region {
+    /// The left column.
+    pub x: usize,
+    /// The top row.
+    pub y: usize,
+    /// Columns.
+    pub width: usize,
+    /// Rows.
+    pub height: usize,
+}
+
 /// The largest side a film may have (PNG and EXR store sizes in 32 bits; this also keeps
 /// `width × height` far from overflow).
 pub const MAX_SIDE: usize = 1 << 16;
@@ -305,6 +318,75 @@ impl Film {
         write_atomic(path, &png).map_err(|e| error(e.to_string()))
     }
 
+    /// The pixels of `region` as a PNG file's bytes, each pixel a `scale × scale` square of
+    /// its 8-bit sRGB value (nearest neighbour: enlarged, never smoothed), so that a figure
+    /// shows the noise pixel for pixel. An error if the region is empty or leaves the film,
+    /// or if `scale` is 0 or makes a side larger than [`MAX_SIDE`].
+    pub fn encode_png_enlarged(
+        &self,
+        exposure: f64,
+        region: Region,
+        scale: usize,
+    ) -> Result<Vec<u8>, FilmError> {
+        let Region {
+            x,
+            y,
+            width,
+            height,
+        } = region;
+        let past = |a: usize, n: usize, side| a.checked_add(n).is_none_or(|end| end > side);
+        if width == 0 || height == 0 || past(x, width, self.width) || past(y, height, self.height) {
+            return Err(error(format!(
+                "the region {width} × {height} at ({x}, {y}) is not inside the {} × {} film",
+                self.width, self.height
+            )));
+        }
+        if scale == 0
+            || width
+                .max(height)
+                .checked_mul(scale)
+                .is_none_or(|n| n > MAX_SIDE)
+        {
+            return Err(error(format!(
+                "cannot enlarge {width} × {height} pixels {scale} times"
+            )));
+        }
+        let srgb = self.to_srgb8(exposure)?;
+        let mut bytes = Vec::with_capacity(3 * width * height * scale * scale);
+        for py in y..y + height {
+            let row = &srgb[3 * (py * self.width + x)..3 * (py * self.width + x + width)];
+            for _ in 0..scale {
+                for p in row.chunks_exact(3) {
+                    for _ in 0..scale {
+                        bytes.extend_from_slice(p);
+                    }
+                }
+            }
+        }
+        let (w, h) = ((width * scale) as u32, (height * scale) as u32);
+        let image = image::RgbImage::from_raw(w, h, bytes)
+            .ok_or_else(|| error("internal: PNG buffer size mismatch"))?;
+        let mut png = Vec::new();
+        image
+            .write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
+            .map_err(|e| error(e.to_string()))?;
+        Ok(png)
+    }
+
+    /// Writes [`Film::encode_png_enlarged`] to `path`, atomically.
+    pub fn write_png_enlarged(
+        &self,
+        path: &Path,
+        exposure: f64,
+        region: Region,
+        scale: usize,
+    ) -> Result<(), FilmError> {
+        let png = self
+            .encode_png_enlarged(exposure, region, scale)
+            .map_err(|e| error(format!("cannot write {}: {e}", path.display())))?;
+        write_atomic(path, &png).map_err(|e| error(e.to_string()))
+    }
+
     /// Writes [`Film::encode_exr`] to `path`, atomically.
     pub fn write_exr(&self, path: &Path) -> Result<(), FilmError> {
         let exr = self
@@ -557,6 +639,71 @@ mod tests {
         assert_eq!(img.get_pixel(2, 1).0, [137, 137, 137]);
         // One stop of exposure doubles the linear value: 0.25 → 0.5 → 188.
         assert_eq!(film.to_srgb8(1.0).unwrap()[3 * 5], 188);
+    }
+
+    #[test]
+    fn an_enlarged_region_repeats_each_pixel_in_a_square() {
+        let dir = temp_dir("enlarged");
+        let path = dir.join("crop.png");
+        // Every pixel a different grey, so a square taken from the wrong pixel shows
+        let film = Film::from_fn(5, 4, |x, y| [(x + 5 * y) as f64 / 20.0; 3]).unwrap();
+        let region = Region {
+            x: 1,
+            y: 2,
+            width: 3,
+            height: 2,
+        };
+        film.write_png_enlarged(&path, 0.0, region, 3).unwrap();
+        let img = image::open(&path).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (9, 6));
+        let srgb = film.to_srgb8(0.0).unwrap();
+        for (i, j, p) in img.enumerate_pixels() {
+            let (x, y) = (1 + i as usize / 3, 2 + j as usize / 3);
+            let k = 3 * (x + 5 * y);
+            assert_eq!(p.0, [srgb[k], srgb[k + 1], srgb[k + 2]], "({i}, {j})");
+        }
+        // Scale 1 over the whole film is the plain PNG
+        let whole = Region {
+            x: 0,
+            y: 0,
+            width: 5,
+            height: 4,
+        };
+        assert_eq!(
+            film.encode_png_enlarged(0.0, whole, 1).unwrap(),
+            film.encode_png(0.0).unwrap()
+        );
+    }
+
+    #[test]
+    fn an_enlarged_region_outside_the_film_or_of_scale_zero_is_an_error() {
+        let film = Film::new(5, 4).unwrap();
+        let at = |x, y, width, height| Region {
+            x,
+            y,
+            width,
+            height,
+        };
+        for r in [
+            at(3, 0, 3, 1),
+            at(0, 4, 1, 1),
+            at(0, 0, 0, 2),
+            at(usize::MAX, 0, 2, 1),
+        ] {
+            let e = film.encode_png_enlarged(0.0, r, 2).unwrap_err();
+            assert!(
+                e.message.contains("not inside the 5 × 4 film"),
+                "{r:?}: {e}"
+            );
+        }
+        let e = film
+            .encode_png_enlarged(0.0, at(0, 0, 2, 2), 0)
+            .unwrap_err();
+        assert!(e.message.contains("enlarge 2 × 2 pixels 0 times"), "{e}");
+        let e = film
+            .encode_png_enlarged(0.0, at(0, 0, 2, 2), MAX_SIDE)
+            .unwrap_err();
+        assert!(e.message.contains("times"), "{e}");
     }
 
     #[test]

@@ -279,6 +279,8 @@ fn ch03_runs_writes_its_summary_and_reuses_the_cached_reference() {
         "stratified_4spp.exr",
         "metropolis_4spp.png",
         "metropolis_4spp.exr",
+        "metropolis_4spp_crop.png",
+        "reference_crop.png",
         "metropolis_2spp_80px.png",
         "metropolis_2spp_0.5px.exr",
         "rmse_vs_samples.svg",
@@ -288,6 +290,9 @@ fn ch03_runs_writes_its_summary_and_reuses_the_cached_reference() {
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
+    // The crops: two fifths of each side (12 × 9 pixels), each pixel three times
+    let crop = image::open(out.join("metropolis_4spp_crop.png")).unwrap();
+    assert_eq!((crop.width(), crop.height()), (36, 27));
     // A second run reads the reference instead of rendering it again
     let reference = out.join("reference_32x24_16_seed2026.exr");
     let before = std::fs::metadata(&reference).unwrap().modified().unwrap();
@@ -440,6 +445,7 @@ fn ch04_runs_its_study_and_writes_its_summary() {
         "reference.png",
         "stratified_4spp.exr",
         "exponential_4spp.png",
+        "exponential_4spp_crop.png",
         "exponential_4spp.exr",
         "metropolis_4spp_8px.png",
         "step_lengths.svg",

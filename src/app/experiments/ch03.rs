@@ -18,7 +18,7 @@ pub use super::{Error, Progress};
 use crate::app::cli::{parse_positive, parse_probability, parse_size, parse_spp};
 use crate::figures::output::{self, file_label};
 use crate::figures::plot::{LineChart, Series, with_power_law};
-use crate::film::{self, Film};
+use crate::film::{self, Film, Region};
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
     self, DiagnosticsConfig, Filter, ImagePerturbation, MetropolisConfig, MetropolisImage,
@@ -237,10 +237,43 @@ impl Measured {
     }
 }
 
-/// Writes `film` as `<stem>.png` (exposure 0) and `<stem>.exr`.
+/// How many times the book's crops of chapters 3 and 4 enlarge each pixel.
+pub const CROP_SCALE: usize = 3;
+
+/// The part of a `width × height` image of the scene that the book shows enlarged: the
+/// blue ball's blur, the green ball's edge and the dim far floor behind them, where a
+/// chain's grain shows first (two fifths of each side: 128 × 96 of the 320 × 240 image).
+pub fn crop_region(width: usize, height: usize) -> Region {
+    Region {
+        x: width * 3 / 10,
+        y: height * 7 / 30,
+        width: (width * 2 / 5).max(1),
+        height: (height * 2 / 5).max(1),
+    }
+}
+
+/// Writes `film` as `<stem>.png` (exposure 0), `<stem>.exr`, and [`crop_region`] enlarged
+/// [`CROP_SCALE`] times as `<stem>_crop.png`.
 pub fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
     film.write_png(&out.join(format!("{stem}.png")), 0.0)?;
     film.write_exr(&out.join(format!("{stem}.exr")))?;
+    let region = crop_region(film.width(), film.height());
+    film.write_png_enlarged(
+        &out.join(format!("{stem}_crop.png")),
+        0.0,
+        region,
+        CROP_SCALE,
+    )?;
+    Ok(())
+}
+
+/// Writes the reference as `reference.png` and its crop as `reference_crop.png` (its EXR
+/// is the cache, written where it is rendered).
+pub fn write_reference_images(out: &Path, reference: &Film) -> Result<(), Error> {
+    reference.write_png(&out.join("reference.png"), 0.0)?;
+    let region = crop_region(reference.width(), reference.height());
+    let crop = out.join("reference_crop.png");
+    reference.write_png_enlarged(&crop, 0.0, region, CROP_SCALE)?;
     Ok(())
 }
 
@@ -368,7 +401,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         reference_path(cfg, out).display(),
         if cached { "cached" } else { "rendered" }
     ));
-    reference.write_png(&out.join("reference.png"), 0.0)?;
+    write_reference_images(out, &reference)?;
     // The budget sweep: stratified and Metropolis at the same number of samples
     let setup = Setup {
         cfg,

@@ -359,7 +359,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         ch03::reference_path(b, out).display(),
         if cached { "cached" } else { "rendered" }
     ));
-    reference.write_png(&out.join("reference.png"), 0.0)?;
+    ch03::write_reference_images(out, &reference)?;
     let setup = Setup {
         cfg: b,
         scene: &scene,
