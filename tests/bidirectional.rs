@@ -251,7 +251,6 @@ fn one_step_keeps_the_cornell_box_path_distribution() {
     let p = one_step(&space, &mutation, samples, 1);
     let tests = stationarity_tests(&p);
     report("cornell-box, right T", &p, &tests);
-    record_stationarity("bidirectional_stationarity_cornell-box", samples, &tests);
     println!("  {:.1} s", start.elapsed().as_secs_f64());
     assert_eq!(p.nan, 0, "NaN transition densities");
     assert!(
@@ -266,6 +265,7 @@ fn one_step_keeps_the_cornell_box_path_distribution() {
             STATS[q]
         );
     }
+    record_stationarity("bidirectional_stationarity_cornell-box", samples, &tests);
 }
 
 /// The same on the box with a glass sphere: specular vertices, generated from either side
@@ -280,7 +280,6 @@ fn one_step_keeps_the_cornell_glass_path_distribution() {
     let p = one_step(&space, &mutation, samples, 2);
     let tests = stationarity_tests(&p);
     report("cornell-glass, right T", &p, &tests);
-    record_stationarity("bidirectional_stationarity_cornell-glass", samples, &tests);
     let specular = p.specular_weight / p.total_weight;
     println!(
         "  {specular:.3} of the weight on paths through glass, {:.1} s",
@@ -299,6 +298,7 @@ fn one_step_keeps_the_cornell_glass_path_distribution() {
             STATS[q]
         );
     }
+    record_stationarity("bidirectional_stationarity_cornell-glass", samples, &tests);
 }
 
 /// Leaving the split with no camera-side vertex (all new vertices grown from the light) out
@@ -316,7 +316,6 @@ fn one_step_with_the_light_split_left_out_breaks_stationarity() {
     let p = one_step(&space, &mutation, samples, 3);
     let tests = stationarity_tests(&p);
     report("cornell-box, split 0 left out", &p, &tests);
-    record_stationarity("bidirectional_stationarity_split_left_out", samples, &tests);
     for q in [0, 1] {
         let (t2, dof, pv) = tests[q];
         assert!(
@@ -325,6 +324,7 @@ fn one_step_with_the_light_split_left_out_breaks_stationarity() {
             STATS[q]
         );
     }
+    record_stationarity("bidirectional_stationarity_split_left_out", samples, &tests);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -119,12 +119,12 @@ fn large_step_proposes_with_the_density_it_reports() {
         let m = LargeStep::new(&space, table(&space, 20_000));
         let (chi2, dof, p) = density_test(&m, 400_000, 5);
         println!("{name}, right T: chi2 = {chi2:.2} on {dof} dof, p = {p:.3e}");
+        assert!(dof >= 4, "{dof} lengths");
+        assert!(p > ALPHA, "{name}: chi2 = {chi2} on {dof} dof, p = {p:e}");
         stats_table::record(
             &format!("large_step_density_{name}"),
             stats_table::statistic(chi2, dof, p),
         );
-        assert!(dof >= 4, "{dof} lengths");
-        assert!(p > ALPHA, "{name}: chi2 = {chi2} on {dof} dof, p = {p:e}");
     }
 }
 
@@ -138,11 +138,11 @@ fn large_step_with_a_strategy_left_out_of_its_density_fails_the_density_test() {
     };
     let (chi2, dof, p) = density_test(&m, 100_000, 6);
     println!("cornell-box, s = 1 left out: chi2 = {chi2:.2} on {dof} dof, p = {p:.3e}");
+    assert!(p < 1e-6, "wrong T not caught: chi2 = {chi2} on {dof} dof");
     stats_table::record(
         "large_step_density_left_out",
         stats_table::statistic(chi2, dof, p),
     );
-    assert!(p < 1e-6, "wrong T not caught: chi2 = {chi2} on {dof} dof");
 }
 
 #[test]
@@ -207,13 +207,13 @@ fn large_step_with_a_strategy_left_out_breaks_stationarity() {
         &|x, y, r| m.propose(x, y, r),
     );
     o.report("cornell-box, large step with s = 1 left out, path length");
+    assert!(o.p_value < 1e-6, "wrong T not caught: {o:?}");
     stats_table::record(
         "large_step_stationarity_left_out",
         serde_json::json!({
             "path_length": stats_table::statistic(o.statistic, o.dof, o.p_value),
         }),
     );
-    assert!(o.p_value < 1e-6, "wrong T not caught: {o:?}");
 }
 
 #[test]

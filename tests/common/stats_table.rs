@@ -1,7 +1,9 @@
 //! The statistics a test measured, written for the book's tables: with
 //! `METROPOLIS_TEST_STATS` set to a folder (`tools/test_stats.sh` sets it), a test writes
 //! what it computed there as `<name>.json`, and the book quotes those numbers instead of
-//! typed copies. Unset, nothing is written.
+//! typed copies. Unset, nothing is written. A test records its table after its assertions
+//! passed, so a failing test writes none; `tools/test_stats.sh` keeps the book's tables
+//! unchanged unless every test passed.
 
 use std::path::PathBuf;
 
