@@ -7,7 +7,9 @@
 # the effective sample size of the statistic "the path lands in the top half" (mutations
 # divided by the mean integrated autocorrelation time of the diagnosed chains; "?" where
 # a chain was too short for its estimate to be reliable), and the image's mean luminance
-# relative to the reference's. Writes the table as OUT/sweep.json.
+# relative to the reference's, and the mean CPU seconds (user and system, of the whole run)
+# with the efficiency by them: on a machine shared with other work the CPU time grows less
+# than the wall-clock time. Writes the table as OUT/sweep.json.
 #
 #     bash tools/sweep.sh OUT REFERENCE_DIR SCENE SEEDS 'LABEL|FLAGS' ['LABEL|FLAGS' ...]
 #
@@ -29,7 +31,8 @@ for seed in $(seq 1 "$seeds"); do
         label=${s%%|*}
         read -r -a flags <<<"${s#*|}"
         dir=$out/$label/$seed
-        target/release/ch05_mlt --quiet "${scene_args[@]}" --seed "$seed" \
+        mkdir -p "$dir"
+        /usr/bin/time -f '%U %S' -o "$dir/cpu_seconds" target/release/ch05_mlt --quiet "${scene_args[@]}" --seed "$seed" \
             --mitsuba-reference "$reference" "${flags[@]}" --out "$dir" >/dev/null
         echo "$label seed $seed: $(grep -o '"rmse": [0-9.e-]*' "$dir/summary.json" | head -1)" >&2
     done
@@ -45,6 +48,8 @@ for label in labels:
     runs = [json.load(open(f"{out}/{label}/{s}/summary.json")) for s in range(1, seeds + 1)]
     mse = sum(r["rmse"] ** 2 for r in runs) / len(runs)
     t = sum(r["seconds"] for r in runs) / len(runs)
+    cpu = sum(sum(map(float, open(f"{out}/{label}/{s}/cpu_seconds").read().split()))
+              for s in range(1, seeds + 1)) / seeds
     taus = [d for r in runs for d in r.get("diagnostics", []) if d]
     ess = None
     if taus:
@@ -56,20 +61,25 @@ for label in labels:
         "rmse_range": [min(r["rmse"] for r in runs), max(r["rmse"] for r in runs)],
         "seconds": t,
         "mse_x_seconds": mse * t,
+        "cpu_seconds": cpu,
+        "mse_x_cpu_seconds": mse * cpu,
         "ess": ess,
         "ess_reliable": all(d["reliable"] for d in taus) if taus else None,
         "stuck_chains": sum(r.get("stuck_chains", 0) for r in runs) / len(runs),
         "mean_vs_reference": sum(lum(r["mean_radiance"]) for r in runs) / len(runs) / ref_mean - 1,
         "seeds": seeds,
     })
-base = rows[0]["mse_x_seconds"]
+base, base_cpu = rows[0]["mse_x_seconds"], rows[0]["mse_x_cpu_seconds"]
 for r in rows:
     r["efficiency"] = base / r["mse_x_seconds"]
+    r["efficiency_cpu"] = base_cpu / r["mse_x_cpu_seconds"]
 json.dump(rows, open(f"{out}/sweep.json", "w"), indent=1)
-print(f"{'setting':<22} {'RMSE':>8} {'range':>17} {'seconds':>8} {'efficiency':>10} {'ESS':>9} {'mean':>7}")
+print(f"{'setting':<22} {'RMSE':>8} {'range':>17} {'seconds':>8} {'efficiency':>10} "
+      f"{'CPU s':>7} {'by CPU':>6} {'ESS':>9} {'mean':>7}")
 for r in rows:
     ess = "-" if r["ess"] is None else f"{r['ess']:.0f}" + ("" if r["ess_reliable"] else "?")
     lo, hi = r["rmse_range"]
     print(f"{r['setting']:<22} {r['rmse']:8.5f} {lo:8.5f}-{hi:8.5f} {r['seconds']:8.2f} "
-          f"{r['efficiency']:10.2f} {ess:>9} {100 * r['mean_vs_reference']:+6.2f}%")
+          f"{r['efficiency']:10.2f} {r['cpu_seconds']:7.2f} {r['efficiency_cpu']:6.2f} {ess:>9} "
+          f"{100 * r['mean_vs_reference']:+6.2f}%")
 EOF
