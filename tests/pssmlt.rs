@@ -338,8 +338,8 @@ fn the_small_step_has_a_symmetric_transition_density() {
 // Images
 
 use metropolis::mlt::pssmlt::{
-    BEstimate, Integrand, Multiplexed, PssConfig, PssRender, Splat, render_mmlt, render_pss,
-    render_pssmlt,
+    BEstimate, Integrand, Multiplexed, PssBootstrap, PssConfig, PssRender, Splat, render_mmlt,
+    render_pss, render_pssmlt,
 };
 use metropolis::render::integrators::bdpt::{Bdpt, Subpaths, render_bdpt};
 use metropolis::render::integrators::path_tracer::render_path;
@@ -586,10 +586,11 @@ impl Integrand for LargeStepsUncounted<'_> {
     }
 }
 
-/// Large-step MIS (with expected values and with plain recording, PSSMLT and MMLT) and
-/// PSSMLT without it agree with the path tracer on the Cornell box, in the image mean and
-/// each ninth; the MIS weights without the large steps counted as uniform samples are
-/// rejected.
+/// Large-step MIS (with expected values and with plain recording, PSSMLT and MMLT, with and
+/// without the start points counted as uniform samples) and PSSMLT without it agree with
+/// the path tracer on the Cornell box, in the image mean and each ninth; the MIS weights
+/// without the large steps counted as uniform samples are rejected, and so are the start
+/// points added as uniform samples while the weights leave them out.
 #[test]
 fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
     let scene = cornell();
@@ -626,8 +627,45 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         };
         render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap()
     });
+    let mmlt_no_starts = films(&|i| {
+        let cfg = PssConfig {
+            bootstrap_mis: false,
+            ..mis(256, 2600 + i)
+        };
+        render_mmlt(&scene, &cfg, &|_| {}, &never).unwrap()
+    });
+    let no_starts = films(&|i| {
+        let cfg = PssConfig {
+            bootstrap_mis: false,
+            ..mis(64, 2700 + i)
+        };
+        render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap()
+    });
+    // Wrong: the start points splatted as uniform samples, but the chains' and the large
+    // steps' weights computed as if they were not there
+    let starts_uncounted = films(&|i| {
+        let cfg = PssConfig {
+            bootstrap_mis: false,
+            ..mis(64, 2800 + i)
+        };
+        let mut r = render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap();
+        let integrand = metropolis::mlt::pssmlt::Kelemen {
+            bdpt: Bdpt::new(&scene, None, cfg.seed),
+            min_depth: 0,
+        };
+        let boot = PssBootstrap::run(&integrand, cfg.bootstrap, cfg.seed);
+        let (b, pixels) = (boot.b[0], (SIDE * SIDE) as f64);
+        let mut uniform = Film::new(SIDE as usize, SIDE as usize).unwrap();
+        boot.splat_points(0, &mut uniform, b * cfg.p_large);
+        uniform.scale(b * pixels / cfg.mutations as f64);
+        r.film.merge(&uniform).unwrap();
+        r
+    });
     let uncounted = films(&|i| {
-        let cfg = mis(64, 2400 + i);
+        let cfg = PssConfig {
+            bootstrap_mis: false,
+            ..mis(64, 2400 + i)
+        };
         let integrand = LargeStepsUncounted(metropolis::mlt::pssmlt::Kelemen {
             bdpt: Bdpt::new(&scene, None, cfg.seed),
             min_depth: 0,
@@ -639,6 +677,14 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         ("pssmlt, large-step MIS", &pssmlt),
         ("pssmlt, large-step MIS, plain recording", &plain),
         ("mmlt, large-step MIS", &mmlt),
+        (
+            "mmlt, large-step MIS, start points not counted",
+            &mmlt_no_starts,
+        ),
+        (
+            "pssmlt, large-step MIS, start points not counted",
+            &no_starts,
+        ),
         ("pssmlt without large-step MIS", &without),
     ] {
         let z = z_scores(films, &path);
@@ -650,6 +696,12 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
     assert!(
         z[0] < -bound,
         "the missing uniform samples went unnoticed: {z:.2?}"
+    );
+    let z = z_scores(&starts_uncounted, &path);
+    println!("start points added but left out of the weights: z = {z:.2?}");
+    assert!(
+        z[0] > bound,
+        "the start points counted twice went unnoticed: {z:.2?}"
     );
 }
 

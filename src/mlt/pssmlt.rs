@@ -30,7 +30,9 @@
 //! two shares' weights sum to one at every point, so their sum estimates the image. Where
 //! `F` is small against `b_p p_large` the estimate is the uniform sampler's, where it is
 //! large the chains'. Multiplexed MLT does this per depth, with each depth's `b_d`, `N_d`
-//! and its one-strategy uniform points.
+//! and its one-strategy uniform points. The `n_p` uniform points the chains' start points
+//! are drawn from are a third set of density 1, evaluated already: counted too, the weight
+//! is `1 / (N_p (p_large + n_p / N_p + F(z) / b_p))`, and each point is recorded once.
 //!
 //! **Reproducible.** Chain `i` has its own stream; within a part the chains are dealt to
 //! groups with a film each, merged in group order, so the image does not depend on the
@@ -428,11 +430,13 @@ impl<I: Integrand> Target<PssPath> for PssTarget<'_, I> {
 
 // ANCHOR: pss_recorder
 /// Splats each contribution `c` of a recorded state with weight `w` as `w c / (F + m)`,
-/// and, with large-step MIS (`m = b_p p_large`), each large step's proposal once more as
-/// an independent sample, `w c / (F + m)`. Without it (`m = 0`): `w c / F`.
+/// and, with large-step MIS (`large`), each large step's proposal once more as an
+/// independent sample, `w c / (F + m)`. `m = b_p (p_large + n_p / N_p)` counts the
+/// uniform samples of both kinds; with no MIS (`m = 0`): `w c / F`.
 struct PssRecorder<'f> {
     film: &'f mut Film,
     m: f64,
+    large: bool,
 }
 
 impl PssRecorder<'_> {
@@ -455,7 +459,7 @@ impl Recorder<PssPath> for PssRecorder<'_> {
 
     #[inline]
     fn proposed(&mut self, y: &PssPath, w: f64) {
-        if self.m > 0.0 && y.x.large_step {
+        if self.large && y.x.large_step {
             self.splat(y, w);
         }
     }
@@ -492,6 +496,8 @@ pub struct PssBootstrap {
     pub zero: u64,
     /// Per part: running sums of its start points' targets (empty: none drawn).
     cdf: Vec<Vec<f64>>,
+    /// Per part: the target and contributions of each start point that carries light.
+    lit: Vec<Vec<(f64, Vec<Splat>)>>,
     seed: u64,
 }
 
@@ -515,6 +521,7 @@ impl PssBootstrap {
             invalid: 0,
             zero: 0,
             cdf: vec![Vec::new(); parts],
+            lit: vec![Vec::new(); parts],
             seed,
         };
         if let Some(est) = integrand.estimate_b(samples, seed) {
@@ -536,20 +543,27 @@ impl PssBootstrap {
     /// Evaluates `n` uniform points of part `p` as its start points; returns the sum of
     /// their targets and of their squares.
     fn draw_points(&mut self, integrand: &impl Integrand, p: usize, n: usize) -> (f64, f64) {
-        let f: Vec<f64> = (0..n)
+        let points: Vec<(f64, Vec<Splat>)> = (0..n)
             .into_par_iter()
             .map_init(
                 || PssPath::new(self.point(p, 0)),
                 |state, i| {
                     state.x = self.point(p, i);
-                    state.evaluate(integrand, p)
+                    let f = state.evaluate(integrand, p);
+                    let splats = if f.is_finite() && f > 0.0 {
+                        state.splats.clone()
+                    } else {
+                        Vec::new()
+                    };
+                    (f, splats)
                 },
             )
             .collect();
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
-        let cdf = &mut self.cdf[p];
+        let (cdf, lit) = (&mut self.cdf[p], &mut self.lit[p]);
         cdf.clear();
-        for w in f {
+        lit.clear();
+        for (w, splats) in points {
             let w = if w.is_finite() {
                 w
             } else {
@@ -560,8 +574,26 @@ impl PssBootstrap {
             sum.add(w);
             sum2.add(w * w);
             cdf.push(sum.value());
+            if w > 0.0 {
+                lit.push((w, splats));
+            }
         }
         (sum.value(), sum2.value())
+    }
+
+    /// The uniform points part `p`'s chains start from (those without light included).
+    pub fn points(&self, p: usize) -> usize {
+        self.cdf[p].len()
+    }
+
+    /// Splats part `p`'s start points as uniform samples of large-step MIS: each
+    /// contribution `c` of a point of target `F` with weight `1 / (F + m)`.
+    pub fn splat_points(&self, p: usize, film: &mut Film, m: f64) {
+        for (f, splats) in &self.lit[p] {
+            for s in splats {
+                film.splat(s.u, s.v, s.l.to_array(), 1.0 / (f + m));
+            }
+        }
     }
 
     /// Draws start points for every part with chains that has none yet: 16 per chain (at
@@ -647,6 +679,9 @@ pub struct PssConfig {
     /// proposal also counts as a uniform sample, and every sample is weighted by the
     /// balance heuristic of the two estimators (see the module's notes).
     pub large_step_mis: bool,
+    /// The chains' start points (uniform points of their part, already evaluated) counted
+    /// as uniform samples of the same MIS too, beside the large steps.
+    pub bootstrap_mis: bool,
     /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
     /// many samples per pixel, and only the longer paths by the chains (`None`: the chains
     /// render every path).
@@ -669,6 +704,7 @@ impl PssConfig {
             small: SmallStep::KELEMEN,
             recording: Recording::ExpectedValues,
             large_step_mis: true,
+            bootstrap_mis: true,
             direct_spp: None,
             seed,
         }
@@ -719,6 +755,8 @@ pub struct PssRender {
     pub bootstrap_zero: u64,
     /// Chains whose proposals were all rejected.
     pub stuck_chains: usize,
+    /// Start points (with light or not) counted as uniform samples of the MIS.
+    pub uniform_points: u64,
     /// Rays traced.
     pub rays: u64,
     /// For the first [`DIAGNOSED_CHAINS`] chains of the brightest part (after depth 0, the
@@ -802,6 +840,7 @@ pub fn render_pss<I: Integrand>(
     let mut parts = Vec::new();
     let mut first_chain = 0u64;
     let mut b_without_start = 0.0;
+    let mut uniform_points = 0u64;
     for p in 0..integrand.parts() {
         let (n_chains, n_mutations) = (chains[p], mutations[p]);
         let offset = first_chain;
@@ -820,6 +859,10 @@ pub fn render_pss<I: Integrand>(
         let groups = GROUPS.min(n_chains as usize);
         let per_chain = n_mutations / n_chains;
         let extra = n_mutations % n_chains;
+        // The uniform samples beside the N_p states: large steps and start points
+        let points = if cfg.bootstrap_mis { boot.points(p) } else { 0 };
+        let large = if cfg.large_step_mis { cfg.p_large } else { 0.0 };
+        let m = boot.b[p] * (large + points as f64 / n_mutations as f64);
         let results: Vec<Group> = (0..groups)
             .into_par_iter()
             .map(|g| -> Result<Group, MltError> {
@@ -840,12 +883,11 @@ pub fn render_pss<I: Integrand>(
                         .map_err(|e| MltError(format!("chain {}: {e}", offset + c)))?;
                     ch.set_recording(cfg.recording);
                     let n = per_chain + u64::from(c < extra);
-                    let m = if cfg.large_step_mis {
-                        boot.b[p] * cfg.p_large
-                    } else {
-                        0.0
+                    let mut rec = PssRecorder {
+                        film: &mut film,
+                        m,
+                        large: cfg.large_step_mis,
                     };
-                    let mut rec = PssRecorder { film: &mut film, m };
                     let diagnosed = p == brightest && (c as usize) < DIAGNOSED_CHAINS;
                     let mut series = Vec::new();
                     let top = h as f64 / 2.0;
@@ -894,7 +936,16 @@ pub fn render_pss<I: Integrand>(
         if part_done > 0 {
             part_film.scale(boot.b[p] * (w * h) as f64 / part_done as f64);
             film.merge(&part_film).expect("same size");
-        } else if !cancel.load(Ordering::Relaxed) {
+        }
+        // The start points as uniform samples, weighted as the chains' planned states are
+        if points > 0 {
+            let mut uniform = Film::new(w, h).expect("the camera's size is a valid film size");
+            boot.splat_points(p, &mut uniform, m);
+            uniform.scale(boot.b[p] * (w * h) as f64 / n_mutations as f64);
+            film.merge(&uniform).expect("same size");
+            uniform_points += points as u64;
+        }
+        if part_done == 0 && !cancel.load(Ordering::Relaxed) {
             b_without_start += boot.b[p];
         }
         done += part_done;
@@ -921,6 +972,7 @@ pub fn render_pss<I: Integrand>(
         bootstrap_invalid: boot.invalid,
         bootstrap_zero: boot.zero,
         stuck_chains,
+        uniform_points,
         rays,
         diagnostics: {
             diagnostics.sort_by_key(|d| d.0);

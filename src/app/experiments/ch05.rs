@@ -184,6 +184,11 @@ pub struct Config {
     #[arg(long, default_value_t = PssConfig::new(0, 0).large_step_mis,
           action = clap::ArgAction::Set, value_name = "BOOL", help_heading = "PSSMLT and MMLT")]
     pub large_step_mis: bool,
+    /// The chains' start points counted as BDPT samples of the same MIS too (they are
+    /// uniform points, evaluated already).
+    #[arg(long, default_value_t = PssConfig::new(0, 0).bootstrap_mis,
+          action = clap::ArgAction::Set, value_name = "BOOL", help_heading = "PSSMLT and MMLT")]
+    pub bootstrap_mis: bool,
     /// PSSMLT and MMLT: the small step's sizes.
     #[command(flatten, next_help_heading = "PSSMLT and MMLT")]
     pub small_step: SmallStep,
@@ -495,6 +500,7 @@ pub fn run(
                 max_depth: cfg.max_depth,
                 p_large: cfg.p_large,
                 large_step_mis: cfg.large_step_mis,
+                bootstrap_mis: cfg.bootstrap_mis,
                 small: cfg.small_step,
                 recording: if cfg.expected_values {
                     Recording::ExpectedValues

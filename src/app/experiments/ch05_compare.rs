@@ -351,6 +351,7 @@ fn render_pss_method(
         bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
         p_large,
         large_step_mis: cfg.large_step_mis,
+        bootstrap_mis: cfg.bootstrap_mis,
         small,
         direct_spp: match cfg.direct_spp {
             Some(0) => None,

@@ -145,6 +145,10 @@ pub struct PssSummary {
     /// Whether the large steps were also counted as BDPT samples (multiple importance
     /// sampling with the chains' samples).
     pub large_step_mis: bool,
+    /// Whether the chains' start points were counted as BDPT samples of the same MIS.
+    pub bootstrap_mis: bool,
+    /// The start points (with light or not) so counted.
+    pub uniform_points: u64,
     /// The small step's smallest and largest offsets.
     pub small_step: [f64; 2],
     /// Each mutation's acceptance rate.
@@ -285,6 +289,8 @@ pub fn pss_summary(r: &PssRender, cfg: &super::ch05::Config) -> PssSummary {
         b_std_error: r.b_std_error,
         p_large: cfg.p_large,
         large_step_mis: cfg.large_step_mis,
+        bootstrap_mis: cfg.bootstrap_mis,
+        uniform_points: r.uniform_points,
         small_step: [cfg.small_step.s1, cfg.small_step.s2],
         acceptance_rate,
         per_mutation,
@@ -402,6 +408,12 @@ impl ChainSummary {
                 "  proposals without light: {}; non-finite targets: {} proposals, {} bootstrap samples\n",
                 s.zero_contribution_proposals, s.invalid_proposals, s.bootstrap_invalid,
             ));
+            if s.bootstrap_mis {
+                report.push_str(&format!(
+                    "  start points counted as uniform samples: {}\n",
+                    s.uniform_points
+                ));
+            }
         }
         report
     }
