@@ -45,6 +45,17 @@ fn error(message: impl Into<String>) -> FilmError {
     }
 }
 
+/// A PNG file's bytes for `width × height` pixels of row-major 8-bit RGB.
+fn png_bytes(width: usize, height: usize, bytes: Vec<u8>) -> Result<Vec<u8>, FilmError> {
+    let image = image::RgbImage::from_raw(width as u32, height as u32, bytes)
+        .ok_or_else(|| error("internal: PNG buffer size mismatch"))?;
+    let mut png = Vec::new();
+    image
+        .write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| error(e.to_string()))?;
+    Ok(png)
+}
+
 /// A rectangle of a film's pixels: `width × height` of them from the corner `(x, y)`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Region {
@@ -273,14 +284,7 @@ impl Film {
     /// The image as a PNG file's bytes: 8-bit sRGB of each value times `2^exposure` (see
     /// [`Film::to_srgb8`]).
     pub fn encode_png(&self, exposure: f64) -> Result<Vec<u8>, FilmError> {
-        let bytes = self.to_srgb8(exposure)?;
-        let image = image::RgbImage::from_raw(self.width as u32, self.height as u32, bytes)
-            .ok_or_else(|| error("internal: PNG buffer size mismatch"))?;
-        let mut png = Vec::new();
-        image
-            .write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| error(e.to_string()))?;
-        Ok(png)
+        png_bytes(self.width, self.height, self.to_srgb8(exposure)?)
     }
 
     /// The image as an OpenEXR file's bytes: linear `f32` RGB. An error names the first
@@ -363,14 +367,7 @@ impl Film {
                 }
             }
         }
-        let (w, h) = ((width * scale) as u32, (height * scale) as u32);
-        let image = image::RgbImage::from_raw(w, h, bytes)
-            .ok_or_else(|| error("internal: PNG buffer size mismatch"))?;
-        let mut png = Vec::new();
-        image
-            .write_to(&mut Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| error(e.to_string()))?;
-        Ok(png)
+        png_bytes(width * scale, height * scale, bytes)
     }
 
     /// Writes [`Film::encode_png_enlarged`] to `path`, atomically.
