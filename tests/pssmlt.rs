@@ -623,6 +623,7 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
     let without = films(&|i| {
         let cfg = PssConfig {
             large_step_mis: false,
+            bootstrap_mis: false,
             ..config(64, 2500 + i)
         };
         render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap()

@@ -806,8 +806,8 @@ pub struct PssVariant {
     pub small: SmallStep,
     /// Whether the direct lighting is on the side, as the settings say (else in the chains).
     pub direct: bool,
-    /// Whether the large steps are weighted against the chains by MIS, as the settings say
-    /// (else the chains' samples alone).
+    /// Whether the large steps (and the start points) are weighted against the chains by
+    /// MIS, as the settings say (else the chains' samples alone).
     pub large_step_mis: bool,
 }
 
@@ -889,6 +889,7 @@ fn pss_ablation(
         let cfg = &Config {
             direct_spp: if v.direct { cfg.direct_spp } else { Some(0) },
             large_step_mis: cfg.large_step_mis && v.large_step_mis,
+            bootstrap_mis: cfg.bootstrap_mis && v.large_step_mis,
             ..cfg.clone()
         };
         let r = render_pss_method(scene, cfg, method, mpp, p_large, small, seed, cancel)?;
@@ -897,6 +898,7 @@ fn pss_ablation(
             variant: format!("{method}, {variant}"),
             p_large,
             large_step_mis: cfg.large_step_mis,
+            bootstrap_mis: cfg.bootstrap_mis,
             small_step: [small.s1, small.s2],
             rmse: rmse(&r.film, reference, Some(mask))?,
             seconds,

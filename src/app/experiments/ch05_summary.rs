@@ -514,6 +514,8 @@ pub struct PssAblationRow {
     pub p_large: f64,
     /// Whether the large steps were weighted against the chains by MIS.
     pub large_step_mis: bool,
+    /// Whether the start points were counted in the same MIS.
+    pub bootstrap_mis: bool,
     /// The small step's smallest and largest offsets.
     pub small_step: [f64; 2],
     /// RMSE against the reference.
