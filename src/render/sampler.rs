@@ -1,7 +1,7 @@
-//! Stratified numbers for the path tracer's first dimensions: the samples of one pixel
-//! share a (0, 2)-sequence per pair of dimensions, so that any power-of-two count of them
-//! puts exactly one point in each of that many equal boxes of the unit square (chapter 5,
-//! *Sampling f with a path tracer*).
+//! Stratified numbers for the first dimensions of the path tracer and of BDPT: the samples
+//! of one pixel share a (0, 2)-sequence per pair of dimensions, so that any power-of-two
+//! count of them puts exactly one point in each of that many equal boxes of the unit square
+//! (chapter 5, *Sampling f with a path tracer*).
 //!
 //! [`PixelSampler`] hands out numbers in slots: the `k`-th call of [`Sampler::next_1d`] or
 //! [`Sampler::next_2d`] takes slot `k`, the first (or both) coordinates of a point of the
@@ -12,8 +12,8 @@
 //! bits below the last of the sequence. The shift alone makes every point exactly uniform on
 //! [0, 1)² and the slots independent of each other, so each sample is distributed as with
 //! independent numbers and the image's mean is unchanged; only the spread of a pixel's
-//! samples shrinks. After [`STRATIFIED_SLOTS`] slots the numbers come from the sample's
-//! stream.
+//! samples shrinks. After the sampler's slots ([`STRATIFIED_SLOTS`] unless it is made
+//! with others) the numbers come from the sample's stream.
 
 use crate::rng::{Rng, Sampler, mix64, uniform};
 
@@ -90,6 +90,13 @@ fn to_unit(bits: u32, low: u64) -> f64 {
     (((bits as u64) << 21) | (low >> 43)) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
+/// The key of pixel number `pixel` (row-major) of the run seeded with `seed`, from which
+/// its samplers' scrambles derive.
+#[inline]
+pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
+    mix64(mix64(seed) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+}
+
 /// The numbers of one sample of one pixel: stratified slots, then its stream.
 #[derive(Clone, Debug)]
 pub struct PixelSampler {
@@ -99,27 +106,40 @@ pub struct PixelSampler {
     index: u32,
     /// The next slot.
     slot: u32,
+    /// The number of stratified slots.
+    slots: u32,
     /// The numbers after the stratified slots.
     rng: Rng,
 }
 
 impl PixelSampler {
     /// Sample `index` of the pixel whose scrambles derive from `key` (a hash of the seed and
-    /// the pixel), continuing with `rng` after the stratified slots.
+    /// the pixel), with [`STRATIFIED_SLOTS`] slots, continuing with `rng` after them.
     pub fn new(key: u64, index: u32, rng: Rng) -> PixelSampler {
+        PixelSampler::with_slots(key, index, STRATIFIED_SLOTS, rng)
+    }
+
+    /// [`PixelSampler::new`] with `slots` stratified slots.
+    pub fn with_slots(key: u64, index: u32, slots: u32, rng: Rng) -> PixelSampler {
         PixelSampler {
             key,
             index,
             slot: 0,
+            slots,
             rng,
         }
+    }
+
+    /// The stream that follows the stratified slots, where this sampler left it.
+    pub fn into_rng(self) -> Rng {
+        self.rng
     }
 
     // ANCHOR: stratified
     /// The next slot's point, if it is a stratified one.
     #[inline]
     fn stratified(&mut self) -> Option<[f64; 2]> {
-        if self.slot >= STRATIFIED_SLOTS {
+        if self.slot >= self.slots {
             return None;
         }
         let k = self.key ^ u64::from(self.slot).wrapping_mul(0x9e37_79b9_7f4a_7c15);

@@ -5,7 +5,10 @@
 //! [`generate_light_subpath`]) are joined by every strategy (s, t) ([`connect`]), weighted by
 //! the power heuristic through pbrt-v4's ratio walk ([`mis_weight`]); light tracing (t = 1)
 //! splats. Vertices follow [`crate::render::vertex`]; the pinhole's importance gives camera
-//! paths throughput one. Book: chapter 5, *Sampling f from both ends*.
+//! paths throughput one. A sample's first numbers (the point in the pixel and the camera's
+//! first direction; the light, the point on it and the direction from it) are stratified
+//! over the pixel's samples as the path tracer's are ([`PixelSampler`]).
+//! Book: chapter 5, *Sampling f from both ends*.
 
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
@@ -20,9 +23,10 @@ use crate::render::integrators::image_render::{self, PixelIntegrator};
 use crate::render::integrators::roulette;
 use crate::render::light::{LightSampler, emitted};
 use crate::render::material::Material;
+use crate::render::sampler::{PixelSampler, pixel_key};
 use crate::render::scene::Scene;
 use crate::render::vertex::{Vertex, VertexKind, geometry_term};
-use crate::rng::{self, Sampler, uniform};
+use crate::rng::{self, Rng, Sampler};
 
 /// The density (solid angle) with which the pinhole draws the unit direction `w` through a
 /// uniform point of its whole image, and equally its importance `We(w)`: `1 / (A cos³θ)`;
@@ -165,9 +169,10 @@ pub fn generate_light_subpath(
         // Room for the whole walk, unless a huge bound makes that a waste
         path.reserve(m.min(256));
     }
-    // 1. A point on a light: throughput Le / pdf_A.
-    let [u0, u1] = sampler.next_2d();
-    let ls = lights.sample(scene, [u0, u1, sampler.next_1d()]);
+    // 1. A light, and a point on it: throughput Le / pdf_A.
+    let pick = sampler.next_1d();
+    let [u, v] = sampler.next_2d();
+    let ls = lights.sample(scene, [pick, u, v]);
     let material = scene.bvh.triangles()[ls.triangle as usize].material;
     let y0 = Vertex {
         kind: VertexKind::Light,
@@ -385,6 +390,15 @@ pub fn mis_weight(
 }
 // ANCHOR_END: mis_weight
 
+/// Stratified slots of the camera subpath: the point in the pixel, the first direction.
+const CAMERA_SLOTS: u32 = 2;
+
+/// Stratified slots of the light subpath: the light, the point on it, the direction from it.
+const LIGHT_SLOTS: u32 = 3;
+
+/// Salts the light subpath's pixel key apart from the camera subpath's.
+const LIGHT_KEY: u64 = 0x6c62_272e_07bb_0142;
+
 /// Receives a strategy `(s, t)`, its unweighted contribution and its MIS weight.
 pub type StrategyVisit<'v> = dyn FnMut((usize, usize), &Contribution, f64) + 'v;
 
@@ -421,9 +435,26 @@ impl<'a> Bdpt<'a> {
         }
     }
 
+    /// The numbers of the camera subpath of sample `sample` of pixel number `pixel`
+    /// (row-major): the point in the pixel and the first direction stratified over the
+    /// pixel's samples ([`PixelSampler`]), then the sample's stream.
+    pub fn camera_sampler(&self, pixel: u64, sample: usize) -> PixelSampler {
+        let rng = rng::stream(self.seed, (pixel << 24) | sample as u64);
+        let key = pixel_key(self.seed, pixel);
+        PixelSampler::with_slots(key, sample as u32, CAMERA_SLOTS, rng)
+    }
+
+    /// The numbers of the light subpath of the same sample, continuing with `rng` (the
+    /// camera subpath's stream, where it left it): the light, the point on it and the
+    /// direction from it stratified, with scrambles of their own.
+    pub fn light_sampler(&self, pixel: u64, sample: usize, rng: Rng) -> PixelSampler {
+        let key = rng::mix64(pixel_key(self.seed, pixel) ^ LIGHT_KEY);
+        PixelSampler::with_slots(key, sample as u32, LIGHT_SLOTS, rng)
+    }
+
     // ANCHOR: sample
-    /// One sample for pixel `(px, py)` from its stream number `sample` (the path tracer's
-    /// numbering): returns the weighted sum of the strategies with `t ≥ 2` (the pixel's own
+    /// One sample for pixel `(px, py)`, its number `sample` among the pixel's (its numbers
+    /// from [`Bdpt::camera_sampler`] and [`Bdpt::light_sampler`]): returns the weighted sum of the strategies with `t ≥ 2` (the pixel's own
     /// estimate) and hands each weighted light-tracing contribution to `splat` with its
     /// image point.
     pub fn sample(
@@ -437,14 +468,25 @@ impl<'a> Bdpt<'a> {
         let scene = self.scene;
         let cam = &scene.camera;
         let pixel = (py * cam.width() as usize + px) as u64;
-        let mut rng = rng::stream(self.seed, (pixel << 24) | sample as u64);
-        let uv = (px as f64 + uniform(&mut rng), py as f64 + uniform(&mut rng));
-        generate_camera_subpath(scene, cam, uv, self.max_depth, &mut rng, &mut paths.camera);
+        // 1. The camera subpath through a point of the pixel.
+        let mut sampler = self.camera_sampler(pixel, sample);
+        let [du, dv] = sampler.next_2d();
+        let uv = (px as f64 + du, py as f64 + dv);
+        generate_camera_subpath(
+            scene,
+            cam,
+            uv,
+            self.max_depth,
+            &mut sampler,
+            &mut paths.camera,
+        );
+        // 2. The light subpath, its stream continuing the camera subpath's.
+        let mut sampler = self.light_sampler(pixel, sample, sampler.into_rng());
         generate_light_subpath(
             scene,
             &self.lights,
             self.max_depth,
-            &mut rng,
+            &mut sampler,
             &mut paths.light,
         );
         self.connect_all(paths, splat)
@@ -531,6 +573,7 @@ pub fn render_bdpt(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::uniform;
 
     /// Relative closeness.
     fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -650,6 +693,66 @@ mod tests {
             }
         }
         assert!(checked.iter().all(|&c| c > 500), "{checked:?}");
+    }
+
+    #[test]
+    fn a_samples_first_numbers_are_stratified_and_its_subpaths_independent() {
+        let scene = Scene::cornell_box([8, 8]).unwrap();
+        let bdpt = Bdpt::new(&scene, None, 3);
+        // The numbers of one sample: the camera's two slots, the light's three (the
+        // light's choice uses the first coordinate of its slot), then the stream's.
+        let draws = |pixel: u64, s: usize| {
+            let mut c = bdpt.camera_sampler(pixel, s);
+            let camera = [c.next_2d(), c.next_2d()];
+            let mut rest = c.clone();
+            let mut l = bdpt.light_sampler(pixel, s, c.into_rng());
+            let light = [[l.next_1d(), 0.5], l.next_2d(), l.next_2d()];
+            (camera, light, rest.next_1d(), l.next_1d())
+        };
+        // Over the 64 samples of a pixel each slot puts one point in each of 8 × 8 boxes
+        // (the light's choice one in each of 64 intervals); the numbers after the slots do
+        // not (64 independent points fill all 64 boxes with probability 64!/64^64).
+        for pixel in [0, 17, 63] {
+            let mut boxes = [[false; 64]; 7];
+            for s in 0..64 {
+                let (camera, light, after_camera, after_light) = draws(pixel, s);
+                for (k, p) in camera.iter().chain(&light).enumerate() {
+                    let cell = if k == 2 {
+                        (p[0] * 64.0) as usize
+                    } else {
+                        (p[0] * 8.0) as usize * 8 + (p[1] * 8.0) as usize
+                    };
+                    assert!(!boxes[k][cell], "pixel {pixel}, slot {k}, sample {s}");
+                    boxes[k][cell] = true;
+                }
+                boxes[5][(after_camera * 64.0) as usize] = true;
+                boxes[6][(after_light * 64.0) as usize] = true;
+            }
+            assert!(!boxes[5].iter().all(|&b| b) && !boxes[6].iter().all(|&b| b));
+        }
+        // Over 20,000 pixels at one sample index, the light's slots are uncorrelated with
+        // the camera's (Pearson |r| sqrt(n) < 3.9 per pair, false alarm 1e-4 each): with
+        // the camera's key the light's first slot would repeat the point in the pixel.
+        let n = 20_000;
+        let samples: Vec<_> = (0..n).map(|pixel| draws(pixel, 5)).collect();
+        let correlation = |x: &dyn Fn(usize) -> f64, y: &dyn Fn(usize) -> f64| {
+            let mean = |f: &dyn Fn(usize) -> f64| (0..n as usize).map(f).sum::<f64>() / n as f64;
+            let (mx, my) = (mean(x), mean(y));
+            let cov = mean(&|i| (x(i) - mx) * (y(i) - my));
+            cov / (mean(&|i| (x(i) - mx).powi(2)) * mean(&|i| (y(i) - my).powi(2))).sqrt()
+        };
+        for a in 0..2 {
+            for b in 0..3 {
+                // (The light's choice has no second coordinate.)
+                for (ca, cb) in [(0, 0), (1, 1)]
+                    .into_iter()
+                    .filter(|&p| b > 0 || p == (0, 0))
+                {
+                    let r = correlation(&|i| samples[i].0[a][ca], &|i| samples[i].1[b][cb]);
+                    assert!(r.abs() * (n as f64).sqrt() < 3.9, "slots {a}, {b}: r = {r}");
+                }
+            }
+        }
     }
 
     #[test]

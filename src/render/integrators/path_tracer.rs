@@ -17,7 +17,7 @@ use crate::render::geometry::ray::{Ray, offset_origin};
 use crate::render::integrators::image_render::{self, PixelIntegrator};
 use crate::render::integrators::roulette;
 use crate::render::light::{LightSampler, area_to_solid_angle, emitted};
-use crate::render::sampler::PixelSampler;
+use crate::render::sampler::{PixelSampler, pixel_key};
 use crate::render::scene::Scene;
 use crate::rng::{self, Rng, Sampler};
 
@@ -66,7 +66,7 @@ impl<'a> PathTracer<'a> {
     /// samples ([`PixelSampler`]), the rest from the sample's stream.
     pub fn pixel_sample(&self, px: usize, py: usize, sample: usize) -> DVec3 {
         let pixel = (py * self.scene.camera.width() as usize + px) as u64;
-        let key = rng::mix64(rng::mix64(self.seed) ^ pixel.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let key = pixel_key(self.seed, pixel);
         let mut sampler = PixelSampler::new(key, sample as u32, self.stream(px, py, sample));
         let [du, dv] = sampler.next_2d();
         let ray = self
