@@ -276,6 +276,10 @@ fn mlt_images_do_not_depend_on_the_number_of_threads() {
     assert_eq!(one.film.pixels(), two.film.pixels());
     assert_eq!(one.b, two.b);
     assert_eq!(one.mutations, two.mutations);
+    // So is the count of rays, which includes the bootstrap's (a camera ray per sample at
+    // least), wherever each piece ran.
+    assert_eq!(one.rays, two.rays);
+    assert!(one.rays > cfg.bootstrap as u64, "{}", one.rays);
     // And a different seed gives a different image.
     let other = render_mlt(
         &scene,

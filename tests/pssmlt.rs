@@ -866,6 +866,10 @@ fn pss_images_do_not_depend_on_the_number_of_threads() {
         let (one, two) = (run(1, &cfg), run(2, &cfg));
         assert_eq!(one.film.pixels(), two.film.pixels());
         assert_eq!((one.b, one.mutations), (two.b, two.mutations));
+        // So is the count of rays, which includes the bootstrap's (a camera ray per sample
+        // at least), wherever each piece ran.
+        assert_eq!(one.rays, two.rays);
+        assert!(one.rays > cfg.bootstrap as u64, "{}", one.rays);
         let other = run(
             2,
             &PssConfig {

@@ -24,7 +24,7 @@ use crate::render::integrators::bdpt::{
     Bdpt, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
 use crate::render::integrators::image_render;
-use crate::render::scene::Scene;
+use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Rng, uniform};
 use crate::stats::autocorr::{Iat, integrated_autocorrelation_time};
@@ -128,6 +128,8 @@ pub struct Bootstrap {
     /// The weight per strategy `(k, s)` (indexed by [`strategy_index`]), summed over the
     /// samples and divided by their number: each strategy's share of `b`.
     pub strategies: Vec<f64>,
+    /// Rays the samples traced.
+    pub rays: u64,
     /// Running sums of the samples' total weights (for drawing a sample ∝ its weight).
     cdf: Vec<f64>,
     seed: u64,
@@ -208,44 +210,49 @@ impl Bootstrap {
         // Chunks of samples in index order, each summing its strategies' weights in turn:
         // the sums do not depend on the threads.
         const CHUNK: usize = 1024;
-        let chunks: Vec<(Vec<f64>, Vec<f64>)> = (0..n.div_ceil(CHUNK))
+        type Chunk = ((Vec<f64>, Vec<f64>), u64);
+        let chunks: Vec<Chunk> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
-                let mut paths = (Vec::new(), Vec::new());
-                let mut strategies = Vec::new();
-                let totals = (c * CHUNK..((c + 1) * CHUNK).min(n))
-                    .map(|i| {
-                        if cancel.load(Ordering::Relaxed) {
-                            return None;
-                        }
-                        let mut total = 0.0;
-                        bootstrap_sample(
-                            space,
-                            seed,
-                            i,
-                            min_edges,
-                            &mut paths,
-                            &mut |zs, ys, w| {
-                                total += w;
-                                let (k, s) = (zs.len() + ys.len() - 1, ys.len());
-                                let j = strategy_index(k, s);
-                                if strategies.len() <= j {
-                                    strategies.resize(j + 1, 0.0);
-                                }
-                                strategies[j] += w;
-                            },
-                        );
-                        Some(total)
-                    })
-                    .collect::<Option<_>>()?;
-                Some((totals, strategies))
+                let (chunk, rays) = counting_rays(|| {
+                    let mut paths = (Vec::new(), Vec::new());
+                    let mut strategies = Vec::new();
+                    let totals = (c * CHUNK..((c + 1) * CHUNK).min(n))
+                        .map(|i| {
+                            if cancel.load(Ordering::Relaxed) {
+                                return None;
+                            }
+                            let mut total = 0.0;
+                            bootstrap_sample(
+                                space,
+                                seed,
+                                i,
+                                min_edges,
+                                &mut paths,
+                                &mut |zs, ys, w| {
+                                    total += w;
+                                    let (k, s) = (zs.len() + ys.len() - 1, ys.len());
+                                    let j = strategy_index(k, s);
+                                    if strategies.len() <= j {
+                                        strategies.resize(j + 1, 0.0);
+                                    }
+                                    strategies[j] += w;
+                                },
+                            );
+                            Some(total)
+                        })
+                        .collect::<Option<_>>()?;
+                    Some((totals, strategies))
+                });
+                Some((chunk?, rays))
             })
             .collect::<Option<_>>()?;
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let mut cdf = Vec::with_capacity(n);
         let mut strategies: Vec<f64> = Vec::new();
         let mut light_samples = 0;
-        for (totals, st) in &chunks {
+        let rays = chunks.iter().map(|c| c.1).sum();
+        for ((totals, st), _) in &chunks {
             for &w in totals {
                 light_samples += usize::from(w > 0.0);
                 sum.add(w);
@@ -274,6 +281,7 @@ impl Bootstrap {
             light_samples,
             effective_samples,
             strategies: strategies.iter().map(|w| w / nf).collect(),
+            rays,
             cdf,
             seed,
             min_edges,
@@ -895,7 +903,8 @@ pub fn render_mlt_with(
     let mut stats = vec![MutationStats::default(); names.len()];
     let (mut done, mut skipped) = (0, 0);
     let (mut stuck_chains, mut immobile_chains, mut unstarted_chains) = (0, 0, 0);
-    let mut rays = crate::render::scene::rays_on_this_thread() - rays_at_start;
+    // Every piece counted where it ran: the bootstrap, the groups, the direct lighting.
+    let mut rays = boot.rays;
     let mut diagnostics = Vec::new();
     let mut tally = probe.map(|_| Tally::default());
     for g in groups {

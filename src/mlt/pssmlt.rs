@@ -56,7 +56,7 @@ use crate::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
 use crate::render::integrators::image_render;
-use crate::render::scene::Scene;
+use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Sampler};
 use crate::stats::autocorr::{Iat, integrated_autocorrelation_time};
@@ -109,6 +109,8 @@ pub struct BEstimate {
     pub beyond: f64,
     /// Samples with a NaN or infinite contribution (left out).
     pub invalid: u64,
+    /// Rays the samples traced.
+    pub rays: u64,
 }
 
 /// A uniform image point from the first two numbers of a stream.
@@ -291,7 +293,7 @@ impl Integrand for Multiplexed<'_> {
         let parts = self.parts();
         // Fixed chunks summed in order: the result does not depend on the threads
         const CHUNK: usize = 1024;
-        type Sums = (Vec<(CompensatedSum, CompensatedSum)>, u64);
+        type Sums = (Vec<(CompensatedSum, CompensatedSum)>, u64, u64);
         let chunks: Vec<Sums> = (0..samples.div_ceil(CHUNK))
             .into_par_iter()
             .map_init(
@@ -299,6 +301,7 @@ impl Integrand for Multiplexed<'_> {
                 |(paths, per_depth), k| {
                     let mut sums = vec![(CompensatedSum::ZERO, CompensatedSum::ZERO); parts + 1];
                     let mut invalid = 0;
+                    let rays0 = crate::render::scene::rays_on_this_thread();
                     for i in k * CHUNK..((k + 1) * CHUNK).min(samples) {
                         let stream = rng::stream(seed, B_STREAMS + i as u64);
                         bdpt_subpaths(&bdpt, &mut PrimarySample::new(stream), paths);
@@ -318,18 +321,20 @@ impl Integrand for Multiplexed<'_> {
                             invalid += 1;
                         }
                     }
-                    (sums, invalid)
+                    let rays = crate::render::scene::rays_on_this_thread() - rays0;
+                    (sums, invalid, rays)
                 },
             )
             .collect();
         let mut total = vec![(CompensatedSum::ZERO, CompensatedSum::ZERO); parts + 1];
         let mut est = BEstimate::default();
-        for (sums, invalid) in &chunks {
+        for (sums, invalid, rays) in &chunks {
             for (t, s) in total.iter_mut().zip(sums) {
                 t.0.merge(&s.0);
                 t.1.merge(&s.1);
             }
             est.invalid += invalid;
+            est.rays += rays;
         }
         for (d, (sum, sum2)) in total.iter().enumerate() {
             let (b, se) = mean_and_std_error(sum.value(), sum2.value(), samples);
@@ -494,6 +499,8 @@ pub struct PssBootstrap {
     pub invalid: u64,
     /// Start points that carried no light.
     pub zero: u64,
+    /// Rays the samples and start points traced.
+    pub rays: u64,
     /// Per part: running sums of its start points' targets (empty: none drawn).
     cdf: Vec<Vec<f64>>,
     /// Per part: the target and contributions of each start point that carries light.
@@ -520,6 +527,7 @@ impl PssBootstrap {
             beyond: 0.0,
             invalid: 0,
             zero: 0,
+            rays: 0,
             cdf: vec![Vec::new(); parts],
             lit: vec![Vec::new(); parts],
             seed,
@@ -527,6 +535,7 @@ impl PssBootstrap {
         if let Some(est) = integrand.estimate_b(samples, seed) {
             (boot.b, boot.b_std_error, boot.beyond) = (est.b, est.b_std_error, est.beyond);
             boot.invalid = est.invalid;
+            boot.rays = est.rays;
             return boot;
         }
         let per_part = samples / parts;
@@ -543,27 +552,30 @@ impl PssBootstrap {
     /// Evaluates `n` uniform points of part `p` as its start points; returns the sum of
     /// their targets and of their squares.
     fn draw_points(&mut self, integrand: &impl Integrand, p: usize, n: usize) -> (f64, f64) {
-        let points: Vec<(f64, Vec<Splat>)> = (0..n)
+        let points: Vec<((f64, Vec<Splat>), u64)> = (0..n)
             .into_par_iter()
             .map_init(
                 || PssPath::new(self.point(p, 0)),
                 |state, i| {
                     state.x = self.point(p, i);
-                    let f = state.evaluate(integrand, p);
-                    let splats = if f.is_finite() && f > 0.0 {
-                        state.splats.clone()
-                    } else {
-                        Vec::new()
-                    };
-                    (f, splats)
+                    counting_rays(|| {
+                        let f = state.evaluate(integrand, p);
+                        let splats = if f.is_finite() && f > 0.0 {
+                            state.splats.clone()
+                        } else {
+                            Vec::new()
+                        };
+                        (f, splats)
+                    })
                 },
             )
             .collect();
+        self.rays += points.iter().map(|p| p.1).sum::<u64>();
         let (mut sum, mut sum2) = (CompensatedSum::ZERO, CompensatedSum::ZERO);
         let (cdf, lit) = (&mut self.cdf[p], &mut self.lit[p]);
         cdf.clear();
         lit.clear();
-        for (w, splats) in points {
+        for ((w, splats), _) in points {
             let w = if w.is_finite() {
                 w
             } else {
@@ -807,7 +819,6 @@ pub fn render_pss<I: Integrand>(
             cfg.p_large
         )));
     }
-    let rays_at_start = crate::render::scene::rays_on_this_thread();
     let (w, h) = (
         scene.camera.width() as usize,
         scene.camera.height() as usize,
@@ -835,7 +846,8 @@ pub fn render_pss<I: Integrand>(
     let mut film = Film::new(w, h).expect("the camera's size is a valid film size");
     let mut stats = vec![MutationStats::default(); names.len()];
     let (mut done, mut stuck_chains) = (0u64, 0usize);
-    let mut rays = crate::render::scene::rays_on_this_thread() - rays_at_start;
+    // Every piece counted where it ran: the bootstrap and the groups.
+    let mut rays = boot.rays;
     let mut diagnostics = Vec::new();
     let mut parts = Vec::new();
     let mut first_chain = 0u64;

@@ -140,6 +140,14 @@ pub fn rays_on_this_thread() -> u64 {
     RAYS.with(|c| c.get())
 }
 
+/// Runs `f` and returns what it returns with the rays it traced (on this thread): the way
+/// to count the rays of work spread over threads, piece by piece.
+pub fn counting_rays<T>(f: impl FnOnce() -> T) -> (T, u64) {
+    let start = rays_on_this_thread();
+    let value = f();
+    (value, rays_on_this_thread() - start)
+}
+
 impl Scene {
     /// Loads the scene described by the JSON file `path`, or by `path/scene.json` if `path`
     /// is a directory.
