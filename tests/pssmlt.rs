@@ -567,22 +567,36 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
     );
 }
 
-/// Kelemen's PSSMLT whose proposals all say they came from a small step, so that large-step
-/// MIS weighs every sample by the balance heuristic but never counts a large step as a
-/// uniform sample of its own: a deliberately wrong weighting (the uniform estimator's share
-/// of the image is missing).
-struct LargeStepsUncounted<'a>(metropolis::mlt::pssmlt::Kelemen<'a>);
+/// Kelemen's PSSMLT with every evaluation tampered with afterwards (its primary sample and
+/// splats handed to `tamper`): the deliberately wrong integrands of these tests.
+struct Tampered<'a, T> {
+    kelemen: metropolis::mlt::pssmlt::Kelemen<'a>,
+    tamper: T,
+}
 
-impl Integrand for LargeStepsUncounted<'_> {
+impl<T: Fn(&mut PrimarySample, &mut Vec<Splat>) + Sync> Integrand for Tampered<'_, T> {
     fn parts(&self) -> usize {
         1
     }
     fn part_name(&self, p: usize) -> String {
-        self.0.part_name(p)
+        self.kelemen.part_name(p)
     }
     fn evaluate(&self, p: usize, x: &mut PrimarySample, paths: &mut Subpaths, s: &mut Vec<Splat>) {
-        self.0.evaluate(p, x, paths, s);
-        x.large_step = false;
+        self.kelemen.evaluate(p, x, paths, s);
+        (self.tamper)(x, s);
+    }
+}
+
+/// Kelemen's PSSMLT whose proposals all say they came from a small step, so that large-step
+/// MIS weighs every sample by the balance heuristic but never counts a large step as a
+/// uniform sample of its own: a deliberately wrong weighting (the uniform estimator's share
+/// of the image is missing).
+fn large_steps_uncounted(
+    kelemen: metropolis::mlt::pssmlt::Kelemen<'_>,
+) -> Tampered<'_, impl Fn(&mut PrimarySample, &mut Vec<Splat>) + Sync> {
+    Tampered {
+        kelemen,
+        tamper: |x: &mut PrimarySample, _: &mut Vec<Splat>| x.large_step = false,
     }
 }
 
@@ -667,7 +681,7 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
             bootstrap_mis: false,
             ..mis(64, 2400 + i)
         };
-        let integrand = LargeStepsUncounted(metropolis::mlt::pssmlt::Kelemen {
+        let integrand = large_steps_uncounted(metropolis::mlt::pssmlt::Kelemen {
             bdpt: Bdpt::new(&scene, None, cfg.seed),
             min_depth: 0,
         });
@@ -711,28 +725,24 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
 
 /// Kelemen's PSSMLT whose contributions are NaN for a tenth of primary sample space (the
 /// first camera number below 0.1) and infinite for another twentieth.
-struct Poisoned<'a>(metropolis::mlt::pssmlt::Kelemen<'a>);
-
-impl Integrand for Poisoned<'_> {
-    fn parts(&self) -> usize {
-        1
-    }
-    fn part_name(&self, p: usize) -> String {
-        self.0.part_name(p)
-    }
-    fn evaluate(&self, p: usize, x: &mut PrimarySample, paths: &mut Subpaths, s: &mut Vec<Splat>) {
-        self.0.evaluate(p, x, paths, s);
-        let u = x.values(CAMERA_STREAM)[0];
-        let bad = if u < 0.1 {
-            f64::NAN
-        } else if u < 0.15 {
-            f64::INFINITY
-        } else {
-            return;
-        };
-        if let Some(first) = s.first_mut() {
-            first.l.x = bad;
-        }
+fn poisoned(
+    kelemen: metropolis::mlt::pssmlt::Kelemen<'_>,
+) -> Tampered<'_, impl Fn(&mut PrimarySample, &mut Vec<Splat>) + Sync> {
+    Tampered {
+        kelemen,
+        tamper: |x: &mut PrimarySample, s: &mut Vec<Splat>| {
+            let u = x.values(CAMERA_STREAM)[0];
+            let bad = if u < 0.1 {
+                f64::NAN
+            } else if u < 0.15 {
+                f64::INFINITY
+            } else {
+                return;
+            };
+            if let Some(first) = s.first_mut() {
+                first.l.x = bad;
+            }
+        },
     }
 }
 
@@ -743,7 +753,7 @@ impl Integrand for Poisoned<'_> {
 fn non_finite_contributions_are_counted_and_never_reach_the_image() {
     let scene = cornell();
     let cfg = config(16, 7);
-    let integrand = Poisoned(metropolis::mlt::pssmlt::Kelemen {
+    let integrand = poisoned(metropolis::mlt::pssmlt::Kelemen {
         bdpt: Bdpt::new(&scene, None, cfg.seed),
         min_depth: 0,
     });

@@ -340,21 +340,7 @@ impl<'a> PathSpace<'a> {
         };
         let ray = Ray::new(origin, w);
         let hit = self.scene.intersect(&ray, f64::INFINITY)?;
-        let triangle = self.scene.triangle(&hit);
-        let material = self.scene.material(triangle);
-        let n = triangle.normal();
-        Some(Vertex {
-            kind: VertexKind::Surface,
-            p: ray.at(hit.t),
-            n_geo: n,
-            n_shading: n,
-            triangle: Some(hit.triangle),
-            material: Some(triangle.material),
-            delta: bsdf::is_specular(&material.surface),
-            pdf_fwd: 0.0,
-            pdf_rev: 0.0,
-            beta: DVec3::ONE,
-        })
+        Some(Vertex::at_hit(self.scene, &ray, &hit, DVec3::ONE))
     }
 
     /// True if the segment between `a` and `b` is unblocked.
@@ -389,6 +375,31 @@ impl<'a> PathSpace<'a> {
         }
         emits
     }
+
+    // ANCHOR: join_kept
+    /// The shared end of the perturbations: `y`, traced up to the vertex that replaces the
+    /// last of `x`'s changed ones, is joined to `x`'s kept vertices `kept` (or, if there are
+    /// none, its last vertex must lie on a light) and evaluated. False if the connection is
+    /// blocked, the end is not on a light, or `y` carries no light.
+    pub fn join_kept(&self, y: &mut LightPath, kept: &[Vertex]) -> bool {
+        match kept.first() {
+            None => {
+                if !self.end_on_light(&mut y.vertices) {
+                    return false;
+                }
+            }
+            Some(next) => {
+                let last = y.vertices.last().expect("a traced vertex");
+                if !self.visible(last, next) {
+                    return false;
+                }
+                y.vertices.extend_from_slice(kept);
+            }
+        }
+        self.evaluate(y);
+        y.lum != 0.0
+    }
+    // ANCHOR_END: join_kept
 
     // ANCHOR: extend
     /// Appends `n` vertices to `x` by a walk from the camera side: from the pinhole a uniform

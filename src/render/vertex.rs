@@ -8,6 +8,11 @@
 
 use glam::DVec3;
 
+use crate::render::bsdf;
+use crate::render::geometry::bvh::Hit;
+use crate::render::geometry::ray::Ray;
+use crate::render::scene::Scene;
+
 /// What kind of point a vertex is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VertexKind {
@@ -58,6 +63,26 @@ impl Vertex {
             pdf_fwd: 1.0,
             pdf_rev: 0.0,
             beta: DVec3::ONE,
+        }
+    }
+
+    /// The surface vertex where `ray` hits the scene (`hit`), with throughput `beta` and its
+    /// densities still zero.
+    pub fn at_hit(scene: &Scene, ray: &Ray, hit: &Hit, beta: DVec3) -> Vertex {
+        let triangle = scene.triangle(hit);
+        let material = scene.material(triangle);
+        let n = triangle.normal();
+        Vertex {
+            kind: VertexKind::Surface,
+            p: ray.at(hit.t),
+            n_geo: n,
+            n_shading: n,
+            triangle: Some(hit.triangle),
+            material: Some(triangle.material),
+            delta: bsdf::is_specular(&material.surface),
+            pdf_fwd: 0.0,
+            pdf_rev: 0.0,
+            beta,
         }
     }
 

@@ -97,6 +97,43 @@ pub(crate) fn failed(y: &mut LightPath) -> Transition {
     }
 }
 
+// ANCHOR: trace_from_new_image_point
+/// Steps 1 and 2 of the perturbations that move the image point: moves `x`'s image point
+/// by a log-uniform step of `r1` to `r2` pixels, then traces `y_1 … y_n` from the pinhole,
+/// each `y_i` with `i < n` leaving along the direction `next(i, y_i, w)` gives it (`w` the
+/// direction that reached `y_i`; `None` fails the proposal). False if the proposal failed.
+pub(crate) fn trace_from_new_image_point(
+    space: &PathSpace,
+    x: &LightPath,
+    y: &mut LightPath,
+    (r1, r2): (f64, f64),
+    n: usize,
+    rng: &mut Rng,
+    mut next: impl FnMut(usize, &Vertex, DVec3, &mut Rng) -> Option<DVec3>,
+) -> bool {
+    let cam = &space.scene.camera;
+    let Some((u, v)) = perturb_image_point(x.image, r1, r2, cam, rng) else {
+        return false;
+    };
+    y.vertices.push(x.vertices[0]);
+    let mut w = cam.generate_ray(u, v).direction;
+    for i in 1..=n {
+        let Some(hit) = space.trace(&y.vertices[i - 1], w) else {
+            return false;
+        };
+        y.vertices.push(hit);
+        if i == n {
+            break;
+        }
+        match next(i, &hit, w, rng) {
+            Some(wi) => w = wi,
+            None => return false,
+        }
+    }
+    true
+}
+// ANCHOR_END: trace_from_new_image_point
+
 /// The densities of a mutation that does not apply to `x`.
 pub(crate) const NOT_APPLICABLE: Transition = Transition::Densities {
     forward: 0.0,
@@ -153,54 +190,22 @@ impl<'a> LensPerturbation<'a> {
     /// `f = 0`; a path the mutation does not handle gives `forward = 0`.
     pub fn propose(&self, x: &LightPath, y: &mut LightPath, rng: &mut Rng) -> Transition {
         let space = self.space;
-        let cam = &space.scene.camera;
         let xv = &x.vertices;
         y.vertices.clear();
         let Some(j) = Self::junction(xv) else {
             y.set_zero();
             return NOT_APPLICABLE;
         };
-        let k = x.edges();
         // 1. The new image point: a log-uniform step in a uniform direction.
-        let Some((u, v)) = perturb_image_point(x.image, self.r1, self.r2, cam, rng) else {
-            return failed(y);
-        };
         // 2. Trace from the pinhole through the specular vertices, following x's lobes.
-        y.vertices.push(xv[0]);
-        let mut w = cam.generate_ray(u, v).direction;
-        for i in 1..=j {
-            let Some(hit) = space.trace(&y.vertices[i - 1], w) else {
-                return failed(y);
-            };
-            y.vertices.push(hit);
-            if i == j {
-                break;
-            }
-            // A specular vertex is needed here.
-            let Some(s) = surface(space, &hit).filter(|_| hit.delta) else {
-                return failed(y);
-            };
-            match follow_lobe(s, -w, hit.n_geo, reflected_at(xv, i)) {
-                Some(next) => w = next,
-                None => return failed(y),
-            }
-        }
+        let traced =
+            trace_from_new_image_point(space, x, y, (self.r1, self.r2), j, rng, |i, hit, w, _| {
+                // A specular vertex is needed here.
+                let s = surface(space, hit).filter(|_| hit.delta)?;
+                follow_lobe(s, -w, hit.n_geo, reflected_at(xv, i))
+            });
         // 3. y_j must be non-specular: on a light if it ends the path, else joined to x_{j+1}.
-        if y.vertices[j].delta {
-            return failed(y);
-        }
-        if j == k {
-            if !space.end_on_light(&mut y.vertices) {
-                return failed(y);
-            }
-        } else {
-            if !space.visible(&y.vertices[j], &xv[j + 1]) {
-                return failed(y);
-            }
-            y.vertices.extend_from_slice(&xv[j + 1..]);
-        }
-        space.evaluate(y);
-        if y.lum == 0.0 {
+        if !traced || y.vertices[j].delta || !space.join_kept(y, &xv[j + 1..]) {
             return failed(y);
         }
         self.densities(x, y, j)

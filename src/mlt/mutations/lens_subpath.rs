@@ -153,18 +153,7 @@ impl<'a> LensSubpath<'a> {
         }
         let jy = y.vertices.len() - 1;
         // 3. Join to x_{j+1}, or end on a light if x had nothing after x_j.
-        if kept == 0 {
-            if !space.end_on_light(&mut y.vertices) {
-                return failed(y);
-            }
-        } else {
-            if !space.visible(&y.vertices[jy], &xv[j + 1]) {
-                return failed(y);
-            }
-            y.vertices.extend_from_slice(&xv[j + 1..]);
-        }
-        space.evaluate(y);
-        if y.lum == 0.0 {
+        if !space.join_kept(y, &xv[j + 1..]) {
             return failed(y);
         }
         self.densities(x, y, j, jy)

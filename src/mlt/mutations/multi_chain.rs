@@ -12,7 +12,7 @@ use std::f64::consts::PI;
 use crate::mcmc::chain::Transition;
 use crate::mlt::mutations::lens::{
     LensPerturbation, NOT_APPLICABLE, failed, first_non_specular, follow_lobe, log_uniform,
-    perturb_image_point, reflected_at, surface,
+    reflected_at, surface, trace_from_new_image_point,
 };
 use crate::mlt::path_space::{Generation, LightPath, Lobes, PathSpace, dir};
 use crate::render::bsdf::{self, orthonormal_basis};
@@ -107,61 +107,37 @@ impl<'a> MultiChainPerturbation<'a> {
     /// `f = 0`; a path the mutation does not handle gives `forward = 0`.
     pub fn propose(&self, x: &LightPath, y: &mut LightPath, rng: &mut Rng) -> Transition {
         let space = self.space;
-        let cam = &space.scene.camera;
         let xv = &x.vertices;
         y.vertices.clear();
         let Some(m) = Self::stop(xv) else {
             y.set_zero();
             return NOT_APPLICABLE;
         };
-        let k = x.edges();
         // 1. The new image point: a log-uniform step in a uniform direction.
-        let Some((u, v)) = perturb_image_point(x.image, self.r1, self.r2, cam, rng) else {
-            return failed(y);
-        };
         // 2. Trace y1 … y_m: through specular vertices by x's lobes, from each middle
-        //    diffuse vertex along x's old direction turned a little.
-        y.vertices.push(xv[0]);
-        let mut w = cam.generate_ray(u, v).direction;
-        for i in 1..=m {
-            let Some(hit) = space.trace(&y.vertices[i - 1], w) else {
-                return failed(y);
-            };
-            y.vertices.push(hit);
-            // Each vertex must be of x's kind (specular where x is, diffuse where x is).
-            if hit.delta != xv[i].delta {
-                return failed(y);
-            }
-            if i == m {
-                break;
-            }
-            w = if hit.delta {
-                let Some(s) = surface(space, &hit) else {
-                    return failed(y);
-                };
-                match follow_lobe(s, -w, hit.n_geo, reflected_at(xv, i)) {
-                    Some(next) => next,
-                    None => return failed(y),
+        //    diffuse vertex along x's old direction turned a little. Each vertex must be of
+        //    x's kind (specular where x is, diffuse where x is).
+        let traced = trace_from_new_image_point(
+            space,
+            x,
+            y,
+            (self.r1, self.r2),
+            m,
+            rng,
+            |i, hit, w, rng| {
+                if hit.delta != xv[i].delta {
+                    None
+                } else if hit.delta {
+                    follow_lobe(surface(space, hit)?, -w, hit.n_geo, reflected_at(xv, i))
+                } else {
+                    let theta = log_uniform(self.theta1, self.theta2, uniform(rng));
+                    let phi = 2.0 * PI * uniform(rng);
+                    Some(turn(dir(&xv[i], &xv[i + 1]), theta, phi))
                 }
-            } else {
-                let theta = log_uniform(self.theta1, self.theta2, uniform(rng));
-                let phi = 2.0 * PI * uniform(rng);
-                turn(dir(&xv[i], &xv[i + 1]), theta, phi)
-            };
-        }
+            },
+        );
         // 3. y_m ends the path on a light, or is joined to the kept x_{m+1}.
-        if m == k {
-            if !space.end_on_light(&mut y.vertices) {
-                return failed(y);
-            }
-        } else {
-            if !space.visible(&y.vertices[m], &xv[m + 1]) {
-                return failed(y);
-            }
-            y.vertices.extend_from_slice(&xv[m + 1..]);
-        }
-        space.evaluate(y);
-        if y.lum == 0.0 {
+        if !traced || y.vertices[m].delta != xv[m].delta || !space.join_kept(y, &xv[m + 1..]) {
             return failed(y);
         }
         match self.densities(x, y, m) {

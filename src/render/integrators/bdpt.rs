@@ -81,21 +81,8 @@ fn random_walk(
         let Some(hit) = scene.intersect(&ray, f64::INFINITY) else {
             break;
         };
-        let triangle = scene.triangle(&hit);
-        let material = scene.material(triangle);
-        let n = triangle.normal();
-        let mut v = Vertex {
-            kind: VertexKind::Surface,
-            p: ray.at(hit.t),
-            n_geo: n,
-            n_shading: n,
-            triangle: Some(hit.triangle),
-            material: Some(triangle.material),
-            delta: bsdf::is_specular(&material.surface),
-            pdf_fwd: 0.0,
-            pdf_rev: 0.0,
-            beta,
-        };
+        let mut v = Vertex::at_hit(scene, &ray, &hit, beta);
+        let (material, n) = (scene.material(scene.triangle(&hit)), v.n_geo);
         let prev = path[path.len() - 1];
         v.pdf_fwd = prev.convert_density(pdf_dir, &v);
         path.push(v);
