@@ -28,22 +28,26 @@
 //!
 //! Where a path sample's time goes: callgrind, `ch05_mlt --integrator path` at 64 × 64
 //! with 16 spp on one thread, millions of instructions of the whole process, each
-//! instruction charged to the source it came from (inlined code included: the BVH's
-//! queries to "BVH traversal" but for the triangle test's lines), before the four-wide BVH
-//! (049e9aa) and now:
+//! instruction charged to the source it came from (inlined code included: a line of the
+//! triangle test, the light sampler, the random numbers and the stratified sampler, the
+//! BSDF, or the film to that part; any other line to the function it runs in, so the BVH's
+//! queries to "BVH traversal"), before the four-wide BVH (049e9aa) and now (with the
+//! stratified first numbers of 5c32077, measured on 219e5ee):
 //!
 //! | part                     | box before | box now | glass before | glass now |
 //! | ------------------------ | ---------: | ------: | -----------: | --------: |
-//! | BVH traversal, all rays  |      487.3 |   294.3 |        767.3 |     377.0 |
-//! | triangle tests           |       94.4 |    49.0 |         72.6 |      42.4 |
-//! | path tracer's arithmetic |       79.3 |    74.8 |         82.9 |      77.9 |
-//! | shading, BSDF sampling   |       53.4 |    39.9 |         55.0 |      41.6 |
-//! | light sampling, RNG      |       46.8 |    36.9 |         47.3 |      37.3 |
-//! | film, render loop        |        2.0 |     2.0 |          2.0 |       2.0 |
-//! | load, output, threads    |        6.7 |    11.1 |         18.6 |      24.1 |
-//! | total                    |      770.0 |   508.1 |       1045.7 |     602.3 |
+//! | BVH traversal, all rays  |      487.3 |   293.1 |        767.3 |     373.3 |
+//! | triangle tests           |       94.4 |    48.7 |         72.6 |      41.9 |
+//! | path tracer's arithmetic |       79.3 |    77.5 |         82.9 |      80.4 |
+//! | shading, BSDF sampling   |       53.4 |    39.7 |         55.0 |      41.3 |
+//! | light sampling, RNG      |       46.8 |    46.3 |         47.3 |      46.7 |
+//! | film, render loop        |        2.0 |     1.9 |          2.0 |       1.9 |
+//! | load, output, threads    |        6.7 |    11.0 |         18.6 |      20.9 |
+//! | total                    |      770.0 |   518.2 |       1045.7 |     606.4 |
 //!
-//! On the box that is 1,166 instructions per closest-hit query and 856 per shadow ray.
+//! On the box that is 1,055 instructions per query (324,132 closest-hit and shadow rays
+//! together), and the stratified sampler's scrambles about 140 per sample (the light
+//! sampling and RNG row, 36.9 before it).
 //!
 //! Run it as
 //!
