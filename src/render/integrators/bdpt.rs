@@ -441,9 +441,9 @@ impl<'a> Bdpt<'a> {
 
     // ANCHOR: sample
     /// One sample for pixel `(px, py)`, its number `sample` among the pixel's (its numbers
-    /// from [`Bdpt::camera_sampler`] and [`Bdpt::light_sampler`]): returns the weighted sum of the strategies with `t ≥ 2` (the pixel's own
-    /// estimate) and hands each weighted light-tracing contribution to `splat` with its
-    /// image point.
+    /// from [`Bdpt::camera_sampler`] and [`Bdpt::light_sampler`]): returns the weighted sum
+    /// of the strategies with `t ≥ 2` (the pixel's own estimate) and hands each weighted
+    /// light-tracing contribution to `splat` with its image point.
     pub fn sample(
         &self,
         px: usize,
