@@ -301,27 +301,27 @@ impl Integrand for Multiplexed<'_> {
                 |(paths, per_depth), k| {
                     let mut sums = vec![(CompensatedSum::ZERO, CompensatedSum::ZERO); parts + 1];
                     let mut invalid = 0;
-                    let rays0 = crate::render::scene::rays_on_this_thread();
-                    for i in k * CHUNK..((k + 1) * CHUNK).min(samples) {
-                        let stream = rng::stream(seed, B_STREAMS + i as u64);
-                        bdpt_subpaths(&bdpt, &mut PrimarySample::new(stream), paths);
-                        per_depth.fill(0.0);
-                        bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
-                            if s + t >= self.min_depth + 2 {
-                                per_depth[(s + t - 2).min(parts)] +=
-                                    luminance((c.l * w).to_array());
+                    let ((), rays) = counting_rays(|| {
+                        for i in k * CHUNK..((k + 1) * CHUNK).min(samples) {
+                            let stream = rng::stream(seed, B_STREAMS + i as u64);
+                            bdpt_subpaths(&bdpt, &mut PrimarySample::new(stream), paths);
+                            per_depth.fill(0.0);
+                            bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
+                                if s + t >= self.min_depth + 2 {
+                                    per_depth[(s + t - 2).min(parts)] +=
+                                        luminance((c.l * w).to_array());
+                                }
+                            });
+                            if per_depth.iter().all(|f| f.is_finite()) {
+                                for (sum, &f) in sums.iter_mut().zip(per_depth.iter()) {
+                                    sum.0.add(f);
+                                    sum.1.add(f * f);
+                                }
+                            } else {
+                                invalid += 1;
                             }
-                        });
-                        if per_depth.iter().all(|f| f.is_finite()) {
-                            for (sum, &f) in sums.iter_mut().zip(per_depth.iter()) {
-                                sum.0.add(f);
-                                sum.1.add(f * f);
-                            }
-                        } else {
-                            invalid += 1;
                         }
-                    }
-                    let rays = crate::render::scene::rays_on_this_thread() - rays0;
+                    });
                     (sums, invalid, rays)
                 },
             )
