@@ -3,21 +3,21 @@
 //! part of the library's step costs on top of the algorithm itself.
 //!
 //! - *RNG-bound limit*: three uniform draws per step (one to choose the mutation, one for
-//!   the proposal, one for the accept test; the chain draws the third only when
-//!   0 < a < 1, so it draws fewer), each added into its own accumulator so that the loop
-//!   waits on the generator and not on a chain of dependent additions.
+//!   the proposal, one for the accept test, as the chain draws them), each added into its
+//!   own accumulator so that the loop waits on the generator and not on a chain of
+//!   dependent additions.
 //! - *Hand-written loops* with plain `f64` state and bins: with no recording at all (what
 //!   the chain's serial dependency x → y → f(y) → accept → x costs), and with
 //!   expected-values recording.
 //! - *Four hand loops in turn*: four independent chains, each with its own stream and bins,
 //!   stepped alternately in one loop, next to the limit for four streams. The processor can
 //!   overlap their dependency chains; what they still cost is the arithmetic.
-//! - *The library's pieces*, swapped into the hand loop one at a time: its accept test
-//!   (draw the uniform only when 0 < a < 1, which keeps every chain's random stream as it
-//!   is, but branches on a ≥ 1, a coin toss for this target); its [`Histogram`] (blocked
-//!   compensated sums and counts per bin); its [`acceptance`] (checks for NaN, zero and
-//!   ranges where the ratio would lose digits); its per-mutation statistics. The last row
-//!   has all four and matches the library chain.
+//! - *The library's pieces*, swapped into the hand loop one at a time: its [`Histogram`]
+//!   (blocked compensated sums and counts per bin, checks for weights that are not numbers
+//!   and samples outside the range); its [`acceptance`] (checks for NaN, zero and ranges
+//!   where the ratio would lose digits); its per-mutation statistics. The last row has all
+//!   three and matches the library chain. (The accept test is the hand loop's: one uniform
+//!   on every step, accepted when it is below a.)
 //! - *The library chain* itself, with expected-values and with plain recording.
 //!
 //! Every rate is measured [`repeats`] times, round-robin (this machine's speed wanders by
@@ -166,7 +166,6 @@ fn interleaved_rate(record: bool) -> f64 {
 /// Which of the library's pieces the hand loop uses.
 #[derive(Clone, Copy)]
 struct Pieces {
-    accept_test: bool,
     histogram: bool,
     acceptance: bool,
     stats: bool,
@@ -206,12 +205,7 @@ fn pieces_rate(p: Pieces) -> f64 {
                     bins[((y * 50.0) as usize).min(49)] += a;
                 }
             }
-            let accepted = if p.accept_test {
-                a >= 1.0 || (a > 0.0 && rng::uniform(&mut r) < a)
-            } else {
-                rng::uniform(&mut r) < a
-            };
-            if accepted {
+            if rng::uniform(&mut r) < a {
                 x = y;
                 fx = fy;
                 if p.stats {
@@ -266,14 +260,9 @@ fn pieces(name: &'static str, p: Pieces) -> Variant {
 
 fn main() {
     let none = Pieces {
-        accept_test: false,
         histogram: false,
         acceptance: false,
         stats: false,
-    };
-    let test = Pieces {
-        accept_test: true,
-        ..none
     };
     let variants: Vec<Variant> = vec![
         ("RNG-bound limit (3 uniforms/step)", Box::new(rng_rate)),
@@ -285,32 +274,30 @@ fn main() {
             "hand loop, expected values",
             Box::new(|| hand_written_rate(true)),
         ),
-        pieces("  + library accept test", test),
         pieces(
-            "  + library accept test, Histogram",
+            "  + library Histogram",
             Pieces {
                 histogram: true,
-                ..test
+                ..none
             },
         ),
         pieces(
-            "  + library accept test, acceptance()",
+            "  + library acceptance()",
             Pieces {
                 acceptance: true,
-                ..test
+                ..none
             },
         ),
         pieces(
-            "  + library accept test, statistics",
+            "  + library statistics",
             Pieces {
                 stats: true,
-                ..test
+                ..none
             },
         ),
         pieces(
-            "  + all four",
+            "  + all three",
             Pieces {
-                accept_test: true,
                 histogram: true,
                 acceptance: true,
                 stats: true,

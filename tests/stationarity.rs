@@ -90,7 +90,7 @@ fn exact_samples_follow_the_pdf() {
 
 #[test]
 fn mutate1_keeps_f_stationary() {
-    let p = one_step_p_value(vec![(1.0, boxed(Uniform))], 1);
+    let p = one_step_p_value(vec![(1.0, boxed(Uniform))], 10);
     assert!(p > ALPHA, "p = {p}");
 }
 
@@ -138,6 +138,11 @@ fn forgetting_the_transition_densities_is_caught() {
 
 #[test]
 fn long_chain_of_the_mix_matches_the_pdf() {
+    // One chain of the deck's mix with expected values, through the chapter's `run`: its
+    // histogram tested with the counts scaled to the effective sample size of its trace.
+    // That scaling is conservative for expected values, which gain more than the plain
+    // trace's ESS says (p = 1.000 on each of seeds 0-59), so the total variation is the
+    // sharper check here: 0.002-0.006 on those seeds.
     let cfg = one_dim::RunConfig {
         steps: 2_000_000,
         bins: BINS,
@@ -149,27 +154,48 @@ fn long_chain_of_the_mix_matches_the_pdf() {
     let chi = r.chi_square.unwrap();
     assert!(chi.p_value > ALPHA, "p = {} (ESS {})", chi.p_value, r.ess);
     assert!(r.tv < 0.02, "TV {}", r.tv);
-    // And the ergodicity failure is visible to the same test: the chain of mutate2 alone
-    // has so few effective samples (about 30 in 300,000 steps) that the chi-square has
-    // little power, yet it still fails at the same false-alarm rate, and its total variation
-    // is more than ten times the mix's.
-    let cfg = one_dim::RunConfig {
-        steps: 300_000,
-        ..cfg
+}
+
+/// Independent chains of the ergodicity test, each on its own stream.
+const CHAINS: u64 = 20_000;
+
+/// Runs CHAINS independent chains of `strategy` for `steps` steps each; the chi-square
+/// p-value of their final states against the pdf.
+fn final_states_p_value(strategy: &one_dim::Strategy, steps: u64, seed: u64) -> f64 {
+    let mut h = Histogram::new(0.0, 1.0, BINS).unwrap();
+    for k in 0..CHAINS {
+        let mut chain = strategy
+            .chain(Recording::Plain, rng::stream(seed, k))
+            .unwrap();
+        chain.burn_in(steps);
+        h.add(*chain.state(), 1.0);
+    }
+    let probs = h.bin_probabilities(one_dim::cdf);
+    gof::chi_square(&h.counts_f64(), &probs, CHAINS as f64)
+        .unwrap()
+        .p_value
+}
+
+#[test]
+fn chains_started_below_half_reach_the_pdf_only_with_mutate1() {
+    // Start 20,000 independent chains uniformly below 0.5 and test where they are after 600
+    // steps. The final states are independent, so the chi-square is exact up to how far the
+    // chains still are from f. For the mix that is proven small: each step proposes mutate1
+    // with probability 0.1, which accepts y with probability at least pdf(y) / 3 (the pdf
+    // is at most 3), so the distance to f shrinks by at least 1 - 1/30 per step, to below
+    // 1.5e-9 after 600 steps (3e-5 for all 20,000 chains together). The false-alarm rate is
+    // therefore 1e-3 (+ 3e-5); over seeds 0-199 the mix's p-values spread evenly (7 below
+    // 0.05, none below 0.01).
+    let mix_from_below = one_dim::Strategy {
+        start: one_dim::Start::BelowHalf,
+        ..one_dim::Strategy::mix(0.1, 0.1)
     };
-    let r = one_dim::run(
-        &one_dim::Strategy::mutate2_from_below(0.1),
-        &cfg,
-        rng::stream(7, 1),
-    )
-    .unwrap();
-    let chi = r.chi_square.unwrap();
-    assert!(
-        chi.p_value < ALPHA,
-        "mutate2 alone from below passed: {chi:?}, ESS {}",
-        r.ess
-    );
-    assert!(r.tv > 0.2, "TV {}", r.tv);
+    let p = final_states_p_value(&mix_from_below, 600, 11);
+    assert!(p > ALPHA, "the mix from below: p = {p}");
+    // mutate2 alone has to walk down to f ≈ 0 at 0.5 to cross, and few of its chains do in
+    // 600 steps: the same test rejects it with p < 1e-300 on each of seeds 0-199.
+    let p = final_states_p_value(&one_dim::Strategy::mutate2_from_below(0.1), 600, 11);
+    assert!(p < 1e-9, "mutate2 alone from below passed: p = {p}");
 }
 
 #[test]

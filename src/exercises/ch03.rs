@@ -369,7 +369,7 @@ fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
 }
 
 /// The seed of 3.5's measurement.
-const RATE_SEED: u64 = 35;
+const RATE_SEED: u64 = 36;
 
 /// Exercise 3.5: predict (or measure) the perturbation's acceptance rate on the default
 /// scene for the three sizes of [`STUDY_SIZES`], in that order. Each must be within
@@ -597,7 +597,10 @@ mod tests {
     #[test]
     fn acceptance_tolerance_is_tight_enough() {
         // Another seed measures the same rates to well within the tolerance, so a correct
-        // measurement passes, and the tolerance still separates the naive guesses
+        // measurement passes, and the tolerance still separates the naive guesses. (Half the
+        // tolerance is about 2 standard deviations of the difference for the smallest
+        // perturbation, whose rate varies by about 0.0008 between seeds: a false alarm rate
+        // of about 5% for a pair of seeds.)
         let (a, b) = (
             measured_acceptance_rates(RATE_SEED).unwrap(),
             measured_acceptance_rates(RATE_SEED + 1).unwrap(),

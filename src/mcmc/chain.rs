@@ -98,16 +98,8 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
             (forward, reverse)
         }
     };
-    // Outside the support of f, or a move that could never be reversed
-    if fy == 0.0 || reverse == 0.0 {
-        return Ok(0.0);
-    }
-    // Leave a state the chain should never have been in
-    if fx == 0.0 {
-        return Ok(1.0);
-    }
-    // Form the ratio from two ratios; fall back to logarithms if either leaves the
-    // normal range, so that f from 1e-300 to 1e300 neither overflows nor loses digits
+    // Form the ratio from two ratios; where all three are normal numbers (the usual case:
+    // f(y), f(x) and T(y → x) are not zero, and nothing overflows), it is a
     let rf = fy / fx;
     let (rt, r) = match t {
         Transition::Symmetric => (1.0, rf),
@@ -117,11 +109,20 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
         }
     };
     if rf.is_normal() && rt.is_normal() && r.is_normal() {
-        Ok(r.min(1.0))
-    } else {
-        let ln_r = (fy.ln() - fx.ln()) + (reverse.ln() - forward.ln());
-        Ok(ln_r.min(0.0).exp())
+        return Ok(r.min(1.0));
     }
+    // Outside the support of f, or a move that could never be reversed
+    if fy == 0.0 || reverse == 0.0 {
+        return Ok(0.0);
+    }
+    // Leave a state the chain should never have been in
+    if fx == 0.0 {
+        return Ok(1.0);
+    }
+    // Fall back to logarithms where a ratio left the normal range, so that f from 1e-300
+    // to 1e300 neither overflows nor loses digits
+    let ln_r = (fy.ln() - fx.ln()) + (reverse.ln() - forward.ln());
+    Ok(ln_r.min(0.0).exp())
 }
 // ANCHOR_END: accept
 
@@ -403,8 +404,10 @@ impl<S: Clone, F: Target<S>, M: Mutation<S>> Chain<S, F, M> {
                 rec.record(&self.y, a * self.weight);
             }
         }
-        // Accept with probability a
-        let accepted = a >= 1.0 || (a > 0.0 && rng::uniform(&mut self.rng) < a);
+        // Accept with probability a: one uniform u in [0, 1) on every step, so a = 0 never
+        // accepts, a = 1 always does, and every step uses the same count of random numbers
+        let u = rng::uniform(&mut self.rng);
+        let accepted = u < a;
         if accepted {
             std::mem::swap(&mut self.x, &mut self.y);
             self.fx = fy;
@@ -566,6 +569,32 @@ mod tests {
         let s = c.step(&mut Discard);
         assert!(s.accepted);
         assert_eq!(c.f_current(), 2.0);
+    }
+
+    #[test]
+    fn every_step_draws_one_accept_number_and_a_of_0_or_1_is_certain() {
+        // f(0) = 3, f(1) = 1, f(2) = 0: from 0 the proposal 2 has a = 0, from 1 the proposal
+        // 0 has a = 1 (and so does 0 from 0), from 0 the proposal 1 has a = 1/3. The fixed
+        // mutations draw nothing and one mutation needs no choice, so the stream advances by
+        // the accept numbers alone: one per step, whatever a is.
+        let f = |x: &f64| [3.0, 1.0, 0.0][*x as usize];
+        let n = 10_000;
+        for (x0, y, moves) in [(0.0, 2.0, Some(0)), (1.0, 0.0, Some(n)), (0.0, 1.0, None)] {
+            let mut c = chain_with(f, x0, Fixed(y, Transition::Symmetric));
+            c.run(n, &mut Discard);
+            if let Some(m) = moves {
+                assert_eq!(c.stats()[0].accepted, m, "x0 = {x0}, y = {y}");
+            }
+            let mut r = rng::stream(1, 0);
+            for _ in 0..n {
+                rng::uniform(&mut r);
+            }
+            assert_eq!(
+                rng::uniform(c.rng()),
+                rng::uniform(&mut r),
+                "x0 = {x0}, y = {y}"
+            );
+        }
     }
 
     #[test]

@@ -24,18 +24,12 @@ pub struct Histogram {
     scale: f64,
     /// Index of the last bin (bins - 1).
     last: usize,
-    /// Each bin's weight and count side by side: adding a sample touches one place.
-    bins: Vec<Bin>,
-    outside_weight: BlockedSum,
-    outside_count: u64,
+    /// Each bin's weight, and in it the count of its samples: adding a sample touches one
+    /// place.
+    bins: Vec<BlockedSum>,
+    /// The weight and count of the samples outside [lo, hi].
+    outside: BlockedSum,
     invalid_count: u64,
-}
-
-/// One bin: the sum of its samples' weights and their number.
-#[derive(Clone, Copy, Debug, Default)]
-struct Bin {
-    weight: BlockedSum,
-    count: u64,
 }
 
 impl Histogram {
@@ -70,9 +64,8 @@ impl Histogram {
             hi,
             scale,
             last: bins - 1,
-            bins: vec![Bin::default(); bins],
-            outside_weight: BlockedSum::ZERO,
-            outside_count: 0,
+            bins: vec![BlockedSum::ZERO; bins],
+            outside: BlockedSum::ZERO,
             invalid_count: 0,
         })
     }
@@ -109,16 +102,12 @@ impl Histogram {
             self.invalid_count += 1;
             return;
         }
-        match self.bin_index(x) {
-            Some(i) => {
-                let bin = &mut self.bins[i];
-                bin.weight.add(w);
-                bin.count += 1;
-            }
-            None => {
-                self.outside_weight.add(w);
-                self.outside_count += 1;
-            }
+        // An index past the bins stands for "outside": one test both places the sample and
+        // checks the index
+        let i = self.bin_index(x).unwrap_or(usize::MAX);
+        match self.bins.get_mut(i) {
+            Some(bin) => bin.add(w),
+            None => self.outside.add(w),
         }
     }
     // ANCHOR_END: add
@@ -137,11 +126,9 @@ impl Histogram {
             ));
         }
         for (a, b) in self.bins.iter_mut().zip(&other.bins) {
-            a.weight.merge(&b.weight);
-            a.count += b.count;
+            a.merge(b);
         }
-        self.outside_weight.merge(&other.outside_weight);
-        self.outside_count += other.outside_count;
+        self.outside.merge(&other.outside);
         self.invalid_count += other.invalid_count;
         Ok(())
     }
@@ -207,7 +194,7 @@ impl Histogram {
     /// # Panics
     /// If `i >= bins()`.
     pub fn bin_weight(&self, i: usize) -> f64 {
-        self.bins[i].weight.value()
+        self.bins[i].value()
     }
 
     /// Number of samples in bin `i`.
@@ -215,46 +202,46 @@ impl Histogram {
     /// # Panics
     /// If `i >= bins()`.
     pub fn bin_count(&self, i: usize) -> u64 {
-        self.bins[i].count
+        self.bins[i].count()
     }
 
     /// The weight of every bin.
     pub fn weights(&self) -> Vec<f64> {
-        self.bins.iter().map(|b| b.weight.value()).collect()
+        self.bins.iter().map(|b| b.value()).collect()
     }
 
     /// The sample count of every bin.
     pub fn counts(&self) -> Vec<u64> {
-        self.bins.iter().map(|b| b.count).collect()
+        self.bins.iter().map(|b| b.count()).collect()
     }
 
     /// The sample count of every bin as `f64`, the form [`crate::stats::gof::chi_square`] takes.
     pub fn counts_f64(&self) -> Vec<f64> {
-        self.bins.iter().map(|b| b.count as f64).collect()
+        self.bins.iter().map(|b| b.count() as f64).collect()
     }
 
     /// Total weight in the bins (outside samples not included).
     pub fn total_weight(&self) -> f64 {
         let mut total = BlockedSum::ZERO;
         for b in &self.bins {
-            total.merge(&b.weight);
+            total.merge(b);
         }
         total.value()
     }
 
     /// Number of samples in the bins (outside and invalid samples not included).
     pub fn count(&self) -> u64 {
-        self.bins.iter().map(|b| b.count).sum()
+        self.bins.iter().map(|b| b.count()).sum()
     }
 
     /// Total weight of the samples that fell outside [lo, hi] (or had a NaN position).
     pub fn outside_weight(&self) -> f64 {
-        self.outside_weight.value()
+        self.outside.value()
     }
 
     /// Number of samples that fell outside [lo, hi] (or had a NaN position).
     pub fn outside_count(&self) -> u64 {
-        self.outside_count
+        self.outside.count()
     }
 
     /// Number of samples skipped because their weight was NaN or infinite.
@@ -269,7 +256,7 @@ impl Histogram {
         if total == 0.0 {
             return vec![0.0; self.bins()];
         }
-        self.bins.iter().map(|b| b.weight.value() / total).collect()
+        self.bins.iter().map(|b| b.value() / total).collect()
     }
 
     // ANCHOR: density
@@ -282,7 +269,7 @@ impl Histogram {
             return vec![0.0; self.bins()];
         }
         let norm = 1.0 / (total * self.bin_width());
-        self.bins.iter().map(|b| b.weight.value() * norm).collect()
+        self.bins.iter().map(|b| b.value() * norm).collect()
     }
     // ANCHOR_END: density
 

@@ -53,7 +53,7 @@ impl std::iter::FromIterator<f64> for CompensatedSum {
 }
 
 /// Addends per block of a [`BlockedSum`].
-const BLOCK: u32 = 64;
+const BLOCK: u64 = 64;
 
 // ANCHOR: blocked
 /// A running sum for many addends of similar size (histogram weights, acceptance
@@ -64,12 +64,13 @@ const BLOCK: u32 = 64;
 /// sum drifts by up to n ε); but one add costs a plain addition, where
 /// [`CompensatedSum::add`] has a chain of six that a chain step would wait on when it hits
 /// the same bin again. Unlike [`CompensatedSum`], it does not keep small addends next to a
-/// much larger one inside a block.
+/// much larger one inside a block. It counts its addends, which closes each block and is
+/// the sample count a histogram bin needs anyway.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BlockedSum {
     total: CompensatedSum,
     block: f64,
-    n: u32,
+    n: u64,
 }
 
 impl BlockedSum {
@@ -84,17 +85,26 @@ impl BlockedSum {
     pub fn add(&mut self, x: f64) {
         self.block += x;
         self.n += 1;
-        if self.n == BLOCK {
+        if self.n.is_multiple_of(BLOCK) {
             self.total.add(self.block);
             self.block = 0.0;
-            self.n = 0;
         }
     }
 
-    /// Adds another blocked sum.
+    /// Adds another blocked sum (and closes this one's block, so that none holds more than
+    /// [`BLOCK`] addends).
     pub fn merge(&mut self, other: &BlockedSum) {
+        self.total.add(self.block);
+        self.block = 0.0;
         self.total.merge(&other.total);
         self.total.add(other.block);
+        self.n += other.n;
+    }
+
+    /// The number of addends (merged ones included).
+    #[inline]
+    pub fn count(&self) -> u64 {
+        self.n
     }
 
     /// The total.
@@ -169,6 +179,7 @@ mod tests {
         (0..7).for_each(|_| b.add(2.0));
         a.merge(&b);
         assert_eq!(a.value(), 514.0);
+        assert_eq!(a.count(), 1007);
     }
 
     #[test]
