@@ -8,19 +8,24 @@
 #     bash tools/mean_drift.sh OUT REFERENCES [MUTATIONS_PER_PIXEL] [SIZE]
 #
 # REFERENCES holds one folder per scene, SCENE-128x128; MUTATIONS_PER_PIXEL defaults to
-# 1024, SIZE (width and height) to 32.
+# 1024, SIZE (width and height) to 32. CH05_MLT=PATH measures that binary instead of
+# building target/release/ch05_mlt.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?output folder}
 refs=${2:?folder of the references}
 mpp=${3:-1024}
 size=${4:-32}
-cargo build --quiet --release --bin ch05_mlt
+bin=${CH05_MLT:-}
+if [ -z "$bin" ]; then
+    cargo build --quiet --release --bin ch05_mlt
+    bin=target/release/ch05_mlt
+fi
 for scene in cornell-glass door-ajar cornell-box; do
     args=()
     [ $scene = cornell-box ] || args=(--scene scenes/$scene)
     for integrator in mlt pssmlt mmlt; do
-        target/release/ch05_mlt --quiet "${args[@]}" --integrator $integrator \
+        "$bin" --quiet "${args[@]}" --integrator $integrator \
             --mutations-per-pixel "$mpp" --width "$size" --height "$size" \
             --out "$out/$scene/$integrator" >/dev/null
         echo "$scene $integrator done" >&2

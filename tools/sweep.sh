@@ -14,7 +14,9 @@
 #     bash tools/sweep.sh OUT REFERENCE_DIR SCENE SEEDS 'LABEL|FLAGS' ['LABEL|FLAGS' ...]
 #
 # SCENE is a scene folder or "" for the embedded Cornell box; FLAGS are ch05_mlt's flags
-# (the integrator, the budget, the setting measured).
+# (the integrator, the budget, the setting measured). CH05_MLT=PATH measures that binary
+# (one built from another commit, say) instead of building target/release/ch05_mlt;
+# RAYON_NUM_THREADS=1 renders on one thread, so that CPU seconds and wall-clock agree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?output folder}
@@ -25,14 +27,18 @@ shift 4
 [ $# -gt 0 ] || { echo "no settings given" >&2; exit 2; }
 scene_args=()
 [ -n "$scene" ] && scene_args=(--scene "$scene")
-cargo build --quiet --release --bin ch05_mlt
+bin=${CH05_MLT:-}
+if [ -z "$bin" ]; then
+    cargo build --quiet --release --bin ch05_mlt
+    bin=target/release/ch05_mlt
+fi
 for seed in $(seq 1 "$seeds"); do
     for s in "$@"; do
         label=${s%%|*}
         read -r -a flags <<<"${s#*|}"
         dir=$out/$label/$seed
         mkdir -p "$dir"
-        /usr/bin/time -f '%U %S' -o "$dir/cpu_seconds" target/release/ch05_mlt --quiet "${scene_args[@]}" --seed "$seed" \
+        /usr/bin/time -f '%U %S' -o "$dir/cpu_seconds" "$bin" --quiet "${scene_args[@]}" --seed "$seed" \
             --mitsuba-reference "$reference" "${flags[@]}" --out "$dir" >/dev/null
         echo "$label seed $seed: $(grep -o '"rmse": [0-9.e-]*' "$dir/summary.json" | head -1)" >&2
     done
