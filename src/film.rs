@@ -224,7 +224,8 @@ impl Film {
         self.outside = 0;
     }
 
-    fn same_size(&self, other: &Film) -> Result<(), FilmError> {
+    /// An error naming both sizes unless `other` is as wide and as tall as this film.
+    pub(crate) fn same_size(&self, other: &Film) -> Result<(), FilmError> {
         if (self.width, self.height) != (other.width, other.height) {
             return Err(error(format!(
                 "films of different sizes: {} × {} and {} × {}",

@@ -280,8 +280,14 @@ fn ch03_runs_writes_its_summary_and_reuses_the_cached_reference() {
         "metropolis_4spp.png",
         "metropolis_4spp.exr",
         "metropolis_4spp_crop.png",
+        "metropolis_4spp_error.png",
+        "metropolis_4spp_error_crop.png",
+        "stratified_4spp_error.png",
+        "stratified_4spp_error_crop.png",
         "reference_crop.png",
         "metropolis_2spp_80px.png",
+        "metropolis_2spp_80px_error.png",
+        "metropolis_2spp_0.5px_error_crop.png",
         "metropolis_2spp_0.5px.exr",
         "rmse_vs_samples.svg",
         "rmse_vs_samples.png",
@@ -293,6 +299,28 @@ fn ch03_runs_writes_its_summary_and_reuses_the_cached_reference() {
     // The crops: two fifths of each side (12 × 9 pixels), each pixel three times
     let crop = image::open(out.join("metropolis_4spp_crop.png")).unwrap();
     assert_eq!((crop.width(), crop.height()), (36, 27));
+    let crop = image::open(out.join("metropolis_4spp_error_crop.png")).unwrap();
+    assert_eq!((crop.width(), crop.height()), (36, 27));
+    // The error images: full at a quarter of the mean luminance at 256 spp, sqrt(256 / n)
+    // times it at n; Metropolis errs more than stratified sampling, so its image is brighter
+    let s = read_summary(&out);
+    let scales = s["error_images"].as_array().unwrap();
+    assert_eq!(scales.len(), 2, "{scales:?}");
+    for (scale, spp) in scales.iter().zip([4.0, 2.0]) {
+        assert_eq!(scale["spp"].as_f64().unwrap(), spp);
+        let f = scale["full_over_mean"].as_f64().unwrap();
+        assert!((f - 0.25 * (256.0 / spp).sqrt()).abs() < 1e-12, "{scale}");
+        assert!(scale["full"].as_f64().unwrap() > 0.0, "{scale}");
+    }
+    let brightness = |f: &str| {
+        let im = image::open(out.join(f)).unwrap().to_rgb8();
+        im.pixels().map(|p| p[0] as f64 + p[2] as f64).sum::<f64>() / im.pixels().len() as f64
+    };
+    let (m, st) = (
+        brightness("metropolis_4spp_error.png"),
+        brightness("stratified_4spp_error.png"),
+    );
+    assert!(m > 2.0 * st && m > 1.0, "Metropolis {m}, stratified {st}");
     // A second run reads the reference instead of rendering it again
     let reference = out.join("reference_32x24_16_seed2026.exr");
     let before = std::fs::metadata(&reference).unwrap().modified().unwrap();
@@ -328,6 +356,7 @@ fn ch03_bad_flags_are_rejected_with_a_message() {
         (vec!["--du=-8"], "--du"),
         (vec!["--dt", "inf"], "--dt"),
         (vec!["--filter", "gauss"], "--filter"),
+        (vec!["--error-scale", "0"], "--error-scale"),
     ] {
         let o = Command::new(bin).args(&args).output().unwrap();
         assert!(!o.status.success(), "{args:?} accepted");
@@ -426,6 +455,11 @@ fn ch04_runs_its_study_and_writes_its_summary() {
             assert!(n <= budget && budget - n < 4, "{n} samples for {budget}");
         }
     }
+    // Every error image at the largest budget's scale
+    let scales = s["error_images"].as_array().unwrap();
+    assert_eq!(scales.len(), 1, "{scales:?}");
+    assert_eq!(scales[0]["spp"], 4);
+    assert_eq!(scales[0]["full_over_mean"], 0.25 * 8.0);
     // The book's table: one row per method, at the largest budget
     let table = s["table"].as_array().unwrap();
     assert_eq!(table.len(), 7);
@@ -446,6 +480,10 @@ fn ch04_runs_its_study_and_writes_its_summary() {
         "stratified_4spp.exr",
         "exponential_4spp.png",
         "exponential_4spp_crop.png",
+        "exponential_4spp_error.png",
+        "exponential_4spp_error_crop.png",
+        "stratified_4spp_error.png",
+        "metropolis_4spp_80px_error.png",
         "exponential_4spp.exr",
         "metropolis_4spp_8px.png",
         "step_lengths.svg",

@@ -2,5 +2,6 @@
 //! `summary.json`, CSV tables).
 
 mod drawing;
+pub mod error_image;
 pub mod output;
 pub mod plot;

@@ -16,6 +16,7 @@ use serde_json::Value;
 
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_positive, parse_probability, parse_size, parse_spp};
+use crate::figures::error_image::{ErrorScale, error_image};
 use crate::figures::output::{self, file_label};
 use crate::figures::plot::{LineChart, Series, with_power_law};
 use crate::film::{self, Film, Region};
@@ -70,6 +71,12 @@ pub struct Config {
     /// Budget (samples per pixel) of the perturbation-size study.
     #[arg(long, default_value = "16", value_parser = parse_spp)]
     pub study_spp: usize,
+    /// Error images: full red or blue at an error of this fraction of the reference's mean
+    /// luminance for a render of 256 samples per pixel, and sqrt(256 / n) times it for one
+    /// of n (an error falls as one over the root of the samples)
+    #[arg(long, value_name = "FRACTION", default_value_t = ErrorScale::DEFAULT,
+          value_parser = parse_positive)]
+    pub error_scale: f64,
 }
 
 impl crate::app::cli::ChapterFlags for Config {
@@ -95,7 +102,8 @@ fn recording(plain: bool) -> Recording {
 impl Config {
     /// The chapter's defaults (those of the flags) at `width × height`: budgets 1, 2, 4, …,
     /// 256 spp, a 4096 spp reference, 64 chains, P(new sample) = 0.1, perturbations of ±8
-    /// pixels and ±0.01 in time, expected values, box filter, the study at 16 spp.
+    /// pixels and ±0.01 in time, expected values, box filter, the study at 16 spp, error
+    /// images full at a quarter of the mean luminance at 256 spp.
     pub fn new(seed: u64, width: usize, height: usize) -> Config {
         Config {
             seed,
@@ -252,14 +260,54 @@ pub fn crop_region(width: usize, height: usize) -> Region {
     }
 }
 
+/// The budget at which the error images are full at `--error-scale` times the reference's
+/// mean luminance.
+pub const ERROR_SCALE_SPP: usize = 256;
+
+/// The scale of the error images of renders of `spp` samples per pixel against
+/// `reference`: full at `error_scale · sqrt(256 / spp)` times its mean luminance, so that
+/// two estimators equally efficient look equally bright at any budget.
+pub fn error_scale(cfg: &Config, reference: &Film, spp: usize) -> ErrorImageScale {
+    let fraction = cfg.error_scale * (ERROR_SCALE_SPP as f64 / spp.max(1) as f64).sqrt();
+    ErrorImageScale {
+        spp,
+        scale: ErrorScale::of(reference, None, fraction),
+    }
+}
+
+/// The scale of the error images of one budget, in `summary.json`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct ErrorImageScale {
+    /// The renders' budget in samples per pixel.
+    pub spp: usize,
+    /// Full red or blue at an error of luminance `full`.
+    #[serde(flatten)]
+    pub scale: ErrorScale,
+}
+
 /// Writes `film` as `<stem>.png` (exposure 0), `<stem>.exr`, and [`crop_region`] enlarged
-/// [`CROP_SCALE`] times as `<stem>_crop.png`.
-pub fn write_images(out: &Path, stem: &str, film: &Film) -> Result<(), Error> {
+/// [`CROP_SCALE`] times as `<stem>_crop.png`; then its error against `reference` on
+/// `scale` as `<stem>_error.png`, and that crop of it as `<stem>_error_crop.png`.
+pub fn write_images(
+    out: &Path,
+    stem: &str,
+    film: &Film,
+    reference: &Film,
+    scale: &ErrorScale,
+) -> Result<(), Error> {
     film.write_png(&out.join(format!("{stem}.png")), 0.0)?;
     film.write_exr(&out.join(format!("{stem}.exr")))?;
     let region = crop_region(film.width(), film.height());
     film.write_png_enlarged(
         &out.join(format!("{stem}_crop.png")),
+        0.0,
+        region,
+        CROP_SCALE,
+    )?;
+    let error = error_image(film, reference, None, scale)?;
+    error.write_png(&out.join(format!("{stem}_error.png")), 0.0)?;
+    error.write_png_enlarged(
+        &out.join(format!("{stem}_error_crop.png")),
         0.0,
         region,
         CROP_SCALE,
@@ -412,6 +460,11 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     let mut stratified = Vec::new();
     let mut metro = Vec::new();
     let mut seed_index = 1;
+    let largest = cfg.spp_list.iter().copied().max().unwrap_or(1);
+    let error_images = [
+        error_scale(cfg, &reference, largest),
+        error_scale(cfg, &reference, cfg.study_spp),
+    ];
     for &spp in &cfg.spp_list {
         let (s, film) = stratified_render(&setup, spp, render_seed(cfg.seed, seed_index))?;
         let m = metropolis(
@@ -423,10 +476,17 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         )?;
         seed_index += 2;
         // Images at the largest budget
-        if Some(&spp) == cfg.spp_list.iter().max() {
-            write_images(out, &format!("stratified_{spp}spp"), &film)?;
+        if spp == largest {
+            let scale = &error_images[0].scale;
+            write_images(
+                out,
+                &format!("stratified_{spp}spp"),
+                &film,
+                &reference,
+                scale,
+            )?;
             if let Some(f) = m.film() {
-                write_images(out, &format!("metropolis_{spp}spp"), f)?;
+                write_images(out, &format!("metropolis_{spp}spp"), f, &reference, scale)?;
             }
         }
         report.push_str(&s.line());
@@ -447,7 +507,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         seed_index += 1;
         if let Some(f) = m.film() {
             let stem = format!("metropolis_{}spp_{}px", cfg.study_spp, file_label(du));
-            write_images(out, &stem, f)?;
+            write_images(out, &stem, f, &reference, &error_images[1].scale)?;
         }
         report.push_str(&m.line());
         study.push(m);
@@ -465,6 +525,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     let summary = output::to_json(&Summary {
         chapter: "ch03_motion_blur",
         settings: Settings::new(cfg, start.elapsed().as_secs_f64(), cached),
+        error_images: error_images.to_vec(),
         estimators,
     })?;
     output::write_json(&out.join("summary.json"), &summary)?;
@@ -479,6 +540,8 @@ struct Summary {
     /// The settings.
     #[serde(flatten)]
     settings: Settings,
+    /// The error images' scales: the sweep's largest budget, then the study's.
+    error_images: Vec<ErrorImageScale>,
     /// Each estimator at each budget, then the study's.
     estimators: Vec<Entry>,
 }
@@ -512,6 +575,8 @@ pub struct Settings {
     pub filter: &'static str,
     /// The study's budget in samples per pixel.
     pub study_spp: usize,
+    /// The error images' scale at 256 samples per pixel, a fraction of the mean luminance.
+    pub error_scale: f64,
 }
 
 impl Settings {
@@ -537,6 +602,7 @@ impl Settings {
                 image_chain::Filter::Tent => "tent",
             },
             study_spp: cfg.study_spp,
+            error_scale: cfg.error_scale,
         }
     }
 }

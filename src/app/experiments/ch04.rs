@@ -20,8 +20,11 @@ use serde_json::Value;
 
 use super::ch03::{self, Measured, Setup, render_seed};
 pub use super::{Error, Progress};
-use crate::app::cli::{ChapterFlags, CommonArgs, parse_probability, parse_size, parse_spp};
+use crate::app::cli::{
+    ChapterFlags, CommonArgs, parse_positive, parse_probability, parse_size, parse_spp,
+};
 use crate::exponential::ExponentialPerturbation;
+use crate::figures::error_image::ErrorScale;
 use crate::figures::output::{self, file_label};
 use crate::figures::plot::{HistogramChart, LineChart, Series, with_power_law};
 use crate::motion_blur::image_chain::{ChainDiagnostics, DiagnosticsConfig, UniformPerturbation};
@@ -106,6 +109,12 @@ pub struct Flags {
     /// Probability of the new-sample mutation (the perturbation otherwise).
     #[arg(long, default_value = "0.1", value_parser = parse_probability)]
     pub p_new: f64,
+    /// Error images: full red or blue at an error of this fraction of the reference's mean
+    /// luminance for a render of 256 samples per pixel, and sqrt(256 / n) times it for one
+    /// of n (an error falls as one over the root of the samples)
+    #[arg(long, value_name = "FRACTION", default_value_t = ErrorScale::DEFAULT,
+          value_parser = parse_positive)]
+    pub error_scale: f64,
 }
 
 impl ChapterFlags for Flags {
@@ -124,6 +133,7 @@ impl ChapterFlags for Flags {
                 study_spp: self.study_spp,
                 chains: self.chains as usize,
                 p_new: self.p_new,
+                error_scale: self.error_scale,
                 ..defaults.base.clone()
             },
             ..defaults
@@ -215,6 +225,8 @@ struct Summary {
     /// Chapter 3's settings.
     #[serde(flatten)]
     settings: ch03::Settings,
+    /// The error images' scale (all at the largest budget).
+    error_images: Vec<ch03::ErrorImageScale>,
     /// Each estimator at each budget, then the study's.
     estimators: Vec<Entry>,
     /// The exponential perturbation's ranges the study chose.
@@ -428,11 +440,13 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     let mut curves: Vec<Vec<Row>> = (0..=methods.len()).map(|_| Vec::new()).collect();
     let mut seed_index = 1;
     let largest = b.spp_list.iter().copied().max().unwrap_or(1);
+    let error_images = ch03::error_scale(b, &reference, largest);
     for &spp in &b.spp_list {
         let (s, film) = ch03::stratified_render(&setup, spp, render_seed(b.seed, seed_index))?;
         seed_index += 1;
         if spp == largest {
-            ch03::write_images(out, &format!("stratified_{spp}spp"), &film)?;
+            let stem = format!("stratified_{spp}spp");
+            ch03::write_images(out, &stem, &film, &reference, &error_images.scale)?;
         }
         curves[0].push(Row {
             m: s,
@@ -470,7 +484,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
                         )
                     }
                 };
-                ch03::write_images(out, &stem, f)?;
+                ch03::write_images(out, &stem, f, &reference, &error_images.scale)?;
             }
             curves[i + 1].push(row);
         }
@@ -520,6 +534,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     let summary = output::to_json(&Summary {
         chapter: "ch04_exponential",
         settings: ch03::Settings::new(b, start.elapsed().as_secs_f64(), cached),
+        error_images: vec![error_images],
         estimators,
         chosen: Ranges::of(&chosen),
         ess_region: cfg.region,

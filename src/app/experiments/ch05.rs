@@ -12,7 +12,7 @@ use std::time::Instant;
 use clap::builder::TypedValueParser as _;
 use serde_json::Value;
 
-use super::ch05_compare::{CompareConfig, ErrorScale, read_independent_reference, reference_mask};
+use super::ch05_compare::{CompareConfig, read_independent_reference, reference_mask};
 use super::ch05_summary::{
     AgainstReference, ChainSummary, DiagnosisSummary, MltSummary, RenderSummary, diagnostics,
     finite_or_zero, mutation_stats, pss_summary,
@@ -20,6 +20,7 @@ use super::ch05_summary::{
 pub use super::{Error, Progress};
 use crate::app::cli::{parse_count, parse_positive, parse_probability, parse_size, parse_spp};
 use crate::app::memory;
+use crate::figures::error_image::{ErrorScale, error_image};
 use crate::figures::output;
 use crate::film::rmse;
 use crate::mcmc::recording::Recording;
@@ -453,8 +454,8 @@ pub fn run(
             let r = render_mlt_with(scene, &mlt, probe.as_ref(), progress, cancel)
                 .map_err(|e| e.to_string())?;
             if let (Some((reference, mask)), Some(d)) = (&reference, &r.diagnosis) {
-                let scale = ErrorScale::of(reference, mask, cfg.error_scale);
-                super::ch05_compare::error_image(&r.film, reference, mask, &scale)?
+                let scale = ErrorScale::of(reference, Some(mask), cfg.error_scale);
+                error_image(&r.film, reference, Some(mask), &scale)?
                     .write_png(&out.join("error.png"), 0.0)?;
                 reference.write_png(&out.join("reference.png"), 1.0)?;
                 let e = crate::film::rmse(&r.film, reference, Some(mask))?;

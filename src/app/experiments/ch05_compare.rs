@@ -26,7 +26,6 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
-use serde::Serialize;
 use serde_json::Value;
 
 use super::Error;
@@ -36,9 +35,10 @@ use super::ch05_summary::{
     RunSummary, acceptance_rates,
 };
 use crate::app::cli::{parse_count, parse_positive, parse_spp};
+use crate::figures::error_image::{ErrorScale, error_image};
 use crate::figures::output;
 use crate::figures::plot::{BarChart, BarGroup, LineChart, Series, with_power_law};
-use crate::film::{Film, luminance, rmse, srgb_decode};
+use crate::film::{Film, luminance, rmse};
 use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
 use crate::mlt::primary_sample::SmallStep;
@@ -481,7 +481,7 @@ pub fn compare(
         cfg.compare.repeats.max(1),
     );
     let mut equal = Vec::new();
-    let scale = ErrorScale::of(&reference, &mask, cfg.error_scale);
+    let scale = ErrorScale::of(&reference, Some(&mask), cfg.error_scale);
     for (method, _) in METHODS {
         let Some(r) = runs.iter().filter(|r| r.method == method).min_by(|a, b| {
             let d = |r: &CompareRun| (r.seconds / cfg.compare.equal_time).ln().abs();
@@ -491,7 +491,7 @@ pub fn compare(
         };
         r.film
             .write_png(&out.join(format!("equal_time_{method}.png")), 1.0)?;
-        error_image(&r.film, &reference, &mask, &scale)?
+        error_image(&r.film, &reference, Some(&mask), &scale)?
             .write_png(&out.join(format!("equal_time_{method}_error.png")), 0.0)?;
         report.push_str(&format!(
             "  {method:>10}: effort {:>8} in {:.2} s, RMSE {:.5} (repeats {:.5} to {:.5})\n",
@@ -560,80 +560,6 @@ pub fn compare(
 }
 // ANCHOR_END: compare
 
-// ANCHOR: error_image
-/// The scale of the error images: brightness in proportion to the error, full red or blue
-/// at an error of luminance `full` or more. `full` is a fraction of the reference's mean
-/// luminance over the kept pixels (`--error-scale`), so every image measured against one
-/// reference, one per method, shares the scale and shows which method errs where, and by
-/// how much.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct ErrorScale {
-    /// The smallest error shown at full intensity.
-    pub full: f64,
-    /// `full` as a fraction of the reference's mean luminance.
-    pub full_over_mean: f64,
-}
-
-impl ErrorScale {
-    /// The default `full_over_mean`: a quarter of the reference's mean luminance.
-    pub const DEFAULT: f64 = 0.25;
-
-    /// The scale of the errors against `reference` over the pixels `mask` keeps, full at
-    /// `full_over_mean` times the reference's mean luminance there.
-    pub fn of(reference: &Film, mask: &[bool], full_over_mean: f64) -> ErrorScale {
-        let kept: Vec<f64> = reference
-            .pixels()
-            .iter()
-            .zip(mask)
-            .filter(|(_, m)| **m)
-            .map(|(p, _)| luminance(*p))
-            .collect();
-        let mean = kept.iter().sum::<f64>() / kept.len().max(1) as f64;
-        let mean = if mean > 0.0 { mean } else { 1.0 };
-        ErrorScale {
-            full: full_over_mean * mean,
-            full_over_mean,
-        }
-    }
-
-    /// The intensity, 0 to 1, of an error of size `e`.
-    pub fn intensity(&self, e: f64) -> f64 {
-        (e / self.full).clamp(0.0, 1.0)
-    }
-}
-
-/// The signed error of `film` against `reference` as a picture: red where the image is too
-/// bright, blue where it is too dark (luminance), on `scale`; left-out pixels are grey. Its
-/// values are the intensities: write it at exposure 0.
-pub fn error_image(
-    film: &Film,
-    reference: &Film,
-    mask: &[bool],
-    scale: &ErrorScale,
-) -> Result<Film, Error> {
-    let (w, h) = (film.width(), film.height());
-    let e: Vec<f64> = film
-        .pixels()
-        .iter()
-        .zip(reference.pixels())
-        .map(|(a, b)| luminance(*a) - luminance(*b))
-        .collect();
-    Ok(Film::from_fn(w, h, |x, y| {
-        let i = y * w + x;
-        if !mask[i] {
-            return [0.2; 3];
-        }
-        // Stored as linear light, so that the PNG's encoded value is the intensity
-        let v = srgb_decode(scale.intensity(e[i].abs()));
-        if e[i] >= 0.0 {
-            [v, 0.0, 0.0]
-        } else {
-            [0.0, 0.0, v]
-        }
-    })?)
-}
-// ANCHOR_END: error_image
-
 /// Renders the equal-time MLT run again (same seed and effort, so the same image) with a
 /// probe that finds where its error comes from; writes its per-class error images'
 /// source, and returns the diagnosis as JSON (`None` if there was no MLT run).
@@ -681,8 +607,8 @@ fn diagnose_equal_time(
     rendered
         .film
         .write_png(&out.join("diagnosed_mlt.png"), 1.0)?;
-    let scale = ErrorScale::of(reference, mask, cfg.error_scale);
-    error_image(&rendered.film, reference, mask, &scale)?
+    let scale = ErrorScale::of(reference, Some(mask), cfg.error_scale);
+    error_image(&rendered.film, reference, Some(mask), &scale)?
         .write_png(&out.join("diagnosed_mlt_error.png"), 0.0)?;
     Ok(Some(DiagnosisSummary::new(&d, r.effort)))
 }
@@ -917,33 +843,6 @@ fn pss_ablation(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_error_scale_is_a_fixed_fraction_of_the_reference_mean() {
-        // A reference of luminance 0.5 everywhere but one left-out pixel of 100
-        let reference = Film::from_fn(4, 1, |x, _| [if x == 3 { 100.0 } else { 0.5 }; 3]).unwrap();
-        let mask = [true, true, true, false];
-        let scale = ErrorScale::of(&reference, &mask, 0.25);
-        assert!((scale.full - 0.25 * 0.5).abs() < 1e-12);
-        assert_eq!(scale.full_over_mean, 0.25);
-        assert_eq!(scale.intensity(0.0), 0.0);
-        assert!((scale.intensity(scale.full / 4.0) - 0.25).abs() < 1e-12);
-        assert!((scale.intensity(scale.full) - 1.0).abs() < 1e-12);
-        assert_eq!(scale.intensity(1e9), 1.0);
-        // Red too bright, blue too dark, grey left out; the PNG's value is the intensity
-        let film = Film::from_fn(4, 1, |x, _| match x {
-            0 => [0.5 + scale.full / 2.0; 3],
-            1 => [0.5 - 2.0 * scale.full; 3],
-            _ => [0.5; 3],
-        })
-        .unwrap();
-        let image = error_image(&film, &reference, &mask, &scale).unwrap();
-        let bytes = image.to_srgb8(0.0).unwrap();
-        assert!(bytes[0].abs_diff(128) <= 1 && bytes[1] == 0 && bytes[2] == 0);
-        assert_eq!(&bytes[3..6], &[0, 0, 255]);
-        assert_eq!(&bytes[6..9], &[0, 0, 0]);
-        assert_eq!(bytes[9], bytes[11]);
-    }
 
     #[test]
     fn the_mask_leaves_out_exactly_the_pixels_that_see_the_light() {

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 
 use serde::Serialize;
 
-use super::ch05_compare::ErrorScale;
+use crate::figures::error_image::ErrorScale;
 use crate::figures::output::number;
 use crate::mcmc::chain::MutationStats;
 use crate::mlt::diagnosis::{Diagnosis, class_name};
