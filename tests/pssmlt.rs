@@ -2,7 +2,7 @@
 //! the small step's offset density and its symmetry, each with a deliberately wrong variant
 //! that must fail), PSSMLT and MMLT images against the path tracer, and the extremes.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use metropolis::film::{Film, luminance};
 use metropolis::mcmc::chain::{Chain, Mutation, Target, Transition};
@@ -501,6 +501,43 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
     assert!(
         z[0] < -bound,
         "the missing strategy count went unnoticed: {z:.2?}"
+    );
+}
+
+/// A PSSMLT render cancelled after about half its mutations agrees with the path tracer.
+/// Its start points, the bootstrap's uniform samples of the MIS, carry weights computed for
+/// the planned mutation count, and each sampling technique is divided by its own count: the
+/// chains (and their large steps) by the mutations made, the start points by their number,
+/// which comes out as the planned count. Scaling the start points by the mutations made
+/// instead would give them twice their share here.
+#[test]
+fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
+    let scene = cornell();
+    let path: Vec<Film> = (0..RUNS)
+        .map(|i| render_path(&scene, 64, None, 2900 + i, &|_| {}))
+        .collect();
+    let cut: Vec<Film> = (0..RUNS)
+        .map(|i| {
+            let cfg = config(64, 2100 + i);
+            let half = cfg.mutations / 2;
+            let (done, cancel) = (AtomicU64::new(0), AtomicBool::new(false));
+            let stop_halfway = |n: u64| {
+                if done.fetch_add(n, Ordering::Relaxed) + n >= half {
+                    cancel.store(true, Ordering::Relaxed);
+                }
+            };
+            let r = render_pssmlt(&scene, &cfg, &stop_halfway, &cancel).unwrap();
+            assert!(!r.complete && (half..cfg.mutations).contains(&r.mutations));
+            assert!(r.film.check_finite().is_ok());
+            r.film
+        })
+        .collect();
+    let bound = bound();
+    let z = z_scores(&cut, &path);
+    println!("pssmlt cancelled halfway: z = {z:.2?} (bound {bound:.2})");
+    assert!(
+        z.iter().all(|z| z.abs() < bound),
+        "the cancelled render disagrees: {z:.2?}"
     );
 }
 
