@@ -180,15 +180,14 @@ impl Integrand for Kelemen<'_> {
         // Every strategy of depth min_depth or more: light tracing lands anywhere, the rest
         // at the image point
         let mut own = DVec3::ZERO;
-        self.bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
-            if s + t < self.min_depth + 2 {
-                return;
-            }
-            match c.image_point {
+        self.bdpt.for_each_strategy_from(
+            self.min_depth,
+            paths,
+            &mut |_, c, w| match c.image_point {
                 Some((u, v)) => splats.push(Splat { u, v, l: c.l * w }),
                 None => own += c.l * w,
-            }
-        });
+            },
+        );
         if own != DVec3::ZERO {
             splats.push(Splat {
                 u: uv.0,
@@ -306,11 +305,10 @@ impl Integrand for Multiplexed<'_> {
                             let stream = rng::stream(seed, B_STREAMS + i as u64);
                             bdpt_subpaths(&bdpt, &mut PrimarySample::new(stream), paths);
                             per_depth.fill(0.0);
-                            bdpt.for_each_strategy(paths, &mut |(s, t), c, w| {
-                                if s + t >= self.min_depth + 2 {
-                                    per_depth[(s + t - 2).min(parts)] +=
-                                        luminance((c.l * w).to_array());
-                                }
+                            let min = self.min_depth;
+                            bdpt.for_each_strategy_from(min, paths, &mut |(s, t), c, w| {
+                                per_depth[(s + t - 2).min(parts)] +=
+                                    luminance((c.l * w).to_array());
                             });
                             if per_depth.iter().all(|f| f.is_finite()) {
                                 for (sum, &f) in sums.iter_mut().zip(per_depth.iter()) {

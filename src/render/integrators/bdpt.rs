@@ -499,10 +499,22 @@ impl<'a> Bdpt<'a> {
     /// `max_depth`, in the order `t = 1, 2, …`, then `s = 0, 1, …`) to `visit`, with its
     /// unweighted contribution and its MIS weight.
     pub fn for_each_strategy(&self, paths: &Subpaths, visit: &mut StrategyVisit) {
+        self.for_each_strategy_from(0, paths, visit);
+    }
+
+    /// As [`Bdpt::for_each_strategy`], for the strategies of depth `min_depth` (bounces) or
+    /// more only: the shallower ones are neither joined nor weighted.
+    pub fn for_each_strategy_from(
+        &self,
+        min_depth: usize,
+        paths: &Subpaths,
+        visit: &mut StrategyVisit,
+    ) {
         let (scene, cam) = (self.scene, &self.scene.camera);
+        let min_vertices = min_depth + 2;
         for t in 1..=paths.camera.len() {
             for s in 0..=paths.light.len() {
-                if s + t < 2 || self.max_depth.is_some_and(|d| s + t > d as usize + 2) {
+                if s + t < min_vertices || self.max_depth.is_some_and(|d| s + t > d as usize + 2) {
                     continue;
                 }
                 let (zs, ys) = (&paths.camera[..t], &paths.light[..s]);
