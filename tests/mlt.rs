@@ -5,12 +5,13 @@ use std::sync::atomic::AtomicBool;
 
 mod common;
 use common::path_candidates::scene;
-use metropolis::film::luminance;
-use metropolis::mlt::driver::{MltConfig, render_mlt};
+use metropolis::film::{Film, luminance};
+use metropolis::mlt::driver::{MltConfig, MltRender, render_mlt};
 use metropolis::mlt::path_space::{Generation, LightPath, Lobes, PathSpace};
 use metropolis::render::integrators::bdpt::{
     connect, generate_camera_subpath, generate_light_subpath, mis_weight, render_bdpt,
 };
+use metropolis::render::integrators::path_tracer::render_path;
 use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
 
@@ -107,7 +108,7 @@ fn ratio_equals_bdpt_contribution_for_every_strategy() {
 
 /// Per region of a `g × g` grid: the mean luminance over `runs` independent renders and its
 /// standard error (from the spread between runs).
-fn region_means(films: &[metropolis::film::Film], g: usize) -> Vec<(f64, f64)> {
+fn region_means(films: &[Film], g: usize) -> Vec<(f64, f64)> {
     let (w, h) = (films[0].width(), films[0].height());
     let per_run: Vec<Vec<f64>> = films
         .iter()
@@ -134,15 +135,64 @@ fn region_means(films: &[metropolis::film::Film], g: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// MLT against BDPT on `scene`: the whole image (b against the BDPT mean) and each region
-/// of a 3 × 3 grid, with standard errors from 12 independent runs of each. The bound is
-/// Student's t with 11 degrees of freedom at a two-sided 1e-3 false-alarm rate per
-/// comparison, Bonferroni over the 10 comparisons.
-fn mlt_agrees_with_bdpt(name: &str) {
+/// The bound of the image comparisons: Student's t with `runs - 1` degrees of freedom at a
+/// two-sided 1e-3 false-alarm rate per comparison, Bonferroni over the 10 comparisons (the
+/// whole image and the 9 regions).
+fn bound(runs: usize) -> f64 {
     use statrs::distribution::{ContinuousCDF, StudentsT};
-    let scene = scene(name, 24);
-    let runs = 12;
-    let mlt: Vec<_> = (0..runs)
+    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
+    t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0)
+}
+
+/// The z-scores of `films` against `reference` (independent runs of each): the whole
+/// image's mean first, then each region of a 3 × 3 grid; with each one's standard error
+/// relative to the mean of `films`.
+fn z_scores(films: &[Film], reference: &[Film]) -> Vec<(f64, f64)> {
+    let mut z = Vec::new();
+    for g in [1, 3] {
+        let (m, b) = (region_means(films, g), region_means(reference, g));
+        z.extend(
+            m.iter()
+                .zip(&b)
+                .map(|(m, b)| ((m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt(), m.1 / m.0)),
+        );
+    }
+    z
+}
+
+/// Asserts that `films` agree with `reference` in the image mean and every region of a
+/// 3 × 3 grid, and that the comparison has power (each region's standard error under 5%
+/// of its mean).
+fn assert_agree(name: &str, films: &[Film], reference: &[Film]) {
+    let bound = bound(films.len());
+    for (r, (z, rel)) in z_scores(films, reference).into_iter().enumerate() {
+        println!(
+            "{name}, {}: z = {z:.2}, standard error {:.1}%",
+            region(r),
+            100.0 * rel
+        );
+        assert!(
+            z.abs() < bound,
+            "{name}: {} is off by {z:.2} standard errors (bound {bound:.2})",
+            region(r)
+        );
+        assert!(rel < 0.05, "{name}: {} too noisy to test", region(r));
+    }
+}
+
+/// The name of comparison `r` of [`z_scores`].
+fn region(r: usize) -> String {
+    if r == 0 {
+        "the image mean".into()
+    } else {
+        format!("region {}", r - 1)
+    }
+}
+
+/// `runs` MLT renders of `scene` (seeds 300 + i), with the direct lighting on the side at
+/// `direct_spp` samples per pixel or none.
+fn mlt_renders(scene: &Scene, runs: u64, direct_spp: Option<usize>) -> Vec<MltRender> {
+    (0..runs)
         .map(|i| {
             // Seeds 300 + i: with the roulette's cap (it changed the bootstrap's light
             // subpaths, and so every chain) one of the 12 runs at seeds 100 + i draws a rare
@@ -151,45 +201,19 @@ fn mlt_agrees_with_bdpt(name: &str) {
             let cfg = MltConfig {
                 bootstrap: 20_000,
                 chains: 64,
+                direct_spp,
                 ..MltConfig::new(24 * 24 * 200, 300 + i)
             };
-            render_mlt(&scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap()
+            render_mlt(scene, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap()
         })
-        .collect();
-    let bdpt: Vec<_> = (0..runs)
-        .map(|i| render_bdpt(&scene, 24, None, 500 + i, &|_| {}))
-        .collect();
-    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
-    let bound = t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0);
-    let films: Vec<_> = mlt.iter().map(|r| r.film.clone()).collect();
-    let (m, b) = (region_means(&films, 1), region_means(&bdpt, 1));
-    let z = (m[0].0 - b[0].0) / (m[0].1.powi(2) + b[0].1.powi(2)).sqrt();
-    println!(
-        "{name}: image mean MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}, z = {z:.2}",
-        m[0].0, m[0].1, b[0].0, b[0].1
-    );
-    assert!(
-        z.abs() < bound,
-        "{name}: the MLT image mean is off by {z:.2} standard errors"
-    );
-    let (m, b) = (region_means(&films, 3), region_means(&bdpt, 3));
-    for (r, (m, b)) in m.iter().zip(&b).enumerate() {
-        let z = (m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt();
-        println!(
-            "  region {r}: MLT {:.5} ± {:.5}, BDPT {:.5} ± {:.5}, z = {z:.2}",
-            m.0, m.1, b.0, b.1
-        );
-        assert!(
-            z.abs() < bound,
-            "{name}: region {r} is off by {z:.2} standard errors (bound {bound:.2})"
-        );
-        // The comparison has power: the errors are a few percent of the region's mean.
-        assert!(m.1 < 0.05 * m.0, "{name}: region {r} too noisy to test");
-    }
-    for r in &mlt {
+        .collect()
+}
+
+/// Every chain moved, and every mutation that applied to some path moved some (the caustic
+/// perturbation applies to no path of the plain Cornell box).
+fn assert_chains_moved(renders: &[MltRender]) {
+    for r in renders {
         assert_eq!(r.stuck_chains, 0);
-        // Every mutation that applied to some path moved some (the caustic perturbation
-        // applies to no path of the plain Cornell box).
         for (name, s) in &r.stats {
             assert!(s.proposals > 0, "{name} never chosen");
             assert!(
@@ -200,9 +224,52 @@ fn mlt_agrees_with_bdpt(name: &str) {
     }
 }
 
+/// MLT against BDPT on `scene`: the whole image and each region of a 3 × 3 grid, with
+/// standard errors from 12 independent runs of each ([`assert_agree`]). Returns the MLT
+/// renders and BDPT's images.
+fn mlt_agrees_with_bdpt(name: &str) -> (Vec<MltRender>, Vec<Film>) {
+    let scene = scene(name, 24);
+    let runs = 12;
+    let mlt = mlt_renders(&scene, runs, None);
+    let bdpt: Vec<_> = (0..runs)
+        .map(|i| render_bdpt(&scene, 24, None, 500 + i, &|_| {}))
+        .collect();
+    let films: Vec<_> = mlt.iter().map(|r| r.film.clone()).collect();
+    assert_agree(name, &films, &bdpt);
+    assert_chains_moved(&mlt);
+    (mlt, bdpt)
+}
+
+/// On the Cornell box MLT agrees with BDPT rendering every path, and with the direct
+/// lighting (paths of one or two edges) rendered on the side by the path tracer and only
+/// the longer paths by the chains; chains that render every path while the side pass adds
+/// the direct lighting again are rejected.
 #[test]
 fn mlt_agrees_with_bdpt_on_the_cornell_box() {
-    mlt_agrees_with_bdpt("cornell-box");
+    let (all, bdpt) = mlt_agrees_with_bdpt("cornell-box");
+    let scene = scene("cornell-box", 24);
+    let runs = all.len() as u64;
+    let side = mlt_renders(&scene, runs, Some(64));
+    let films: Vec<_> = side.iter().map(|r| r.film.clone()).collect();
+    assert_agree("cornell-box, direct on the side", &films, &bdpt);
+    assert_chains_moved(&side);
+    // Wrong: the chains' target includes the direct lighting, and the side pass adds it
+    let twice: Vec<Film> = all
+        .iter()
+        .zip(0..)
+        .map(|(r, i)| {
+            let mut film = r.film.clone();
+            film.merge(&render_path(&scene, 64, Some(1), 700 + i, &|_| {}))
+                .unwrap();
+            film
+        })
+        .collect();
+    let (z, _) = z_scores(&twice, &bdpt)[0];
+    println!("direct lighting counted twice: z = {z:.2}");
+    assert!(
+        z > bound(twice.len()),
+        "the doubled direct lighting went unnoticed: z = {z:.2}"
+    );
 }
 
 #[test]

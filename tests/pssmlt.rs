@@ -341,7 +341,7 @@ use metropolis::mlt::pssmlt::{
     BEstimate, Integrand, Multiplexed, PssBootstrap, PssConfig, PssRender, Splat, render_mmlt,
     render_pss, render_pssmlt,
 };
-use metropolis::render::integrators::bdpt::{Bdpt, Subpaths, render_bdpt};
+use metropolis::render::integrators::bdpt::{Bdpt, Subpaths};
 use metropolis::render::integrators::path_tracer::render_path;
 use metropolis::render::scene::Scene;
 
@@ -541,9 +541,9 @@ fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
     );
 }
 
-/// PSSMLT and MMLT with the direct lighting rendered on the side by BDPT agree with the
-/// path tracer on the Cornell box; chains that also render the direct lighting (counted
-/// twice) are rejected.
+/// PSSMLT and MMLT with the direct lighting rendered on the side by the path tracer agree
+/// with the path tracer on the Cornell box; chains that also render the direct lighting
+/// (counted twice) are rejected.
 #[test]
 fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer() {
     let scene = cornell();
@@ -585,7 +585,7 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
             };
             let mut r = render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap();
             r.film
-                .merge(&render_bdpt(&scene, 16, Some(1), cfg.seed, &|_| {}))
+                .merge(&render_path(&scene, 16, Some(1), cfg.seed, &|_| {}))
                 .unwrap();
             r.film
         })

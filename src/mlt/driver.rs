@@ -21,9 +21,10 @@ use crate::mlt::mutations::lens_subpath::LensSubpath;
 use crate::mlt::mutations::multi_chain::MultiChainPerturbation;
 use crate::mlt::path_space::{LightPath, MAX_VERTICES, PathSpace};
 use crate::render::integrators::bdpt::{
-    Bdpt, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
+    connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
 use crate::render::integrators::image_render;
+use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Rng, uniform};
@@ -540,9 +541,9 @@ pub struct MltConfig {
     pub mix: MutationMix,
     /// Expected values (default) or plain recording.
     pub recording: Recording,
-    /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
-    /// many samples per pixel, and leave only the longer paths to the chains (Veach's
-    /// choice); `None`: the chains sample everything.
+    /// Render the direct lighting (paths of one or two edges) separately by the path tracer
+    /// with this many samples per pixel, and leave only the longer paths to the chains
+    /// (Veach's choice); `None`: the chains sample everything.
     pub direct_spp: Option<usize>,
     /// The seed of all streams.
     pub seed: u64,
@@ -616,6 +617,10 @@ pub const DIAGNOSED_CHAINS: usize = 4;
 /// The chains are dealt to this many groups, each with its own film.
 const GROUPS: usize = 16;
 
+/// A salt that keeps the direct lighting's streams apart from the bootstrap's and the
+/// chains'.
+pub(crate) const DIRECT_SEED: u64 = 0xD1EC_7000_0000_0000;
+
 /// The most states of a diagnosed chain whose statistic is kept (8 bytes each).
 const MAX_SERIES: usize = 1 << 20;
 
@@ -630,7 +635,7 @@ pub fn memory(width: usize, height: usize, cfg: &MltConfig) -> u64 {
     let per_chain = cfg.mutations + 1;
     let series = DIAGNOSED_CHAINS as u64 * per_chain.min(MAX_SERIES as u64) * 8;
     let (direct, kept) = match cfg.direct_spp {
-        Some(_) => (image_render::memory(width, height, true), film),
+        Some(_) => (image_render::memory(width, height, false), film),
         None => (0, 0),
     };
     direct.max(films + series + kept) + 16 * cfg.bootstrap as u64
@@ -741,8 +746,8 @@ pub fn render_mlt_with(
     // 1. The direct lighting, if it is left out of the chains: a whole pass at least.
     let direct = match cfg.direct_spp {
         Some(spp) => {
-            let bdpt = Bdpt::new(scene, Some(1), cfg.seed);
-            let direct = image_render::render(&bdpt, spp, &|_| {}, cancel);
+            let tracer = PathTracer::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
+            let direct = image_render::render(&tracer, spp, &|_| {}, cancel);
             if direct.spp_done == 0 {
                 return Ok(nothing(direct.rays));
             }

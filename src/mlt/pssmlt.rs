@@ -47,7 +47,7 @@ use rayon::prelude::*;
 use crate::film::{Film, luminance};
 use crate::mcmc::chain::{Chain, MutationStats, Target};
 use crate::mcmc::recording::{Recorder, Recording};
-use crate::mlt::driver::{DIAGNOSED_CHAINS, MltError};
+use crate::mlt::driver::{DIAGNOSED_CHAINS, DIRECT_SEED, MltError};
 use crate::mlt::path_space::MAX_VERTICES;
 use crate::mlt::primary_sample::{
     CAMERA_STREAM, CONNECTION_STREAM, LIGHT_STREAM, PrimarySample, SmallStep, pss_mutations,
@@ -56,6 +56,7 @@ use crate::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
 use crate::render::integrators::image_render;
+use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Sampler};
@@ -692,9 +693,9 @@ pub struct PssConfig {
     /// The chains' start points (uniform points of their part, already evaluated) counted
     /// as uniform samples of the same MIS too, beside the large steps.
     pub bootstrap_mis: bool,
-    /// Render the direct lighting (paths of one or two edges) separately by BDPT with this
-    /// many samples per pixel, and only the longer paths by the chains (`None`: the chains
-    /// render every path).
+    /// Render the direct lighting (paths of one or two edges) separately by the path tracer
+    /// with this many samples per pixel, and only the longer paths by the chains (`None`:
+    /// the chains render every path).
     pub direct_spp: Option<usize>,
     /// The seed of all streams.
     pub seed: u64,
@@ -1014,8 +1015,8 @@ fn direct_depth(cfg: &PssConfig) -> usize {
     if cfg.direct_spp.is_some() { 2 } else { 0 }
 }
 
-/// Runs `render` and, if `cfg` asks for it, adds the direct lighting rendered by BDPT
-/// (paths of at most one bounce) with `cfg.direct_spp` samples per pixel.
+/// Runs `render` and, if `cfg` asks for it, adds the direct lighting rendered by the path
+/// tracer (paths of at most one bounce) with `cfg.direct_spp` samples per pixel.
 fn with_direct(
     scene: &Scene,
     cfg: &PssConfig,
@@ -1025,17 +1026,14 @@ fn with_direct(
     let Some(spp) = cfg.direct_spp else {
         return render();
     };
-    let bdpt = Bdpt::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
-    let direct = image_render::render(&bdpt, spp, &|_| {}, cancel);
+    let tracer = PathTracer::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
+    let direct = image_render::render(&tracer, spp, &|_| {}, cancel);
     let mut r = render()?;
     r.film.merge(&direct.film).expect("same size");
     r.rays += direct.rays;
     r.complete &= direct.complete;
     Ok(r)
 }
-
-/// A salt that keeps the direct lighting's streams apart from the bootstrap's.
-const DIRECT_SEED: u64 = 0xD1EC_7000_0000_0000;
 
 /// The largest depth multiplexed MLT renders when none is given: the path space's.
 pub const MMLT_MAX_DEPTH: u32 = MAX_VERTICES as u32 - 2;

@@ -149,7 +149,8 @@ pub struct Config {
     #[arg(long, value_parser = bootstrap)]
     pub bootstrap: Option<usize>,
     /// MLT, PSSMLT and MMLT: render direct lighting (paths of one or two edges) separately
-    /// by BDPT with this many samples per pixel, and the rest by the chains (as Veach does);
+    /// by the path tracer with this many samples per pixel, and the rest by the chains (as
+    /// Veach does);
     /// 0: the chains render every path [default: per mutation per pixel, MLT a half, MMLT
     /// one, PSSMLT two; at least 1].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1_000_000).map(|n| n as usize))]

@@ -113,7 +113,8 @@ pub struct MltSummary {
     pub no_light: bool,
     /// Integrated autocorrelation times in the first chains.
     pub diagnostics: Vec<Option<Diagnostic>>,
-    /// Samples per pixel of direct lighting rendered by BDPT on the side (`null`: none).
+    /// Samples per pixel of direct lighting rendered by the path tracer on the side (`null`:
+    /// none).
     pub separate_direct: Option<usize>,
     /// Expected-values recording (or plain).
     pub expected_values: bool,
@@ -173,7 +174,8 @@ pub struct PssSummary {
     pub diagnostics: Vec<Option<Diagnostic>>,
     /// Expected-values recording (or plain).
     pub expected_values: bool,
-    /// Samples per pixel of direct lighting rendered by BDPT on the side (`null`: none).
+    /// Samples per pixel of direct lighting rendered by the path tracer on the side (`null`:
+    /// none).
     pub separate_direct: Option<usize>,
 }
 
