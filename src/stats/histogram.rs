@@ -80,10 +80,15 @@ impl Histogram {
     pub fn bin_index(&self, x: f64) -> Option<usize> {
         // Both comparisons are false for NaN.
         if x >= self.lo && x <= self.hi {
-            // x - lo >= 0, so the cast cannot wrap; rounding can push x just below hi (and
-            // x = hi itself) to `bins`, which the clamp returns to the last bin. (Through i64:
-            // a signed conversion is one instruction, an unsigned one a dozen.)
-            let i = ((x - self.lo) * self.scale) as i64 as usize;
+            let t = (x - self.lo) * self.scale;
+            // SAFETY: lo <= x <= hi, and `new` made hi - lo and scale finite and positive, so
+            // t is a finite number in [0, bins] (up to rounding; bins is a vector's length),
+            // far inside i64: converting it unchecked gives what the saturating cast gives,
+            // without that cast's tests for NaN and overflow on every sample. (Through i64: a
+            // signed conversion is one instruction, an unsigned one a dozen.) Rounding can
+            // push x just below hi (and x = hi itself) to `bins`, which the clamp returns to
+            // the last bin.
+            let i = unsafe { t.to_int_unchecked::<i64>() } as usize;
             Some(i.min(self.last))
         } else {
             None
