@@ -6,7 +6,9 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use super::chapters;
-use super::runner::{Config, chapter_text, check, default_dir, default_profile, hint, select};
+use super::runner::{
+    RunnerConfig, chapter_text, check, default_dir, default_profile, hint, select,
+};
 
 /// Check your answers to the book's exercises.
 ///
@@ -106,7 +108,7 @@ pub fn run(args: Args) -> ExitCode {
         eprintln!("error: --dir {shown_dir}: not a folder");
         return ExitCode::from(2);
     }
-    let config = Config {
+    let config = RunnerConfig {
         dir,
         shown_dir,
         cargo: std::env::var_os("CARGO").map_or_else(|| "cargo".into(), PathBuf::from),

@@ -131,7 +131,7 @@ pub fn close(what: &str, got: f64, want: f64, tol: f64) -> Verdict {
 /// What checking one exercise found.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "outcome", content = "message", rename_all = "snake_case")]
-pub enum Outcome {
+pub enum CheckOutcome {
     /// The answer passed every case.
     Done,
     /// The stub is still unfinished: its `todo` macro panicked (the message).
@@ -144,14 +144,14 @@ pub enum Outcome {
 
 /// Runs `check` and turns a panic inside the learner's code (such as the `todo` macro of an
 /// unfinished stub) into an outcome instead of a crash.
-pub fn run_guarded(check: &dyn Fn() -> Verdict) -> Outcome {
+pub fn run_guarded(check: &dyn Fn() -> Verdict) -> CheckOutcome {
     let hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(check));
     std::panic::set_hook(hook);
     match result {
-        Ok(Ok(())) => Outcome::Done,
-        Ok(Err(why)) => Outcome::Wrong(why),
+        Ok(Ok(())) => CheckOutcome::Done,
+        Ok(Err(why)) => CheckOutcome::Wrong(why),
         Err(payload) => {
             let msg = payload
                 .downcast_ref::<String>()
@@ -159,16 +159,16 @@ pub fn run_guarded(check: &dyn Fn() -> Verdict) -> Outcome {
                 .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "a panic".into());
             if msg.starts_with("not yet implemented") {
-                Outcome::Todo(msg)
+                CheckOutcome::Todo(msg)
             } else {
-                Outcome::Panicked(msg)
+                CheckOutcome::Panicked(msg)
             }
         }
     }
 }
 
 /// The `main` of a chapter's checker program: `exercises-chNN ID OUTCOME_FILE` checks the
-/// exercise ID against `answers` and writes its [`Outcome`] to OUTCOME_FILE as JSON. The
+/// exercise ID against `answers` and writes its [`CheckOutcome`] to OUTCOME_FILE as JSON. The
 /// learner's own output (a `println!` while debugging) goes to stdout and stderr as usual.
 /// Exits with 0 once the outcome is written, 2 on bad arguments or an unwritable file.
 pub fn checker_main<A>(exercises: &[Exercise<A>], answers: &A) -> std::process::ExitCode {
@@ -235,33 +235,40 @@ mod tests {
         assert_eq!(show(-0.0), "0");
         assert_eq!(show(-12345.5), "-12345.5");
         assert_eq!(show(f64::INFINITY), "inf");
-        assert_eq!(run_guarded(&|| Ok(())), Outcome::Done);
+        assert_eq!(run_guarded(&|| Ok(())), CheckOutcome::Done);
         assert_eq!(
             run_guarded(&|| Err("case 3".into())),
-            Outcome::Wrong("case 3".into())
+            CheckOutcome::Wrong("case 3".into())
         );
         // The message the `todo` macro of an unfinished stub panics with
         let v = run_guarded(&|| -> Verdict { panic!("not yet implemented: write accept") });
-        assert_eq!(v, Outcome::Todo("not yet implemented: write accept".into()));
+        assert_eq!(
+            v,
+            CheckOutcome::Todo("not yet implemented: write accept".into())
+        );
         let v = run_guarded(&|| -> Verdict { panic!("boom {}", 1) });
-        assert_eq!(v, Outcome::Panicked("boom 1".into()));
+        assert_eq!(v, CheckOutcome::Panicked("boom 1".into()));
         let v = run_guarded(&|| -> Verdict { std::panic::panic_any(7) });
-        assert_eq!(v, Outcome::Panicked("a panic".into()));
+        assert_eq!(v, CheckOutcome::Panicked("a panic".into()));
     }
 
     #[test]
     fn outcomes_round_trip_through_json() {
         for o in [
-            Outcome::Done,
-            Outcome::Todo("t".into()),
-            Outcome::Wrong("w".into()),
-            Outcome::Panicked("p".into()),
+            CheckOutcome::Done,
+            CheckOutcome::Todo("t".into()),
+            CheckOutcome::Wrong("w".into()),
+            CheckOutcome::Panicked("p".into()),
         ] {
             let json = serde_json::to_string(&o).unwrap();
-            assert_eq!(serde_json::from_str::<Outcome>(&json).unwrap(), o, "{json}");
+            assert_eq!(
+                serde_json::from_str::<CheckOutcome>(&json).unwrap(),
+                o,
+                "{json}"
+            );
         }
         assert_eq!(
-            serde_json::to_string(&Outcome::Wrong("a".into())).unwrap(),
+            serde_json::to_string(&CheckOutcome::Wrong("a".into())).unwrap(),
             r#"{"outcome":"wrong","message":"a"}"#
         );
     }

@@ -16,11 +16,11 @@ use std::time::{Duration, Instant};
 
 use serde::Serialize;
 
-use super::{Chapter, ExerciseInfo, Outcome, chapters};
+use super::{Chapter, CheckOutcome, ExerciseInfo, chapters};
 
 /// Where the answers are and how to build and run their checkers.
 #[derive(Clone, Debug)]
-pub struct Config {
+pub struct RunnerConfig {
     /// The folder holding the learner's `chNN.rs` files (absolute).
     pub dir: PathBuf,
     /// That folder as messages name it.
@@ -174,7 +174,7 @@ pub fn checker_name(name: &str) -> String {
 /// passed in `METROPOLIS_EXERCISES_DIR`. Cargo's progress goes to stderr; its JSON messages
 /// give each chapter its executable or its first compile error. `Err` if cargo cannot run or
 /// fails for a reason other than a chapter's compile error (the library does not build).
-pub fn build(config: &Config, names: &[&str]) -> Result<HashMap<String, Build>, String> {
+pub fn build(config: &RunnerConfig, names: &[&str]) -> Result<HashMap<String, Build>, String> {
     let mut builds = HashMap::new();
     let mut args: Vec<String> = vec![
         "build".into(),
@@ -258,14 +258,18 @@ fn read_message(line: &str, names: &[&str]) -> Option<(String, Build)> {
 }
 
 /// `text` with the learner's folder named as the user named it.
-fn shorten_paths(text: &str, config: &Config) -> String {
+fn shorten_paths(text: &str, config: &RunnerConfig) -> String {
     let dir = config.dir.display().to_string();
     text.replace(&format!("{dir}/"), &format!("{}/", config.shown_dir))
 }
 
 /// Runs exercise `id` in the checker program `exe` and waits for its outcome, at most
-/// [`Config::timeout`]. What the learner's code prints goes to stderr.
-pub fn run_exercise(config: &Config, exe: &Path, id: &str) -> (Result<Outcome, Failure>, f64) {
+/// [`RunnerConfig::timeout`]. What the learner's code prints goes to stderr.
+pub fn run_exercise(
+    config: &RunnerConfig,
+    exe: &Path,
+    id: &str,
+) -> (Result<CheckOutcome, Failure>, f64) {
     let file = std::env::temp_dir().join(format!(
         "metropolis-exercise-{}-{id}.json",
         std::process::id()
@@ -285,7 +289,12 @@ pub enum Failure {
     Crashed(String),
 }
 
-fn run_checker(config: &Config, exe: &Path, id: &str, file: &Path) -> Result<Outcome, Failure> {
+fn run_checker(
+    config: &RunnerConfig,
+    exe: &Path,
+    id: &str,
+    file: &Path,
+) -> Result<CheckOutcome, Failure> {
     let _ = std::fs::remove_file(file);
     let mut child = Command::new(exe)
         .arg(id)
@@ -347,7 +356,7 @@ pub enum Reason {
 
 /// The verdict on one exercise.
 #[derive(Clone, Debug, Serialize)]
-pub struct Entry {
+pub struct ExerciseReport {
     /// Its chapter, "ch01", ...
     pub chapter: &'static str,
     /// The exercise as listed.
@@ -388,7 +397,7 @@ pub struct Report {
     /// The chapters checked.
     pub chapters: Vec<ChapterReport>,
     /// Every exercise checked, in the book's order.
-    pub exercises: Vec<Entry>,
+    pub exercises: Vec<ExerciseReport>,
     /// How many are done.
     pub done: usize,
     /// How many were checked.
@@ -414,7 +423,7 @@ impl Report {
         out
     }
 
-    fn entries(&self, chapter: &str) -> impl Iterator<Item = &Entry> {
+    fn entries(&self, chapter: &str) -> impl Iterator<Item = &ExerciseReport> {
         self.exercises.iter().filter(move |e| e.chapter == chapter)
     }
 
@@ -444,7 +453,10 @@ impl Report {
 }
 
 /// One chapter's lines of a text report.
-pub fn chapter_text<'a>(c: &ChapterReport, entries: impl Iterator<Item = &'a Entry>) -> String {
+pub fn chapter_text<'a>(
+    c: &ChapterReport,
+    entries: impl Iterator<Item = &'a ExerciseReport>,
+) -> String {
     let mut out = format!("{}: {} ({})\n", c.name, c.title, c.file);
     for e in entries {
         let status = match e.status {
@@ -478,9 +490,9 @@ pub fn chapter_text<'a>(c: &ChapterReport, entries: impl Iterator<Item = &'a Ent
 /// `on_chapter` once a chapter is checked (to print as it goes). `Err` if the checkers could
 /// not be built at all.
 pub fn check(
-    config: &Config,
+    config: &RunnerConfig,
     selection: &Selection,
-    on_chapter: &mut dyn FnMut(&ChapterReport, &[Entry]),
+    on_chapter: &mut dyn FnMut(&ChapterReport, &[ExerciseReport]),
 ) -> Result<Report, String> {
     let chapters = chapters();
     let names: Vec<&str> = selection.iter().map(|(k, _)| chapters[*k].name).collect();
@@ -531,7 +543,7 @@ pub fn check(
                     None,
                 ),
             };
-            entries.push(Entry {
+            entries.push(ExerciseReport {
                 chapter: c.name,
                 exercise,
                 file: file.clone(),
@@ -560,12 +572,12 @@ pub fn check(
 }
 
 /// The status, reason and message of a checker's result.
-fn judge(result: Result<Outcome, Failure>) -> (Status, Option<Reason>, Option<String>) {
+fn judge(result: Result<CheckOutcome, Failure>) -> (Status, Option<Reason>, Option<String>) {
     match result {
-        Ok(Outcome::Done) => (Status::Done, None, None),
-        Ok(Outcome::Todo(m)) => (Status::NotYet, Some(Reason::Todo), Some(m)),
-        Ok(Outcome::Wrong(m)) => (Status::NotYet, Some(Reason::Wrong), Some(m)),
-        Ok(Outcome::Panicked(m)) => (
+        Ok(CheckOutcome::Done) => (Status::Done, None, None),
+        Ok(CheckOutcome::Todo(m)) => (Status::NotYet, Some(Reason::Todo), Some(m)),
+        Ok(CheckOutcome::Wrong(m)) => (Status::NotYet, Some(Reason::Wrong), Some(m)),
+        Ok(CheckOutcome::Panicked(m)) => (
             Status::NotYet,
             Some(Reason::Panicked),
             Some(format!("your code panicked: {m}")),
@@ -666,8 +678,8 @@ mod tests {
         i: usize,
         status: Status,
         reason: Option<Reason>,
-    ) -> Entry {
-        Entry {
+    ) -> ExerciseReport {
+        ExerciseReport {
             chapter,
             exercise: chapters()[k].exercises[i],
             file: format!("chapters/exercises/{chapter}.rs"),

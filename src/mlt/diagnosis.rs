@@ -88,7 +88,7 @@ pub struct ChainRecord {
 
 /// The accumulators of one group of chains (merged in group order).
 #[derive(Clone, Debug, Default)]
-pub struct Tally {
+pub struct DiagnosisTally {
     /// Per class: its part of the image (unscaled splat sums).
     pub class_images: HashMap<u32, Vec<[f64; 3]>>,
     /// Per (class, mutation index): counts.
@@ -101,10 +101,10 @@ pub struct Tally {
     steps_in_class: HashMap<u32, u64>,
 }
 
-impl Tally {
+impl DiagnosisTally {
     /// An empty tally for an image of `pixels` pixels.
-    pub fn new(pixels: usize) -> Tally {
-        Tally {
+    pub fn new(pixels: usize) -> DiagnosisTally {
+        DiagnosisTally {
             chain_image: vec![[0.0; 3]; pixels],
             ..Default::default()
         }
@@ -182,7 +182,7 @@ impl Tally {
     }
 
     /// Adds another group's tally.
-    pub fn merge(&mut self, other: Tally) {
+    pub fn merge(&mut self, other: DiagnosisTally) {
         for (code, img) in other.class_images {
             match self.class_images.get_mut(&code) {
                 Some(mine) => {
@@ -251,7 +251,7 @@ pub struct Diagnosis {
 /// Builds the diagnosis from the merged tally, the image's scale, the final image and the
 /// mutations' names.
 pub fn diagnose(
-    tally: &Tally,
+    tally: &DiagnosisTally,
     scale: f64,
     image: &[Rgb],
     probe: &ErrorProbe,
@@ -374,7 +374,7 @@ mod tests {
             mask: vec![true],
         };
         let shares = || {
-            let mut t = Tally::new(1);
+            let mut t = DiagnosisTally::new(1);
             for c in 0..20u32 {
                 t.splat(
                     c + 2,
@@ -408,7 +408,7 @@ mod tests {
         };
         let rt = reference_term(&probe, 2);
         assert!((rt - 6.0 * 0.25).abs() < 1e-12);
-        let mut t = Tally::new(2);
+        let mut t = DiagnosisTally::new(2);
         t.splat(3, 0, [1.0; 3], 2.0);
         t.step(3, 0, true, false);
         t.end_chain(0, 3, 1, 1, &probe, 1.0, 2, rt);

@@ -12,7 +12,9 @@ use rayon::prelude::*;
 use crate::film::{Film, luminance};
 use crate::mcmc::chain::{Chain, Mutation, MutationStats, Target, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
-use crate::mlt::diagnosis::{Diagnosis, ErrorProbe, Tally, class_code, diagnose, reference_term};
+use crate::mlt::diagnosis::{
+    Diagnosis, DiagnosisTally, ErrorProbe, class_code, diagnose, reference_term,
+};
 use crate::mlt::mutations::bidirectional::Bidirectional;
 use crate::mlt::mutations::caustic::CausticPerturbation;
 use crate::mlt::mutations::large_step::{LargeStep, StrategyTable, UNIFORM_SHARE, strategy_index};
@@ -644,7 +646,7 @@ pub fn memory(width: usize, height: usize, cfg: &MltConfig) -> u64 {
 /// Splats into the film and into the diagnosis' tally.
 struct TallyRecorder<'f> {
     film: &'f mut Film,
-    tally: &'f mut Tally,
+    tally: &'f mut DiagnosisTally,
 }
 
 impl Recorder<LightPath> for TallyRecorder<'_> {
@@ -785,7 +787,7 @@ pub fn render_mlt_with(
         skipped: u64,
         rays: u64,
         tau: Vec<(usize, Option<Iat>)>,
-        tally: Option<Tally>,
+        tally: Option<DiagnosisTally>,
     }
     let groups: Vec<Group> = (0..GROUPS.min(chains))
         .into_par_iter()
@@ -801,7 +803,7 @@ pub fn render_mlt_with(
                 skipped: 0,
                 rays: 0,
                 tau: Vec::new(),
-                tally: probe.map(|_| Tally::new(w * h)),
+                tally: probe.map(|_| DiagnosisTally::new(w * h)),
             };
             for chain in (g..chains).step_by(GROUPS) {
                 if no_light {
@@ -911,7 +913,7 @@ pub fn render_mlt_with(
     // Every piece counted where it ran: the bootstrap, the groups, the direct lighting.
     let mut rays = boot.rays;
     let mut diagnostics = Vec::new();
-    let mut tally = probe.map(|_| Tally::default());
+    let mut tally = probe.map(|_| DiagnosisTally::default());
     for g in groups {
         rays += g.rays;
         diagnostics.extend(g.tau.iter().copied());

@@ -7,7 +7,7 @@
 //! subpath, connection). A number nobody has read yet is a fresh uniform number, drawn when
 //! the evaluation first asks for it ([`PrimarySample::stream`]). Two mutations move it:
 //! [`SmallStep`] perturbs every number by a log-uniform offset of random sign, wrapped onto
-//! [0, 1); [`LargeStep`] replaces them all. Both are symmetric, so the chain's acceptance is
+//! [0, 1); [`PssLargeStep`] replaces them all. Both are symmetric, so the chain's acceptance is
 //! the ratio of the targets alone.
 //!
 //! **Why the unread numbers may be forgotten.** The target depends only on the numbers the
@@ -229,9 +229,9 @@ impl<S: AsRef<PrimarySample> + AsMut<PrimarySample>> Mutation<S> for SmallStep {
 /// The large step: every number replaced by a fresh one (an independence proposal with
 /// the uniform density, so `T(x → y) = T(y → x) = 1`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LargeStep;
+pub struct PssLargeStep;
 
-impl<S: AsRef<PrimarySample> + AsMut<PrimarySample>> Mutation<S> for LargeStep {
+impl<S: AsRef<PrimarySample> + AsMut<PrimarySample>> Mutation<S> for PssLargeStep {
     fn name(&self) -> &str {
         "large step"
     }
@@ -253,7 +253,7 @@ pub enum PssMutation {
     /// Perturb every number.
     Small(SmallStep),
     /// Replace every number.
-    Large(LargeStep),
+    Large(PssLargeStep),
 }
 
 impl<S: AsRef<PrimarySample> + AsMut<PrimarySample>> Mutation<S> for PssMutation {
@@ -278,7 +278,7 @@ impl<S: AsRef<PrimarySample> + AsMut<PrimarySample>> Mutation<S> for PssMutation
 pub fn pss_mutations(small: SmallStep, p_large: f64) -> Vec<(f64, PssMutation)> {
     [
         (1.0 - p_large, PssMutation::Small(small)),
-        (p_large, PssMutation::Large(LargeStep)),
+        (p_large, PssMutation::Large(PssLargeStep)),
     ]
     .into_iter()
     .filter(|(p, _)| *p > 0.0)
@@ -358,7 +358,7 @@ mod tests {
         assert_eq!(y.values(CAMERA_STREAM).len(), 4);
         assert_ne!(y.values(CAMERA_STREAM), x.values(CAMERA_STREAM));
         assert!(!y.large_step);
-        LargeStep.propose(&x, &mut y, &mut rng);
+        PssLargeStep.propose(&x, &mut y, &mut rng);
         assert!(y.is_empty() && y.large_step);
     }
 }

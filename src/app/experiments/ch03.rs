@@ -204,8 +204,8 @@ pub struct Measured {
 
 impl Measured {
     /// Its entry in `summary.json`.
-    pub fn entry(&self) -> Entry {
-        Entry {
+    pub fn entry(&self) -> EstimatorEntry {
+        EstimatorEntry {
             name: self.name.clone(),
             spp: self.spp,
             samples: self.samples,
@@ -517,7 +517,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         .iter()
         .zip(&metro)
         .flat_map(|(s, m)| [s.entry(), m.entry()])
-        .chain(study.iter().map(|m| Entry {
+        .chain(study.iter().map(|m| EstimatorEntry {
             study: true,
             ..m.entry()
         }))
@@ -543,7 +543,7 @@ struct Summary {
     /// The error images' scales: the sweep's largest budget, then the study's.
     error_images: Vec<ErrorImageScale>,
     /// Each estimator at each budget, then the study's.
-    estimators: Vec<Entry>,
+    estimators: Vec<EstimatorEntry>,
 }
 
 /// The settings part of `summary.json`, shared with the chapters that build on this one.
@@ -609,7 +609,7 @@ impl Settings {
 
 /// An estimator's entry in `summary.json`.
 #[derive(Serialize)]
-pub struct Entry {
+pub struct EstimatorEntry {
     /// The estimator.
     pub name: String,
     /// Its budget in samples per pixel.
@@ -628,7 +628,7 @@ pub struct Entry {
     pub study: bool,
 }
 
-/// The part of an [`Entry`] of a Metropolis estimator.
+/// The part of an [`EstimatorEntry`] of a Metropolis estimator.
 #[derive(Serialize)]
 pub struct MetropolisEntry {
     /// Each mutation's acceptance rate.

@@ -242,7 +242,7 @@ struct Summary {
 struct Entry {
     /// Chapter 3's entry.
     #[serde(flatten)]
-    m: ch03::Entry,
+    m: ch03::EstimatorEntry,
     /// The ESS of the region's indicator (`null` without one).
     ess: Option<f64>,
     /// The ranges of an exponential perturbation.
