@@ -185,7 +185,16 @@ pub fn to_mathml(tex: &str, display: bool) -> Result<String, String> {
     };
     let mut mathml = String::new();
     push_mathml(&mut mathml, events.into_iter(), config).map_err(|e| e.to_string())?;
-    Ok(protect(&mathml))
+    Ok(protect(&join_thousands(&mathml)))
+}
+
+/// Writes `4{,}915{,}200` as the one number `4,915,200`.
+///
+/// TeX's `{,}` is a comma without the space of a separator; pulldown-latex 0.8 makes it a
+/// separate operator between the digit groups, which the browser spaces as in a list,
+/// `4, 915, 200`. A comma group between two numbers becomes part of one number instead.
+fn join_thousands(mathml: &str) -> String {
+    mathml.replace("</mn><mrow><mo>,</mo></mrow><mn>", ",")
 }
 
 /// Makes MathML safe to paste into Markdown.
@@ -275,6 +284,19 @@ mod tests {
             let out = to_mathml(tex, true).unwrap();
             assert!(out.starts_with("<math display=\"block\">"), "{tex}: {out}");
         }
+    }
+
+    #[test]
+    fn a_braced_comma_between_digits_is_one_number() {
+        let out = to_mathml(r"4{,}915{,}200 - 491{,}520", false).unwrap();
+        assert!(out.contains("<mn>4&#44;915&#44;200</mn>"), "{out}");
+        assert!(out.contains("<mn>491&#44;520</mn>"), "{out}");
+        // A comma as a separator stays one.
+        let list = to_mathml("[0, 1]", false).unwrap();
+        assert!(
+            list.contains("<mn>0</mn><mo>&#44;</mo><mn>1</mn>"),
+            "{list}"
+        );
     }
 
     #[test]
