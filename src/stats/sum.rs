@@ -92,7 +92,7 @@ impl BlockedSum {
     }
 
     /// Adds another blocked sum (and closes this one's block, so that none holds more than
-    /// [`BLOCK`] addends).
+    /// 64 addends).
     pub fn merge(&mut self, other: &BlockedSum) {
         self.total.add(self.block);
         self.block = 0.0;
