@@ -909,3 +909,74 @@ fn ch05_reports_the_chains_the_bootstrap_leaves() {
     assert_eq!(run, (4.0 * effective).ceil() as u64, "{s}");
     assert!(run < 512, "{s}");
 }
+
+/// Each primary-sample integrator takes its own small step unless told otherwise (PSSMLT
+/// offsets up to 1/16, MMLT Kelemen's up to 1/64), the flags replace either end, the
+/// summary reports the sizes used, and a range that is none is refused naming the
+/// integrator whose range it breaks.
+#[test]
+fn ch05_small_steps_default_per_integrator_and_bad_ranges_are_refused() {
+    let out = out_dir("ch05-small-step");
+    let tiny = [
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--mutations-per-pixel",
+        "4",
+        "--chains",
+        "4",
+    ];
+    let small_step = |extra: &[&str]| -> [f64; 2] {
+        let args: Vec<&str> = tiny.iter().chain(extra).copied().collect();
+        let s = run_ch05(&args, &out);
+        let v: Vec<f64> = s["small_step"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        [v[0], v[1]]
+    };
+    assert_eq!(
+        small_step(&["--integrator", "pssmlt"]),
+        [1.0 / 1024.0, 1.0 / 16.0]
+    );
+    assert_eq!(
+        small_step(&["--integrator", "mmlt"]),
+        [1.0 / 1024.0, 1.0 / 64.0]
+    );
+    assert_eq!(
+        small_step(&["--integrator", "mmlt", "--small-step-max", "0.1"]),
+        [1.0 / 1024.0, 0.1]
+    );
+    // Above MMLT's largest offset but below PSSMLT's: a range for PSSMLT only
+    assert_eq!(
+        small_step(&["--integrator", "pssmlt", "--small-step-min", "0.02"]),
+        [0.02, 1.0 / 16.0]
+    );
+    for (bad, says) in [
+        (
+            &["--integrator", "mmlt", "--small-step-min", "0.02"][..],
+            "mmlt",
+        ),
+        (
+            &["--integrator", "pssmlt", "--small-step-min", "0.07"][..],
+            "pssmlt",
+        ),
+        (&["--small-step-max", "0.6"][..], "--small-step-max"),
+        (&["--small-step-min", "0"][..], "--small-step-min"),
+    ] {
+        let o = Command::new(env!("CARGO_BIN_EXE_ch05_mlt"))
+            .args(tiny)
+            .args(bad)
+            .args(["--quiet", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!o.status.success(), "{bad:?} accepted");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(says), "{bad:?}: {err}");
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -158,20 +158,16 @@ pub fn offset_cdf(d: f64, s1: f64, s2: f64) -> f64 {
 }
 
 /// The small step: every number perturbed by [`perturb`].
-#[derive(Clone, Copy, Debug, PartialEq, clap::Args)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SmallStep {
     /// The smallest offset of a small step.
-    #[arg(long = "small-step-min", value_name = "SMALL_STEP_MIN")]
-    #[arg(default_value_t = SmallStep::KELEMEN.s1, value_parser = offset)]
     pub s1: f64,
     /// The largest offset of a small step (at most 0.5).
-    #[arg(long = "small-step-max", value_name = "SMALL_STEP_MAX")]
-    #[arg(default_value_t = SmallStep::KELEMEN.s2, value_parser = offset)]
     pub s2: f64,
 }
 
 /// A small-step offset (a flag's value): a number in (0, 0.5].
-fn offset(s: &str) -> Result<f64, String> {
+pub fn parse_offset(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(d) if d > 0.0 && d <= 0.5 => Ok(d),
         _ => Err(format!(

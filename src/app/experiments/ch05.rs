@@ -27,7 +27,7 @@ use crate::mcmc::recording::Recording;
 use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt_with};
-use crate::mlt::primary_sample::SmallStep;
+use crate::mlt::primary_sample::{SmallStep, parse_offset};
 use crate::mlt::pssmlt::{PssConfig, render_mmlt, render_pssmlt};
 use crate::render::integrators::bdpt::Bdpt;
 use crate::render::integrators::image_render::{self, Render, render};
@@ -103,6 +103,23 @@ pub fn default_direct_spp(integrator: Integrator, mutations_per_pixel: f64) -> u
     ((mutations_per_pixel * per_mutation).round() as usize).max(1)
 }
 // ANCHOR_END: default_direct_spp
+
+// ANCHOR: default_small_step
+/// The small step `integrator` takes unless told otherwise: PSSMLT's offsets reach 1/16,
+/// four times Kelemen's largest, MMLT keeps Kelemen's 1/1024 to 1/64. Measured with
+/// `tools/sweep.sh` at 16 mutations per pixel, three seeds, one thread: against 1/64,
+/// PSSMLT's efficiency by CPU time with offsets up to 1/16 is 1.09 on the glass sphere,
+/// 1.15 on the Cornell box and 1.22 on the door-ajar scene (up to 1/32: 1.02, 1.12, 1.13).
+pub fn default_small_step(integrator: Integrator) -> SmallStep {
+    match integrator {
+        Integrator::Pssmlt => SmallStep {
+            s2: 1.0 / 16.0,
+            ..SmallStep::KELEMEN
+        },
+        _ => SmallStep::KELEMEN,
+    }
+}
+// ANCHOR_END: default_small_step
 
 /// MLT's default number of chains.
 const MLT_CHAINS: usize = 16_384;
@@ -191,9 +208,15 @@ pub struct Config {
     #[arg(long, default_value_t = PssConfig::new(0, 0).bootstrap_mis,
           action = clap::ArgAction::Set, value_name = "BOOL", help_heading = "PSSMLT and MMLT")]
     pub bootstrap_mis: bool,
-    /// PSSMLT and MMLT: the small step's sizes.
-    #[command(flatten, next_help_heading = "PSSMLT and MMLT")]
-    pub small_step: SmallStep,
+    /// The smallest offset of a small step [default: 0.0009765625 (1/1024)].
+    #[arg(long, value_name = "SMALL_STEP_MIN", value_parser = parse_offset,
+          help_heading = "PSSMLT and MMLT")]
+    pub small_step_min: Option<f64>,
+    /// The largest offset of a small step, at most 0.5 [default: PSSMLT 0.0625 (1/16),
+    /// MMLT 0.015625 (1/64)].
+    #[arg(long, value_name = "SMALL_STEP_MAX", value_parser = parse_offset,
+          help_heading = "PSSMLT and MMLT")]
+    pub small_step_max: Option<f64>,
     /// `--compare` and its settings.
     #[command(flatten, next_help_heading = "Comparison (--compare)")]
     pub compare: CompareConfig,
@@ -203,8 +226,17 @@ impl crate::app::cli::ChapterFlags for Config {
     type Config = Config;
     /// The flags' settings with `--seed`; refuses a small-step range that is not one.
     fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
-        SmallStep::new(self.small_step.s1, self.small_step.s2)
-            .map_err(|e| format!("--small-step-min/--small-step-max: {e}"))?;
+        // The integrator's small step, and with --compare both primary-sample integrators'
+        let compared: &[Integrator] = if self.compare.run {
+            &[Integrator::Pssmlt, Integrator::Mmlt]
+        } else {
+            &[]
+        };
+        for &i in std::iter::once(&self.integrator).chain(compared) {
+            let s = self.small_step_of(i);
+            SmallStep::new(s.s1, s.s2)
+                .map_err(|e| format!("--small-step-min/--small-step-max ({}): {e}", i.name()))?;
+        }
         Ok(Config {
             seed: common.seed,
             ..self
@@ -260,6 +292,21 @@ impl Config {
     pub fn bootstrap_of(&self, mutations: u64) -> usize {
         self.bootstrap
             .unwrap_or_else(|| default_bootstrap(mutations))
+    }
+
+    /// The small step of `integrator`'s runs: the flags' sizes where given, else its
+    /// default's.
+    pub fn small_step_of(&self, integrator: Integrator) -> SmallStep {
+        let d = default_small_step(integrator);
+        SmallStep {
+            s1: self.small_step_min.unwrap_or(d.s1),
+            s2: self.small_step_max.unwrap_or(d.s2),
+        }
+    }
+
+    /// The small step of the integrator.
+    pub fn small_step(&self) -> SmallStep {
+        self.small_step_of(self.integrator)
     }
 
     /// The samples per pixel of MLT's separate direct lighting, if any.
@@ -503,7 +550,7 @@ pub fn run(
                 p_large: cfg.p_large,
                 large_step_mis: cfg.large_step_mis,
                 bootstrap_mis: cfg.bootstrap_mis,
-                small: cfg.small_step,
+                small: cfg.small_step(),
                 recording: if cfg.expected_values {
                     Recording::ExpectedValues
                 } else {

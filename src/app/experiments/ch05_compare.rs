@@ -303,7 +303,7 @@ fn render_one(
             .film
         }
         "pssmlt" | "mmlt" => {
-            let (p_large, small) = (cfg.p_large, cfg.small_step);
+            let (p_large, small) = (cfg.p_large, cfg.small_step_of(pss_integrator(method)));
             render_pss_method(scene, cfg, method, effort, p_large, small, seed, cancel)?.film
         }
         _ => {
@@ -341,11 +341,7 @@ fn render_pss_method(
     cancel: &AtomicBool,
 ) -> Result<PssRender, Error> {
     let pixels = scene.camera.width() as f64 * scene.camera.height() as f64;
-    let integrator = if method == "pssmlt" {
-        Integrator::Pssmlt
-    } else {
-        Integrator::Mmlt
-    };
+    let integrator = pss_integrator(method);
     let pss = PssConfig {
         chains: cfg.chains_of(integrator),
         bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
@@ -366,6 +362,15 @@ fn render_pss_method(
         render_mmlt
     };
     Ok(render(scene, &pss, &|_| {}, cancel).map_err(|e| e.to_string())?)
+}
+
+/// The primary-sample integrator of `method` ("pssmlt" or "mmlt").
+fn pss_integrator(method: &str) -> Integrator {
+    if method == "pssmlt" {
+        Integrator::Pssmlt
+    } else {
+        Integrator::Mmlt
+    }
 }
 
 /// The methods compared and the first effort of each.
@@ -740,14 +745,18 @@ pub struct PssVariant {
 /// The variants of the primary-sample ablation: each integrator with its default mix of
 /// small and large steps, with small steps only, with large steps only, with small steps
 /// four times as large, with the direct lighting rendered by the chains instead of on the
-/// side, and without large-step MIS.
-pub fn pss_ablation_variants(p_large: f64, small: SmallStep) -> Vec<PssVariant> {
-    let larger = SmallStep {
-        s1: (4.0 * small.s1).min(0.5),
-        s2: (4.0 * small.s2).min(0.5),
-    };
+/// side, and without large-step MIS. `small` gives each integrator's small step.
+pub fn pss_ablation_variants(
+    p_large: f64,
+    small: impl Fn(Integrator) -> SmallStep,
+) -> Vec<PssVariant> {
     let mut v = Vec::new();
     for method in ["pssmlt", "mmlt"] {
+        let small = small(pss_integrator(method));
+        let larger = SmallStep {
+            s1: (4.0 * small.s1).min(0.5),
+            s2: (4.0 * small.s2).min(0.5),
+        };
         let defaults = PssVariant {
             method,
             variant: "defaults",
@@ -800,7 +809,7 @@ fn pss_ablation(
         return Ok(Vec::new());
     }
     let mut rows = Vec::new();
-    let variants = pss_ablation_variants(cfg.p_large, cfg.small_step);
+    let variants = pss_ablation_variants(cfg.p_large, |i| cfg.small_step_of(i));
     for (i, v) in variants.into_iter().enumerate() {
         let PssVariant {
             method,

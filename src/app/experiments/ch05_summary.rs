@@ -293,7 +293,10 @@ pub fn pss_summary(r: &PssRender, cfg: &super::ch05::Config) -> PssSummary {
         large_step_mis: cfg.large_step_mis,
         bootstrap_mis: cfg.bootstrap_mis,
         uniform_points: r.uniform_points,
-        small_step: [cfg.small_step.s1, cfg.small_step.s2],
+        small_step: {
+            let s = cfg.small_step();
+            [s.s1, s.s2]
+        },
         acceptance_rate,
         per_mutation,
         parts: r
