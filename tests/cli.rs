@@ -700,6 +700,52 @@ fn ch05_renders_the_cornell_box_and_writes_its_summary_and_images() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
+/// A path or BDPT render measured against an independent reference writes its error image
+/// beside it: black where it agrees with the reference (here itself, at the same seed),
+/// coloured where it does not (another seed), and its RMSE and error scale in the summary.
+#[test]
+fn ch05_writes_the_error_image_of_a_render_against_a_reference() {
+    let out = out_dir("ch05-error-image");
+    let small = ["--width", "32", "--height", "32", "--spp", "4"];
+    let reference = out.join("reference");
+    let path_1 = ["--integrator", "path", "--seed", "1"];
+    run_ch05(&[&small[..], &path_1].concat(), &reference);
+    std::fs::copy(reference.join("image.exr"), reference.join("reference.exr")).unwrap();
+    let against = ["--mitsuba-reference", reference.to_str().unwrap()];
+    // Red or blue: the brightest channel of an error pixel, over the pixels not greyed out
+    let error_brightness = |dir: &std::path::Path| -> u32 {
+        let im = image::open(dir.join("error.png")).unwrap().to_rgb8();
+        (im.pixels())
+            .filter(|p| !(p[0] == p[1] && p[1] == p[2] && p[0] > 0))
+            .map(|p| u32::from(p[0].max(p[2])))
+            .sum()
+    };
+    for integrator in ["path", "bdpt"] {
+        for seed in ["1", "2"] {
+            let dir = out.join(format!("{integrator}-{seed}"));
+            let args = [
+                &small[..],
+                &against,
+                &["--integrator", integrator, "--seed", seed],
+            ];
+            let s = run_ch05(&args.concat(), &dir);
+            assert!(dir.join("reference.png").is_file(), "{integrator}");
+            assert!(s["error_image"]["full"].as_f64().unwrap() > 0.0, "{s}");
+            let rmse = s["rmse"].as_f64().unwrap();
+            let same = integrator == "path" && seed == "1";
+            // The reference went through the EXR's 32-bit floats: equal up to their rounding
+            if same {
+                assert!(rmse < 1e-6, "{rmse}");
+                assert_eq!(error_brightness(&dir), 0);
+            } else {
+                assert!(rmse > 1e-3, "{integrator} seed {seed}: {rmse}");
+                assert!(error_brightness(&dir) > 0, "{integrator} seed {seed}");
+            }
+        }
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 #[cfg(unix)]
 #[test]
 fn ch05_ctrl_c_stops_the_render_and_still_writes_the_image() {

@@ -37,20 +37,32 @@ for ch in "${chapters[@]}"; do
     ch03) run ch03_motion_blur ch03 ;;
     ch04) run ch04_exponential ch04 ;;
     ch05)
-        # Chapter 5, first page: the renderer's images (the commands it lists)
+        # The independent Mitsuba 3 references (tools/mitsuba_reference.py), when they have
+        # been rendered into $MITSUBA_REFERENCES
+        refs=${MITSUBA_REFERENCES:-$HOME/.cache/metropolis/mitsuba}
+        # Chapter 5, first page: the renderer's images (the commands it lists), each with its
+        # RMSE and error image against the reference (door-ajar's errors on a scale 4 times
+        # wider, as in its comparison below)
         for scene in cornell cornell-glass door-ajar; do
             args=()
             [ $scene = cornell ] || args=(--scene scenes/$scene)
             name=${scene}
             [ $scene = door-ajar ] && big=512 || big=256
+            reference=$refs/$scene-128x128
+            [ $scene = cornell ] && reference=$refs/cornell-box-128x128
+            if [ -f "$reference/reference.exr" ]; then
+                args+=(--mitsuba-reference "$reference")
+                [ $scene = door-ajar ] && args+=(--error-scale 1)
+            else
+                echo "no Mitsuba reference in $reference: no error images for $scene" >&2
+            fi
             run ch05_mlt ch05/path_$name --integrator path --spp 64 "${args[@]}"
             run ch05_mlt ch05/bdpt_$name --integrator bdpt --spp 64 "${args[@]}"
             run ch05_mlt ch05/path_${name}_$big --integrator path --spp $big "${args[@]}"
         done
         # Second page: MLT's default run and the three comparisons. These measure against the
-        # independent Mitsuba 3 references (tools/mitsuba_reference.py) when they have been
-        # rendered into $MITSUBA_REFERENCES, and else against a long BDPT render of their own.
-        refs=${MITSUBA_REFERENCES:-$HOME/.cache/metropolis/mitsuba}
+        # Mitsuba references when there are any, and else against a long BDPT render of their
+        # own.
         against() { # against REFERENCE_FOLDER BDPT_SPP: sets ref=(the reference's flags)
             if [ -f "$refs/$1/reference.exr" ]; then
                 ref=(--mitsuba-reference "$refs/$1")

@@ -174,9 +174,9 @@ pub struct Config {
     pub direct_spp: Option<usize>,
     /// Measure against an independent reference in DIR (`reference.exr` and its
     /// `pass-<i>.exr`, as tools/mitsuba_reference.py writes them): --compare uses it instead
-    /// of the BDPT reference; a single render reports its RMSE against it (an MLT render
-    /// also where the error comes from, per chain and path class, and writes error.png and
-    /// reference.png).
+    /// of the BDPT reference; a single render reports its RMSE against it, writes its error
+    /// image error.png (at --error-scale) and the reference as reference.png (an MLT render
+    /// also where the error comes from, per chain and path class).
     #[arg(long = "mitsuba-reference", value_name = "DIR")]
     pub reference: Option<PathBuf>,
     /// Error images (against a reference): full red or blue at an error of this fraction of
@@ -590,9 +590,19 @@ pub fn run(
     let mean = render.film.mean();
     let mut report = String::new();
     let mut against_mitsuba = None;
+    let mut error_scale = None;
     if let Some(dir) = &cfg.reference {
         let (reference, _, _) = read_independent_reference(dir, scene)?;
-        let e = rmse(&render.film, &reference, Some(&reference_mask(&reference)))?;
+        let mask = reference_mask(&reference);
+        let e = rmse(&render.film, &reference, Some(&mask))?;
+        // The render's error beside it, as the MLT diagnosis above writes its own
+        if diagnosis.is_none() {
+            let scale = ErrorScale::of(&reference, Some(&mask), cfg.error_scale);
+            error_image(&render.film, &reference, Some(&mask), &scale)?
+                .write_png(&out.join("error.png"), 0.0)?;
+            reference.write_png(&out.join("reference.png"), 1.0)?;
+            error_scale = Some(scale);
+        }
         against_mitsuba = Some(e);
         report.push_str(&format!("RMSE against the independent reference: {e:.5}\n"));
     }
@@ -616,6 +626,7 @@ pub fn run(
         warnings: scene.warnings.iter().map(|w| w.to_string()).collect(),
         reference: against_mitsuba.map(|_| "independent (Mitsuba 3)"),
         rmse: against_mitsuba,
+        error_image: error_scale,
         chains: mlt_summary,
         mutations_per_second: (!samples).then(|| render.samples as f64 / seconds.max(1e-9)),
         against_reference: diagnosis,

@@ -57,6 +57,10 @@ pub struct RenderSummary {
     /// With `--mitsuba-reference`: the image's RMSE against it.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rmse: Option<f64>,
+    /// With `--mitsuba-reference`, path tracing, BDPT, PSSMLT and MMLT: the scale of
+    /// `error.png` (an MLT render has it in `against_reference`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error_image: Option<ErrorScale>,
     /// The Markov chain integrators' measurements.
     #[serde(flatten)]
     pub chains: Option<ChainSummary>,
