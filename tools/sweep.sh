@@ -9,14 +9,17 @@
 # a chain was too short for its estimate to be reliable), and the image's mean luminance
 # relative to the reference's, and the mean CPU seconds (user and system, of the whole run)
 # with the efficiency by them: on a machine shared with other work the CPU time grows less
-# than the wall-clock time. Writes the table as OUT/sweep.json.
+# than the wall-clock time. Writes the table as OUT/sweep.json, each row with what made it:
+# the setting's flags, the scene, the seeds (1 to SEEDS), the threads (RAYON_NUM_THREADS)
+# and the commit the binary was built from.
 #
 #     bash tools/sweep.sh OUT REFERENCE_DIR SCENE SEEDS 'LABEL|FLAGS' ['LABEL|FLAGS' ...]
 #
 # SCENE is a scene folder or "" for the embedded Cornell box; FLAGS are ch05_mlt's flags
 # (the integrator, the budget, the setting measured). CH05_MLT=PATH measures that binary
-# (one built from another commit, say) instead of building target/release/ch05_mlt;
-# RAYON_NUM_THREADS=1 renders on one thread, so that CPU seconds and wall-clock agree.
+# (one built from another commit, say) instead of building target/release/ch05_mlt, and
+# CH05_MLT_COMMIT names the commit it was built from (else "unknown"); RAYON_NUM_THREADS=1
+# renders on one thread, so that CPU seconds and wall-clock agree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 out=${1:?output folder}
@@ -25,12 +28,19 @@ scene=${3?scene folder or ""}
 seeds=${4:?number of seeds}
 shift 4
 [ $# -gt 0 ] || { echo "no settings given" >&2; exit 2; }
+for s in "$@"; do
+    [[ $s == *"|"* ]] || { echo "setting '$s' is not LABEL|FLAGS" >&2; exit 2; }
+done
 scene_args=()
 [ -n "$scene" ] && scene_args=(--scene "$scene")
 bin=${CH05_MLT:-}
+commit=${CH05_MLT_COMMIT:-unknown}
 if [ -z "$bin" ]; then
     cargo build --quiet --release --bin ch05_mlt
     bin=target/release/ch05_mlt
+    # The commit built, marked when the sources differ from it
+    commit=$(git rev-parse --short HEAD)
+    git diff --quiet HEAD -- src Cargo.toml Cargo.lock || commit=$commit-modified
 fi
 for seed in $(seq 1 "$seeds"); do
     for s in "$@"; do
@@ -43,14 +53,15 @@ for seed in $(seq 1 "$seeds"); do
         echo "$label seed $seed: $(grep -o '"rmse": [0-9.e-]*' "$dir/summary.json" | head -1)" >&2
     done
 done
-python3 - "$out" "$reference" "$seeds" "$@" <<'EOF'
+python3 - "$out" "$reference" "$seeds" "$scene" "$commit" "${RAYON_NUM_THREADS:-}" "$@" <<'EOF'
 import json, math, sys
 out, reference, seeds = sys.argv[1], sys.argv[2], int(sys.argv[3])
-labels = [s.split("|")[0] for s in sys.argv[4:]]
+scene, commit, threads = sys.argv[4], sys.argv[5], sys.argv[6]
+settings = [s.split("|", 1) for s in sys.argv[7:]]
 lum = lambda c: 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 ref_mean = lum(json.load(open(f"{reference}/reference.json"))["mean"])
 rows = []
-for label in labels:
+for label, flags in settings:
     runs = [json.load(open(f"{out}/{label}/{s}/summary.json")) for s in range(1, seeds + 1)]
     mse = sum(r["rmse"] ** 2 for r in runs) / len(runs)
     t = sum(r["seconds"] for r in runs) / len(runs)
@@ -74,6 +85,10 @@ for label in labels:
         "stuck_chains": sum(r.get("stuck_chains", 0) for r in runs) / len(runs),
         "mean_vs_reference": sum(lum(r["mean_radiance"]) for r in runs) / len(runs) / ref_mean - 1,
         "seeds": seeds,
+        "flags": " ".join(flags.split()),
+        "scene": scene or None,
+        "threads": int(threads) if threads else None,
+        "commit": commit,
     })
 base, base_cpu = rows[0]["mse_x_seconds"], rows[0]["mse_x_cpu_seconds"]
 for r in rows:
