@@ -19,7 +19,7 @@
 //! | [`one_dim`] | f(x) = (x − 0.5)² on [0, 1], mutate₁ and mutate₂ | 2 |
 //! | [`motion_blur`] | a ray-traced scene L(u, v, t) and the chain that samples its image | 3 |
 //! | [`exponential`] | exponentially distributed perturbation sizes, plugged into chapter 3's chain | 4 |
-//! | [`render`] | chapter 5's renderer: geometry, scenes, BSDFs, lights, path vertices, path tracing and BDPT | 5 |
+//! | [`render`] | chapter 5's renderer: geometry, scenes, BSDFs, lights, path vertices and the steps of a walk between them, path tracing and BDPT | 5 |
 //! | [`mlt`] | Metropolis light transport: path space, Veach's mutations, the driver; primary sample space and its integrators (PSSMLT, multiplexed MLT) | 5 |
 //! | [`app`] | what the binaries share (flags, output folder, progress) and one experiment per chapter | all |
 //! | [`exercises`] | the checkers of the learners' answers in `chapters/exercises/`, and the `exercises` program that runs them | all |

@@ -617,13 +617,7 @@ pub fn three_vertex_path(space: &PathSpace, r: &mut Rng) -> Option<LightPath> {
         let ls = space
             .lights
             .sample(space.scene, [uniform(r), uniform(r), uniform(r)]);
-        let material = space.scene.bvh.triangles()[ls.triangle as usize].material;
-        let light = Vertex {
-            kind: VertexKind::Light,
-            triangle: Some(ls.triangle),
-            material: Some(material),
-            ..vertex(VertexKind::Light, ls.p, ls.n)
-        };
+        let light = Vertex::on_light(space.scene, &ls);
         if !space.visible(&v[1], &light) {
             continue;
         }

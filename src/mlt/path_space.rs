@@ -18,6 +18,7 @@ use crate::render::light::{LightSampler, emitted};
 use crate::render::material::Surface;
 use crate::render::scene::Scene;
 use crate::render::vertex::{Vertex, VertexKind, geometry_term};
+use crate::render::walk;
 use crate::rng::{Rng, uniform};
 
 /// The largest number of vertices a path may have when no `max_depth` is given: 62
@@ -333,14 +334,7 @@ impl<'a> PathSpace<'a> {
 
     /// The first vertex along `w` from `from` (a surface vertex; `None` if the ray leaves).
     pub fn trace(&self, from: &Vertex, w: DVec3) -> Option<Vertex> {
-        let origin = if from.is_on_surface() {
-            offset_origin(from.p, from.n_geo, w)
-        } else {
-            from.p
-        };
-        let ray = Ray::new(origin, w);
-        let hit = self.scene.intersect(&ray, f64::INFINITY)?;
-        Some(Vertex::at_hit(self.scene, &ray, &hit, DVec3::ONE))
+        walk::trace(self.scene, from, w, DVec3::ONE)
     }
 
     /// True if the segment between `a` and `b` is unblocked.
@@ -414,14 +408,10 @@ impl<'a> PathSpace<'a> {
                 let v = uniform(rng) * cam.height() as f64;
                 cam.generate_ray(u, v).direction
             } else {
-                let (u0, u1) = (uniform(rng), uniform(rng));
-                let Some(s) = self.surface(&x[j]) else {
-                    return false;
-                };
-                let wo = dir(&x[j], &x[j - 1]);
-                match bsdf::sample_f(s, wo, x[j].n_geo, [u0, u1]) {
-                    Some(bs) if bs.pdf > 0.0 => bs.wi,
-                    _ => return false,
+                let u = [uniform(rng), uniform(rng)];
+                match walk::scatter(self.scene, &x[j], dir(&x[j], &x[j - 1]), u) {
+                    Some(bs) => bs.wi,
+                    None => return false,
                 }
             };
             match self.trace(&x[j], w) {
@@ -437,7 +427,7 @@ impl<'a> PathSpace<'a> {
     /// the first is a new point on a light, then a cosine-weighted emission, then BSDF
     /// samples. `beyond` is the vertex on the light side of `x[start]` if that is a kept
     /// inner vertex (the walk continues away from it), `None` if `x[start]` is on the light.
-    /// False if the walk failed.
+    /// Each step draws three numbers. False if the walk failed.
     pub fn extend_from_light(
         &self,
         x: &mut Vec<Vertex>,
@@ -447,44 +437,21 @@ impl<'a> PathSpace<'a> {
         rng: &mut Rng,
     ) -> bool {
         for _ in 0..n {
-            let (u0, u1, u2) = (uniform(rng), uniform(rng), uniform(rng));
+            let u = [uniform(rng), uniform(rng), uniform(rng)];
             if x.len() == start {
-                let ls = self.lights.sample(self.scene, [u0, u1, u2]);
-                let material = self.scene.bvh.triangles()[ls.triangle as usize].material;
-                x.push(Vertex {
-                    kind: VertexKind::Light,
-                    p: ls.p,
-                    n_geo: ls.n,
-                    n_shading: ls.n,
-                    triangle: Some(ls.triangle),
-                    material: Some(material),
-                    delta: false,
-                    pdf_fwd: 0.0,
-                    pdf_rev: 0.0,
-                    beta: DVec3::ONE,
-                });
+                let ls = self.lights.sample(self.scene, u);
+                x.push(Vertex::on_light(self.scene, &ls));
                 continue;
             }
             let j = x.len() - 1;
             let prev = if j == start { beyond } else { Some(&x[j - 1]) };
+            let u = [u[0], u[1]];
             let w = match prev {
-                // Emission from the light point: cosine-weighted on its front side.
-                None => {
-                    let local = bsdf::cosine_hemisphere([u0, u1]);
-                    let n = x[j].n_geo;
-                    let (t, b) = bsdf::orthonormal_basis(n);
-                    (local.x * t + local.y * b + local.z * n).normalize()
-                }
-                Some(p) => {
-                    let Some(s) = self.surface(&x[j]) else {
-                        return false;
-                    };
-                    let wo = dir(&x[j], p);
-                    match bsdf::sample_f(s, wo, x[j].n_geo, [u0, u1]) {
-                        Some(bs) if bs.pdf > 0.0 => bs.wi,
-                        _ => return false,
-                    }
-                }
+                None => walk::emit(x[j].n_geo, u),
+                Some(p) => match walk::scatter(self.scene, &x[j], dir(&x[j], p), u) {
+                    Some(bs) => bs.wi,
+                    None => return false,
+                },
             };
             match self.trace(&x[j], w) {
                 Some(v) => x.push(v),

@@ -1,6 +1,6 @@
 //! Chapter 5's renderer: scenes of triangles with materials and area lights, BSDFs, path
-//! vertices, and the unbiased integrators (path tracing, bidirectional path tracing) that
-//! MLT builds on and is compared with.
+//! vertices, the steps of the random walks between them, and the unbiased integrators (path
+//! tracing, bidirectional path tracing) that MLT builds on and is compared with.
 
 pub mod bsdf;
 pub mod geometry;
@@ -10,3 +10,4 @@ pub mod material;
 pub mod sampler;
 pub mod scene;
 pub mod vertex;
+pub mod walk;

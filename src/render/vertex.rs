@@ -11,6 +11,7 @@ use glam::DVec3;
 use crate::render::bsdf;
 use crate::render::geometry::bvh::Hit;
 use crate::render::geometry::ray::Ray;
+use crate::render::light::LightSample;
 use crate::render::scene::Scene;
 
 /// What kind of point a vertex is.
@@ -83,6 +84,23 @@ impl Vertex {
             pdf_fwd: 0.0,
             pdf_rev: 0.0,
             beta,
+        }
+    }
+
+    /// The light vertex at the point `ls` drew on a light, with throughput one and its
+    /// densities still zero.
+    pub fn on_light(scene: &Scene, ls: &LightSample) -> Vertex {
+        Vertex {
+            kind: VertexKind::Light,
+            p: ls.p,
+            n_geo: ls.n,
+            n_shading: ls.n,
+            triangle: Some(ls.triangle),
+            material: Some(scene.bvh.triangles()[ls.triangle as usize].material),
+            delta: false,
+            pdf_fwd: 0.0,
+            pdf_rev: 0.0,
+            beta: DVec3::ONE,
         }
     }
 

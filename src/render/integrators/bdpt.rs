@@ -26,6 +26,7 @@ use crate::render::material::Material;
 use crate::render::sampler::{PixelSampler, pixel_key};
 use crate::render::scene::Scene;
 use crate::render::vertex::{Vertex, VertexKind, geometry_term};
+use crate::render::walk;
 use crate::rng::{self, Rng, Sampler};
 
 /// The density (solid angle) with which the pinhole draws the unit direction `w` through a
@@ -57,15 +58,16 @@ fn material_of<'s>(scene: &'s Scene, v: &Vertex) -> Option<&'s Material> {
 }
 
 // ANCHOR: random_walk
-/// Extends `path` (whose last vertex sent `ray` with solid-angle density `pdf_dir` and has
-/// throughput `beta` after that choice) by a random walk until it leaves the scene, a
-/// scattering fails, Russian roulette ends it (`max_vertices = None`, [`roulette`]) or it
-/// has `max_vertices` vertices. Each new vertex gets its `pdf_fwd`; as each next direction is
-/// drawn, the vertex before gets its `pdf_rev`. Each bounce draws two numbers from
-/// `sampler` for its direction and, once Russian roulette starts, one more for it.
+/// Extends `path` by a random walk that leaves its last vertex along the unit direction `w`,
+/// chosen with solid-angle density `pdf_dir`, with throughput `beta` after that choice. The
+/// walk goes on until it leaves the scene, a scattering fails, Russian roulette ends it
+/// (`max_vertices = None`, [`roulette`]) or the path has `max_vertices` vertices. Each new
+/// vertex gets its `pdf_fwd`; as each next direction is drawn, the vertex before gets its
+/// `pdf_rev`. Each bounce draws two numbers from `sampler` for its direction and, once
+/// Russian roulette starts, one more for it.
 fn random_walk(
     scene: &Scene,
-    mut ray: Ray,
+    mut w: DVec3,
     mut beta: DVec3,
     mut pdf_dir: f64,
     max_vertices: Option<usize>,
@@ -78,35 +80,33 @@ fn random_walk(
             break;
         }
         // 1. The next vertex, its forward density converted to area.
-        let Some(hit) = scene.intersect(&ray, f64::INFINITY) else {
+        let prev = path[path.len() - 1];
+        let Some(mut v) = walk::trace(scene, &prev, w, beta) else {
             break;
         };
-        let mut v = Vertex::at_hit(scene, &ray, &hit, beta);
-        let (material, n) = (scene.material(scene.triangle(&hit)), v.n_geo);
-        let prev = path[path.len() - 1];
         v.pdf_fwd = prev.convert_density(pdf_dir, &v);
         path.push(v);
         if max_vertices.is_some_and(|m| path.len() >= m) {
             break;
         }
         // 2. The next direction from the BSDF; the reverse density goes to the vertex before.
-        let wo = -ray.direction;
-        let Some(bs) = bsdf::sample_f(&material.surface, wo, n, sampler.next_2d()) else {
+        let wo = -w;
+        let Some(bs) = walk::scatter(scene, &v, wo, sampler.next_2d()) else {
             break;
         };
-        if bs.pdf <= 0.0 || bs.f == DVec3::ZERO {
+        if bs.f == DVec3::ZERO {
             break;
         }
+        let n = v.n_geo;
         beta *= bs.f * (bs.wi.dot(n).abs() / bs.pdf);
-        let (fwd, rev) = if bs.specular {
-            (0.0, 0.0)
-        } else {
-            (bs.pdf, bsdf::pdf(&material.surface, bs.wi, wo, n))
+        let (fwd, rev) = match material_of(scene, &v) {
+            Some(m) if !bs.specular => (bs.pdf, bsdf::pdf(&m.surface, bs.wi, wo, n)),
+            _ => (0.0, 0.0),
         };
         let k = path.len();
         path[k - 2].pdf_rev = v.convert_density(rev, &prev);
         pdf_dir = fwd;
-        ray = Ray::new(offset_origin(v.p, n, bs.wi), bs.wi);
+        w = bs.wi;
         bounces += 1;
         // 3. Russian roulette for unbounded paths.
         if max_vertices.is_none() && !roulette::survives(&mut beta, bounces, sampler) {
@@ -133,10 +133,10 @@ pub fn generate_camera_subpath(
         // Room for the whole walk, unless a huge bound makes that a waste
         path.reserve(m.min(256));
     }
-    let ray = camera.generate_ray(u, v);
+    let w = camera.generate_ray(u, v).direction;
     path.push(Vertex::camera(camera.origin()));
-    let pdf_dir = camera_pdf_dir(camera, ray.direction);
-    random_walk(scene, ray, DVec3::ONE, pdf_dir, max_vertices, sampler, path);
+    let pdf_dir = camera_pdf_dir(camera, w);
+    random_walk(scene, w, DVec3::ONE, pdf_dir, max_vertices, sampler, path);
     path.len()
 }
 
@@ -160,31 +160,20 @@ pub fn generate_light_subpath(
     let pick = sampler.next_1d();
     let [u, v] = sampler.next_2d();
     let ls = lights.sample(scene, [pick, u, v]);
-    let material = scene.bvh.triangles()[ls.triangle as usize].material;
     let y0 = Vertex {
-        kind: VertexKind::Light,
-        p: ls.p,
-        n_geo: ls.n,
-        n_shading: ls.n,
-        triangle: Some(ls.triangle),
-        material: Some(material),
-        delta: false,
         pdf_fwd: ls.pdf_area,
-        pdf_rev: 0.0,
         beta: ls.le / ls.pdf_area,
+        ..Vertex::on_light(scene, &ls)
     };
     path.push(y0);
     // 2. A cosine-weighted direction on its front side: throughput × cos / pdf = π.
-    let local = bsdf::cosine_hemisphere(sampler.next_2d());
-    let (t, b) = bsdf::orthonormal_basis(ls.n);
-    let w = (local.x * t + local.y * b + local.z * ls.n).normalize();
+    let w = walk::emit(ls.n, sampler.next_2d());
     let pdf_dir = light_pdf_dir(ls.n, w);
     if pdf_dir <= 0.0 {
         return path.len();
     }
     let beta = y0.beta * (w.dot(ls.n) / pdf_dir);
-    let ray = Ray::new(offset_origin(ls.p, ls.n, w), w);
-    random_walk(scene, ray, beta, pdf_dir, max_vertices, sampler, path);
+    random_walk(scene, w, beta, pdf_dir, max_vertices, sampler, path);
     path.len()
 }
 
