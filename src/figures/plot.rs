@@ -497,6 +497,10 @@ impl Figure for HistogramChart<'_> {
         };
         let mut chart = frame(&area, (x.0..x.1, 0.0..top), desc, ticks, &f)?;
         let bar = PALETTE[0];
+        // One rectangle per bin rather than plotters' Histogram series: that series gathers
+        // its bars in a randomly seeded HashMap, so their order in the SVG, and so the
+        // file's bytes, would change from run to run; it also needs a discrete x axis,
+        // where this one is continuous and shared with the exact curve.
         chart
             .draw_series(
                 edges
