@@ -1,22 +1,8 @@
 //! Primary sample space (Kelemen et al. 2002): a light path is whatever a sampling algorithm
 //! makes of the uniform numbers it consumes, so a Markov chain can walk over those numbers
-//! instead of over the path (book chapter 5, "Primary sample space").
-//!
-//! A [`PrimarySample`] is a point of the unit hypercube of unbounded dimension, kept as the
-//! numbers its last evaluation read from each of [`STREAMS`] streams (camera subpath, light
-//! subpath, connection). A number nobody has read yet is a fresh uniform number, drawn when
-//! the evaluation first asks for it ([`PrimarySample::stream`]). Two mutations move it:
-//! [`SmallStep`] perturbs every number by a log-uniform offset of random sign, wrapped onto
-//! [0, 1); [`PssLargeStep`] replaces them all. Both are symmetric, so the chain's acceptance is
-//! the ratio of the targets alone.
-//!
-//! **Why the unread numbers may be forgotten.** The target depends only on the numbers the
-//! evaluation read, and which numbers it reads depends only on the ones it read before
-//! them. Under the target's distribution every unread number is therefore uniform and
-//! independent of the rest. Redrawing the unread numbers after each step is a Gibbs step
-//! that leaves the target's distribution unchanged; a proposal that needs a number its
-//! current state never read draws it fresh, which is that Gibbs step followed by a perturbed
-//! (again uniform) or replaced number.
+//! instead of over the path. A [`PrimarySample`] holds the numbers; [`SmallStep`] perturbs
+//! them all and [`PssLargeStep`] replaces them all, both symmetric, so the chain's acceptance
+//! is the ratio of the targets alone. Book: chapter 5, *Primary sample space*.
 
 use rand::SeedableRng;
 
@@ -33,8 +19,19 @@ pub const LIGHT_STREAM: usize = 1;
 /// The connection's stream (the strategy a multiplexed sample uses).
 pub const CONNECTION_STREAM: usize = 2;
 
-/// A point of primary sample space: the numbers read from each stream, and where unread
-/// numbers come from.
+/// A point of primary sample space, a point of the unit hypercube of unbounded dimension:
+/// the numbers its last evaluation read from each of [`STREAMS`] streams (camera subpath,
+/// light subpath, connection), and where unread numbers come from. A number nobody has read
+/// yet is a fresh uniform number, drawn when the evaluation first asks for it
+/// ([`PrimarySample::stream`]).
+///
+/// **Why the unread numbers may be forgotten.** The target depends only on the numbers the
+/// evaluation read, and which numbers it reads depends only on the ones it read before
+/// them. Under the target's distribution every unread number is therefore uniform and
+/// independent of the rest. Redrawing the unread numbers after each step is a Gibbs step
+/// that leaves the target's distribution unchanged; a proposal that needs a number its
+/// current state never read draws it fresh, which is that Gibbs step followed by a perturbed
+/// (again uniform) or replaced number.
 #[derive(Clone, Debug)]
 pub struct PrimarySample {
     streams: [Vec<f64>; STREAMS],

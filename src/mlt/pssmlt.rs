@@ -1,42 +1,8 @@
-//! Metropolis light transport in primary sample space, on bidirectional path tracing (book
-//! chapter 5, "Primary sample space").
-//!
-//! A chain's state is a [`PrimarySample`]; BDPT turns its numbers into contributions, each
-//! landing on an image point. Two ways of doing so are the two integrands:
-//!
-//! * [`Kelemen`] (Kelemen et al. 2002, PSSMLT): the numbers are one whole BDPT sample, a
-//!   camera and a light subpath joined by every strategy; the target is the luminance of
-//!   the sum of its MIS-weighted contributions.
-//! * [`Multiplexed`] (Hachisuka et al. 2014, MMLT, as pbrt-v4 uses it): path space is split
-//!   by depth (edges minus one) into parts, each with its own chains; a sample of depth `d`
-//!   chooses one of its `d + 2` strategies `(s, t)` by a number of the connection stream,
-//!   builds subpaths of exactly `t` and `s` vertices, and contributes that strategy's
-//!   MIS-weighted contribution times `d + 2` (the inverse of the probability of choosing it).
-//!
-//! **The estimate.** Part `p` with `b_p` = the mean target of a uniform point (from the
-//! bootstrap) and `N_p` recorded steps contributes `b_p P / N_p Σ_i c / F(x_i)` for each
-//! contribution `c` of each recorded state `x_i` (`F` its target, `P` the pixel count), into
-//! the pixel it lands on. Chains and mutations are dealt to the parts in proportion to
-//! `b_p`, at least one chain to every part that the bootstrap found light in.
-//!
-//! **Large-step MIS** (Kelemen et al. 2002, section 4). A large step's proposal `y` is a
-//! uniform point, whatever the chain's state: `N_p p_large` of them (on average) are an
-//! estimator of their own, with density 1, beside the `N_p` states of density `F / b_p`.
-//! The balance heuristic over the two sample sets weights a sample `z` of either by
-//! `1 / (N_p (p_large + F(z) / b_p))` in place of `c / F(z)` over the two densities'
-//! weighted sum; with expected values, a step records `x` with `1 - a` and `y` with `a`,
-//! plus 1 if `y` is a large step. Each of the two estimators is unbiased for its share of
-//! the integral (the uniform one exactly, the chains' as the plain estimate is), and the
-//! two shares' weights sum to one at every point, so their sum estimates the image. Where
-//! `F` is small against `b_p p_large` the estimate is the uniform sampler's, where it is
-//! large the chains'. Multiplexed MLT does this per depth, with each depth's `b_d`, `N_d`
-//! and its one-strategy uniform points. The `n_p` uniform points the chains' start points
-//! are drawn from are a third set of density 1, evaluated already: counted too, the weight
-//! is `1 / (N_p (p_large + n_p / N_p + F(z) / b_p))`, and each point is recorded once.
-//!
-//! **Reproducible.** Chain `i` has its own stream; within a part the chains are dealt to
-//! groups with a film each, merged in group order, so the image does not depend on the
-//! number of threads.
+//! Metropolis light transport in primary sample space, on bidirectional path tracing: a
+//! chain's state is a [`PrimarySample`], and an [`Integrand`] turns its numbers into
+//! contributions on the image, as one whole BDPT sample ([`Kelemen`]) or as one strategy of
+//! one depth ([`Multiplexed`]). [`render_pss`] runs the chains and says what they estimate.
+//! Book: chapter 5, *Primary sample space* and *PSSMLT and multiplexed MLT in code*.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -154,7 +120,9 @@ fn bdpt_subpaths(bdpt: &Bdpt, x: &mut PrimarySample, paths: &mut Subpaths) -> (f
     uv
 }
 
-/// Kelemen's PSSMLT: one whole BDPT sample per state.
+/// Kelemen's PSSMLT (Kelemen et al. 2002): the numbers are one whole BDPT sample, a camera
+/// and a light subpath joined by every strategy; the target is the luminance of the sum of
+/// its MIS-weighted contributions.
 #[derive(Clone, Debug)]
 pub struct Kelemen<'a> {
     /// The bidirectional path tracer (its `max_depth` bounds the subpaths).
@@ -205,7 +173,11 @@ impl Integrand for Kelemen<'_> {
 }
 // ANCHOR_END: kelemen
 
-/// Multiplexed MLT: one strategy of one depth per state, chains per depth.
+/// Multiplexed MLT (Hachisuka et al. 2014, as pbrt-v4 uses it): path space is split by
+/// depth (edges minus one) into parts, each with its own chains; a sample of depth `d`
+/// chooses one of its `d + 2` strategies `(s, t)` by a number of the connection stream,
+/// builds subpaths of exactly `t` and `s` vertices, and contributes that strategy's
+/// MIS-weighted contribution times `d + 2` (the inverse of the probability of choosing it).
 #[derive(Clone, Debug)]
 pub struct Multiplexed<'a> {
     /// The bidirectional path tracer (its `max_depth` is not used: depths are parts).
@@ -604,6 +576,31 @@ type Group = (
 /// called with the number of mutations done after each batch; `cancel` stops the chains
 /// (the parts rendered so far are returned, `complete` false). A scene where the bootstrap
 /// finds no light gives a black image with `b = 0`. Errors on empty or invalid settings.
+///
+/// **The estimate.** Part `p` with `b_p` = the mean target of a uniform point (from the
+/// bootstrap) and `N_p` recorded steps contributes `b_p P / N_p Σ_i c / F(x_i)` for each
+/// contribution `c` of each recorded state `x_i` (`F` its target, `P` the pixel count), into
+/// the pixel it lands on. Chains and mutations are dealt to the parts in proportion to
+/// `b_p`, at least one chain to every part that the bootstrap found light in.
+///
+/// **Large-step MIS** (Kelemen et al. 2002, section 4). A large step's proposal `y` is a
+/// uniform point, whatever the chain's state: `N_p p_large` of them (on average) are an
+/// estimator of their own, with density 1, beside the `N_p` states of density `F / b_p`.
+/// The balance heuristic over the two sample sets weights a sample `z` of either by
+/// `1 / (N_p (p_large + F(z) / b_p))` in place of `c / F(z)` over the two densities'
+/// weighted sum; with expected values, a step records `x` with `1 - a` and `y` with `a`,
+/// plus 1 if `y` is a large step. Each of the two estimators is unbiased for its share of
+/// the integral (the uniform one exactly, the chains' as the plain estimate is), and the
+/// two shares' weights sum to one at every point, so their sum estimates the image. Where
+/// `F` is small against `b_p p_large` the estimate is the uniform sampler's, where it is
+/// large the chains'. Multiplexed MLT does this per depth, with each depth's `b_d`, `N_d`
+/// and its one-strategy uniform points. The `n_p` uniform points the chains' start points
+/// are drawn from are a third set of density 1, evaluated already: counted too, the weight
+/// is `1 / (N_p (p_large + n_p / N_p + F(z) / b_p))`, and each point is recorded once.
+///
+/// **Reproducible.** Chain `i` has its own stream; within a part the chains are dealt to
+/// groups with a film each, merged in group order, so the image does not depend on the
+/// number of threads.
 pub fn render_pss<I: Integrand>(
     scene: &Scene,
     integrand: &I,

@@ -1,20 +1,9 @@
-//! Metropolis sampling of an image: chapter 3's estimator.
-//!
-//! The state is a point x = (u, v, t) of Ω = [0, w] × [0, h] × [0, 1] (image position in
-//! pixels and shutter time). The chain's target is the luminance f(x) of the radiance L(x),
-//! so its samples are distributed as f / b with b = ∫_Ω f. Pixel j is then
-//!
-//! ```text
-//! I_j = ∫_Ω h_j(x) L(x) dx ≈ (b / N) Σ_i h_j(x_i) L(x_i) / f(x_i),
-//! ```
-//!
-//! with h_j the pixel's reconstruction filter (a box by default, a tent as an option): each
-//! sample adds the colour L / f, whose luminance is one, and the image is scaled by b / N.
-//! b itself comes from standard Monte Carlo (Latin-hypercube stratified samples over Ω,
-//! counted in the budget), and every chain starts from one of those samples drawn in
-//! proportion to f, so that no start-up bias is left. Many independent chains run in
-//! parallel; they are grouped in a fixed way and their films merged in a fixed order, so an
-//! image depends on the seed and never on the number of threads.
+//! Metropolis sampling of an image, chapter 3's estimator: chains over x = (u, v, t) in
+//! Ω = [0, w] × [0, h] × [0, 1] with target f = lum(L), each sample adding L / f through the
+//! pixel filter and the image scaled by b / N, with b from stratified samples that also
+//! seed the chains; chains grouped and merged in a fixed order, so an image depends on the
+//! seed and never on the number of threads. Book: chapter 3, *The image contribution
+//! function* to *Recording, filters and parallel chains*.
 
 use std::cell::Cell;
 

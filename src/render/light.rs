@@ -1,20 +1,8 @@
-//! Area lights: choosing a point on the scene's emitters.
-//!
-//! Next-event estimation (and, later, the light subpaths of BDPT) needs points on the lights
-//! drawn with a known density. [`LightSampler`] picks one of the scene's emitting triangles
-//! ([`Scene::emitters`]) with probability proportional to its area, then a uniform point on
-//! it. Together that is a *uniform* point on the total emitting area `A`: the density in area
-//! measure is `1 / A` everywhere on the lights.
-//!
-//! Integrals over the lights are written over directions at the receiving point `x`, so the
-//! area density of a light point `y` is converted to solid angle at `x` by
-//! `pdf_ω = pdf_A · |x - y|² / |cos θ_y|` ([`area_to_solid_angle`]), `θ_y` the angle
-//! between the light's normal and the direction to `x`.
-//!
-//! Emission is one-sided: a light emits its radiance `Ke` only to the front side of its
-//! triangle, the side its winding normal [`Triangle::normal`] points to ([`emitted`]).
-//!
-//! [`Triangle::normal`]: crate::render::geometry::triangle::Triangle::normal
+//! Area lights: [`LightSampler`] draws points uniformly over the scene's emitting area `A`
+//! (an emitter with probability proportional to its area, then a uniform point on it:
+//! density `1 / A`), [`area_to_solid_angle`] converts that density to solid angle at a
+//! receiving point, and [`emitted`] is the one-sided emission (the triangle's front side,
+//! where its winding normal points). Book: chapter 5, *Densities in area measure*.
 
 use glam::DVec3;
 

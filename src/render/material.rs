@@ -1,39 +1,8 @@
-//! Materials, and how they are read from Wavefront MTL files.
-//!
-//! Chapter 5's renderer knows four kinds of surface, the fewest that show where Metropolis
-//! light transport wins: a *Lambertian* (ideal diffuse) reflector, a *perfect mirror*, a
-//! *smooth dielectric* (glass: reflects and refracts by Fresnel's law) and a one-sided
-//! *area emitter*. Emission is added on top of a surface kind, so a light is also a
-//! (usually diffuse) reflector. It emits only to its front side, the side the triangle's
-//! winding normal points to.
-//!
-//! # The MTL mapping
-//!
-//! Read fields (all others that the MTL format defines are accepted and ignored, anything
-//! else is a warning naming the file and line):
-//!
-//! | field | meaning here |
-//! | --- | --- |
-//! | `newmtl name` | starts a material |
-//! | `Kd r g b` | diffuse reflectance (default 0.8 grey) |
-//! | `Ks r g b` | mirror reflectance (default 1) |
-//! | `Ke r g b` | emitted radiance; any component > 0 makes the material an emitter |
-//! | `Ni eta` | index of refraction of a dielectric (default 1.5) |
-//! | `d a` / `Tr 1-a` / `Tf r g b` | transparency; only used to recognise glass |
-//! | `illum n` | the surface kind, below |
-//!
-//! `illum` 0, 1, 2 give a Lambertian surface (illum 2's highlight is ignored) unless the
-//! material is transparent (`d < 1`, `Tr > 0` or `Tf` not zero) with `Ni > 1`: then a
-//! dielectric. 3, 5 and 8 give a mirror; 4, 6, 7 and 9 a dielectric. Other values are
-//! warned about and read as Lambertian. Ignored without a warning: `Ka`, `Ns`, `sharpness`
-//! and the other colour/illumination fields of the format. Texture maps (`map_Kd`, `bump`,
-//! ...) are not used: an existing texture file gives a warning, a missing one an error.
-//! Numbers that do not parse, are not finite or are negative are errors, and so are values
-//! that cannot be rendered: a reflectance (`Kd` of a diffuse surface, `Ks` of a mirror)
-//! above 1, and an emitted radiance outside what an image of 32-bit floats holds with room
-//! to spare (each `Ke` value 0 or within [`MIN_RADIANCE`, `MAX_RADIANCE`]). A diffuse
-//! reflectance of exactly 1 is allowed with a warning: a closed scene of such surfaces has
-//! unbounded radiance.
+//! Materials, and how they are read from Wavefront MTL files ([`parse_mtl`]). Chapter 5's
+//! renderer knows the fewest kinds of surface that show where Metropolis light transport
+//! wins: a Lambertian reflector, a perfect mirror, a smooth dielectric (glass), and emission
+//! on top of a surface kind, to the triangle's front side only. Book: chapter 5, *The three
+//! factors of our scenes* and *The three scenes*.
 
 use std::fmt;
 
@@ -275,6 +244,34 @@ fn numbers<const N: usize>(
 /// Parses the MTL text `text` of file `file`. `texture_exists` says whether a texture file
 /// named in it exists. Problems that do not stop loading are pushed to `warnings`;
 /// malformed lines and missing textures are errors naming the file and line.
+///
+/// # The MTL mapping
+///
+/// Read fields (all others that the MTL format defines are accepted and ignored, anything
+/// else is a warning naming the file and line):
+///
+/// | field | meaning here |
+/// | --- | --- |
+/// | `newmtl name` | starts a material |
+/// | `Kd r g b` | diffuse reflectance (default 0.8 grey) |
+/// | `Ks r g b` | mirror reflectance (default 1) |
+/// | `Ke r g b` | emitted radiance; any component > 0 makes the material an emitter |
+/// | `Ni eta` | index of refraction of a dielectric (default 1.5) |
+/// | `d a` / `Tr 1-a` / `Tf r g b` | transparency; only used to recognise glass |
+/// | `illum n` | the surface kind, below |
+///
+/// `illum` 0, 1, 2 give a Lambertian surface (illum 2's highlight is ignored) unless the
+/// material is transparent (`d < 1`, `Tr > 0` or `Tf` not zero) with `Ni > 1`: then a
+/// dielectric. 3, 5 and 8 give a mirror; 4, 6, 7 and 9 a dielectric. Other values are
+/// warned about and read as Lambertian. Ignored without a warning: `Ka`, `Ns`, `sharpness`
+/// and the other colour/illumination fields of the format. Texture maps (`map_Kd`, `bump`,
+/// ...) are not used: an existing texture file gives a warning, a missing one an error.
+/// Numbers that do not parse, are not finite or are negative are errors, and so are values
+/// that cannot be rendered: a reflectance (`Kd` of a diffuse surface, `Ks` of a mirror)
+/// above 1, and an emitted radiance outside what an image of 32-bit floats holds with room
+/// to spare (each `Ke` value 0 or within [`MIN_RADIANCE`, `MAX_RADIANCE`]). A diffuse
+/// reflectance of exactly 1 is allowed with a warning: a closed scene of such surfaces has
+/// unbounded radiance.
 pub fn parse_mtl(
     text: &str,
     file: &str,

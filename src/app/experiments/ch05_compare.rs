@@ -1,26 +1,8 @@
 //! Chapter 5's measurement: path tracing, BDPT, MLT and its primary-sample forms (PSSMLT,
-//! MMLT) on one scene at a series of growing
-//! budgets, each image's RMSE against a long reference render and the time it took, the
-//! error-versus-time plot, and the images of all methods at (nearly) equal time.
-//!
-//! **The reference** is two independent BDPT renders `A` and `B` of `reference_spp / 2`
-//! samples per pixel each, cached in the output folder (`reference_a.exr`,
-//! `reference_b.exr`, `reference.json`) and reused while the scene, size, seed and sample
-//! count match. The reference is `(A + B) / 2`; its own RMSE is estimated as
-//! `RMSE(A, B) / 2` and reported, so a reader can tell when a method's error is near the
-//! reference's floor.
-//!
-//! **An independent reference.** With `mitsuba_reference` set to a folder written by
-//! `tools/mitsuba_reference.py` (`reference.exr`, the mean of `pass-<i>.exr`), that image
-//! is the reference instead, and its own error is estimated from two halves of its passes.
-//!
-//! **The mask** ([`reference_mask`]): pixels whose reference luminance is 3 or more (they
-//! see the light, and carry emission rather than transport) are left out of the RMSE,
-//! together with every pixel within 2 pixels of them, and a 2-pixel border of the image.
-//!
-//! **The runs.** The methods take turns at each budget (interleaved, so that a change of
-//! the machine's load falls on all of them), each budget `repeats` times with distinct
-//! seeds; a run's RMSE is the root of the mean squared error over its repeats.
+//! MMLT) on one scene at a series of growing budgets, each image's RMSE against a reference
+//! ([`compare`] says which) and the time it took, the error-versus-time plot, and the images
+//! of all methods at (nearly) equal time. Book: chapter 5, *Equal time: path tracing, BDPT
+//! and MLT*.
 
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
@@ -387,6 +369,23 @@ pub const METHODS: [(&str, f64); 6] = [
 /// Runs every method at doubling efforts until a run takes more than half of
 /// `max_seconds`, writes `summary.json`, `rmse_vs_seconds.svg/png` and the equal-time
 /// images `equal_time_<method>.png`, and returns the runs and a report.
+///
+/// **The reference** is two independent BDPT renders `A` and `B` of `reference_spp / 2`
+/// samples per pixel each, cached in the output folder (`reference_a.exr`,
+/// `reference_b.exr`, `reference.json`) and reused while the scene, size, seed and sample
+/// count match. The reference is `(A + B) / 2`; its own RMSE is estimated as
+/// `RMSE(A, B) / 2` and reported, so a reader can tell when a method's error is near the
+/// reference's floor.
+///
+/// **An independent reference.** With `cfg.reference` (`--mitsuba-reference`) naming a
+/// folder written by `tools/mitsuba_reference.py` (`reference.exr`, the mean of `pass-<i>.exr`), that image
+/// is the reference instead, and its own error is estimated from two halves of its passes.
+///
+/// **The runs.** The methods take turns at each budget (interleaved, so that a change of
+/// the machine's load falls on all of them), each budget `repeats` times with distinct
+/// seeds; a run's RMSE is the root of the mean squared error over its repeats.
+///
+/// The RMSE counts the pixels of [`reference_mask`].
 pub fn compare(
     scene: &Scene,
     cfg: &Config,

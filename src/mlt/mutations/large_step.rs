@@ -1,26 +1,8 @@
-//! The large step (an independence mutation, chapter 2's `mutate1` carried to path space):
-//! throw the current path away and propose a fresh one from bidirectional path tracing.
-//!
-//! **The proposal.** It draws a path length `k` (edges) and a strategy `s` (vertices
-//! from the light; `t = k + 1 - s` from the camera, the pinhole included) from a table
-//! `P(k, s)`, grows a camera walk of `t` vertices through a uniform image point and a
-//! light walk of `s` vertices from a uniform point on a light (walks of exactly those
-//! lengths, no Russian roulette), and joins them by an edge whose visibility is tested
-//! (for `s = 0` the camera walk must end on a light). The table is the bootstrap's: the
-//! share of `b` that each strategy's MIS-weighted paths carried, mixed with a uniform floor
-//! over every strategy of the lengths the bootstrap saw, so that the large step proposes
-//! paths about as often as they carry light.
-//!
-//! **Its transition density.** The same path `y` can come from every strategy of its
-//! length, so the density of proposing it is the *one-sample MIS* density of BDPT,
-//!
-//! `T(x → y) = T(y) = Σ_s P(k, s) · p_s(y)`,
-//!
-//! independent of `x`, with `p_s` the density of the generation `l = 0, c = k - s,
-//! m = k + 1` of [`crate::mlt::path_space`] (sampled lobes). The acceptance is then
-//! `min(1, (f(y) / T(y)) / (f(x) / T(x)))`: the large step moves a chain from a path whose
-//! contribution over its density is large only rarely, which is why it is a complement to
-//! the local mutations, not a replacement.
+//! The large step, chapter 2's `mutate1` carried to path space: an independence mutation
+//! that throws the current path away and proposes a fresh one from bidirectional path
+//! tracing, drawn by a strategy table `P(k, s)` from the bootstrap; its transition density
+//! is BDPT's one-sample MIS density `T(y) = Σ_s P(k, s) p_s(y)`, whatever `x` is. Book:
+//! chapter 5, *The large step: chapter 2's `mutate1` in path space*.
 
 use crate::mcmc::chain::Transition;
 use crate::mlt::mutations::lens::failed;
