@@ -902,14 +902,14 @@ fn ch05_counts_stuck_and_immobile_chains_zero_proposals_and_no_light_in_its_summ
             (Some(0.0), Some(0)),
             "{s}"
         );
-        // Black up to rounding: the direct pass's light samples on the emitter's own plane
-        // meet it at cosines of rounding size (1e-17), and nothing else lights the image
+        // Black: the direct pass's light samples lie on the plane of the points the camera
+        // sees, which receive nothing from them, and nothing else lights the image
         assert!(
             s["mean_radiance"]
                 .as_array()
                 .unwrap()
                 .iter()
-                .all(|c| c.as_f64().unwrap().abs() < 1e-20),
+                .all(|c| c == 0.0),
             "{s}"
         );
     }

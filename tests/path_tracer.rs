@@ -224,3 +224,34 @@ fn next_event_estimation_with_mis_agrees_with_bsdf_sampling_alone() {
     let (sd_a, sd_b) = (sa * 1.0, sb * 2.0);
     assert!(sd_a.x < sd_b.x, "{sd_a} vs {sd_b}");
 }
+
+/// A lone emitter seen from behind lights nothing: every point the camera sees is on the
+/// emitter's plane, where next-event estimation's light points meet it edge-on. Every
+/// sample is exactly zero, not zero up to rounding.
+#[test]
+fn an_emitter_seen_from_behind_is_exactly_black() {
+    let description = SceneDescription::parse(
+        r#"{"obj": "away.obj", "resolution": [8, 8], "camera": {"origin": [0, 0, 3.9], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 39.3}}"#,
+        "away/scene.json",
+    )
+    .unwrap();
+    let obj = "mtllib away.mtl\nusemtl light\nv -0.5 -0.5 0\nv -0.5 0.5 0\nv 0.5 0.5 0\nv 0.5 -0.5 0\nf 1 2 3 4\n";
+    let mtl = "newmtl light\nKd 0.5 0.5 0.5\nKe 10 10 10\n";
+    let scene = Scene::from_memory(
+        &description,
+        "away",
+        &[("away.obj", obj), ("away.mtl", mtl)],
+    )
+    .unwrap();
+    for max_depth in [Some(1), None] {
+        let tracer = PathTracer::new(&scene, max_depth, 5);
+        for py in 0..8 {
+            for px in 0..8 {
+                for s in 0..64 {
+                    let l = tracer.pixel_sample(px, py, s);
+                    assert_eq!(l, DVec3::ZERO, "pixel ({px}, {py}) sample {s}");
+                }
+            }
+        }
+    }
+}

@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 
+use crate::render::geometry::ray::surface_offset;
 use crate::render::material::Material;
 use crate::render::scene::Scene;
 
@@ -22,6 +23,17 @@ pub struct LightSample {
     pub pdf_area: f64,
     /// Index of the triangle in the scene's [`Bvh::triangles`](crate::render::geometry::bvh::Bvh::triangles).
     pub triangle: u32,
+}
+
+impl LightSample {
+    /// Whether the light point sends light to the point `p`: `p` must lie in front of the
+    /// light's plane by more than a surface offset ([`surface_offset`]). A point on that
+    /// plane (on the emitter itself, or on a coplanar surface) sees the light edge-on and
+    /// receives nothing; the sign of the cosine alone would light it with cosines of
+    /// rounding size.
+    pub fn lights(&self, p: DVec3) -> bool {
+        self.n.dot(p - self.p) > surface_offset(p.abs().max(self.p.abs()))
+    }
 }
 
 /// Picks points on the emitters of a scene, uniformly over their total area.
@@ -151,6 +163,68 @@ mod tests {
         // Half the light is at x < 0: binomial, 5 standard deviations (false alarm ~6e-7).
         let sd = (0.25 * count as f64).sqrt();
         assert!((left - 0.5 * count as f64).abs() < 5.0 * sd, "{left}");
+    }
+
+    /// An emitting square (two triangles) in the tilted plane z = 0.3 x + 0.7 y, whose
+    /// points have rounding in every coordinate.
+    fn square_light() -> Scene {
+        let description = crate::render::scene::SceneDescription::parse(
+            r#"{"obj": "square.obj", "resolution": [4, 4], "camera": {"origin": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 40}}"#,
+            "square/scene.json",
+        )
+        .unwrap();
+        let obj = "mtllib square.mtl\nusemtl light\nv -0.5 -0.5 -0.5\nv 0.5 -0.5 -0.2\nv 0.5 0.5 0.5\nv -0.5 0.5 0.2\nf 1 2 3 4\n";
+        let mtl = "newmtl light\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
+        Scene::from_memory(
+            &description,
+            "square",
+            &[("square.obj", obj), ("square.mtl", mtl)],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn points_on_the_lights_plane_receive_nothing_from_it() {
+        let scene = square_light();
+        let lights = LightSampler::new(&scene);
+        assert_eq!(scene.emitters.len(), 2);
+        let mut rng = rng::stream(11, 0);
+        let mut draw = || {
+            lights.sample(
+                &scene,
+                [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)],
+            )
+        };
+        // Points on the emitter itself (either triangle) and on its plane outside it: the
+        // cosine's sign is rounding there, positive for some pairs, yet none is lit.
+        let (mut pairs, mut rounding_front) = (0, 0);
+        let along = DVec3::new(1.0, 0.0, 0.3).normalize();
+        for _ in 0..2000 {
+            let (ls, on) = (draw(), draw());
+            for p in [on.p, on.p * 7.5, on.p + 3.0 * along] {
+                assert!(!ls.lights(p), "{p} from {}", ls.p);
+                pairs += 1;
+                if ls.n.dot(p - ls.p) > 0.0 {
+                    rounding_front += 1;
+                }
+            }
+        }
+        assert!(
+            rounding_front > 0 && rounding_front < pairs,
+            "{rounding_front}"
+        );
+        // Grazing: just in front of the plane a point is lit, just behind it is not.
+        for _ in 0..200 {
+            let ls = draw();
+            for (d, h) in [(1.0, 1e-6), (1e3, 1e-3), (1e-3, 1e-7)] {
+                let p = ls.p + d * along;
+                assert!(ls.lights(p + h * ls.n), "{p} from {}", ls.p);
+                assert!(!ls.lights(p - h * ls.n));
+            }
+        }
+        // The light point itself.
+        let ls = draw();
+        assert!(!ls.lights(ls.p));
     }
 
     #[test]

@@ -36,12 +36,17 @@ impl Ray {
 }
 
 // ANCHOR: offset_origin
+/// How far from a surface a ray leaving the point `p` on it starts ([`offset_origin`]):
+/// points closer than this to a surface are taken to be on it. The step grows with the size
+/// of the coordinates, since rounding error does.
+pub fn surface_offset(p: DVec3) -> f64 {
+    1e-9 * (1.0 + p.abs().max_element())
+}
+
 /// A point next to the surface point `p` (geometric normal `n`), on the side `direction`
-/// leaves to, so that a ray started there does not hit the surface it starts on. The step
-/// grows with the size of the coordinates, since rounding error does.
+/// leaves to, so that a ray started there does not hit the surface it starts on.
 pub fn offset_origin(p: DVec3, n: DVec3, direction: DVec3) -> DVec3 {
-    let scale = 1e-9 * (1.0 + p.abs().max_element());
-    let step = n * scale;
+    let step = n * surface_offset(p);
     if n.dot(direction) >= 0.0 {
         p + step
     } else {

@@ -116,11 +116,7 @@ impl<'a> PathTracer<'a> {
                 let dist = to_light.length();
                 let wi = to_light / dist;
                 let f = bsdf::f(surface, wo, wi, n);
-                let le = if ls.n.dot(-wi) > 0.0 {
-                    ls.le
-                } else {
-                    DVec3::ZERO
-                };
+                let le = if ls.lights(p) { ls.le } else { DVec3::ZERO };
                 if f != DVec3::ZERO && le != DVec3::ZERO {
                     let origin = offset_origin(p, n, wi);
                     // Unnormalised direction: t = 1 is the light point; stop just short.
