@@ -24,11 +24,16 @@
 //! tens of percent over seconds, so each repeat sees all variants at about the same
 //! speed), and the best of each is reported with its ratio to the first row's best.
 //! Arguments choose the rows whose names contain them; the environment can shorten the
-//! runs, e.g. for callgrind:
+//! runs, e.g. for callgrind, and with `MUTATIONS_BENCH_SUMMARY` naming a file the table is
+//! also written there as JSON (the date, the load average before and after, the steps and
+//! repeats, and per row its key, name, rate and ratio), which the book quotes:
 //!
 //!     cargo bench --bench mutations
+//!     MUTATIONS_BENCH_SUMMARY=book/pages/figures/speed/mutations.json cargo bench --bench mutations
 //!     MUTATIONS_BENCH_STEPS=2000000 MUTATIONS_BENCH_REPEATS=1 valgrind --tool=callgrind \
 //!         target/release/deps/mutations-* "library chain, expected"
+
+mod common;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -250,12 +255,12 @@ fn interleaved_rng_rate() -> f64 {
     rate
 }
 
-/// A named rate to measure.
-type Variant = (&'static str, Box<dyn Fn() -> f64>);
+/// A rate to measure: its key in the JSON summary, its name, and the run.
+type Variant = (&'static str, &'static str, Box<dyn Fn() -> f64>);
 
 /// The hand loop with the library pieces `p`, as a variant named `name`.
-fn pieces(name: &'static str, p: Pieces) -> Variant {
-    (name, Box::new(move || pieces_rate(p)))
+fn pieces(key: &'static str, name: &'static str, p: Pieces) -> Variant {
+    (key, name, Box::new(move || pieces_rate(p)))
 }
 
 fn main() {
@@ -265,16 +270,23 @@ fn main() {
         stats: false,
     };
     let variants: Vec<Variant> = vec![
-        ("RNG-bound limit (3 uniforms/step)", Box::new(rng_rate)),
         (
+            "limit",
+            "RNG-bound limit (3 uniforms/step)",
+            Box::new(rng_rate),
+        ),
+        (
+            "hand",
             "hand loop, no recording",
             Box::new(|| hand_written_rate(false)),
         ),
         (
+            "hand_ev",
             "hand loop, expected values",
             Box::new(|| hand_written_rate(true)),
         ),
         pieces(
+            "hand_ev_histogram",
             "  + library Histogram",
             Pieces {
                 histogram: true,
@@ -282,6 +294,7 @@ fn main() {
             },
         ),
         pieces(
+            "hand_ev_acceptance",
             "  + library acceptance()",
             Pieces {
                 acceptance: true,
@@ -289,6 +302,7 @@ fn main() {
             },
         ),
         pieces(
+            "hand_ev_statistics",
             "  + library statistics",
             Pieces {
                 stats: true,
@@ -296,6 +310,7 @@ fn main() {
             },
         ),
         pieces(
+            "hand_ev_all",
             "  + all three",
             Pieces {
                 histogram: true,
@@ -304,22 +319,27 @@ fn main() {
             },
         ),
         (
+            "chain_ev",
             "library chain, expected values",
             Box::new(|| chain_rate(Recording::ExpectedValues)),
         ),
         (
+            "chain_plain",
             "library chain, plain recording",
             Box::new(|| chain_rate(Recording::Plain)),
         ),
         (
+            "limit_4",
             "RNG limit, 4 streams in turn",
             Box::new(interleaved_rng_rate),
         ),
         (
+            "hand_4",
             "4 hand loops in turn, no recording",
             Box::new(|| interleaved_rate(false)),
         ),
         (
+            "hand_ev_4",
             "4 hand loops in turn, expected values",
             Box::new(|| interleaved_rate(true)),
         ),
@@ -330,11 +350,12 @@ fn main() {
         .collect();
     let variants: Vec<Variant> = variants
         .into_iter()
-        .filter(|(n, _)| filter.is_empty() || filter.iter().any(|f| n.contains(f.as_str())))
+        .filter(|(_, n, _)| filter.is_empty() || filter.iter().any(|f| n.contains(f.as_str())))
         .collect();
+    let load_before = common::load_average();
     let mut best = vec![0.0f64; variants.len()];
     for _ in 0..repeats() {
-        for (b, (_, run)) in best.iter_mut().zip(&variants) {
+        for (b, (_, _, run)) in best.iter_mut().zip(&variants) {
             *b = b.max(run());
         }
     }
@@ -343,11 +364,29 @@ fn main() {
         steps(),
         repeats()
     );
-    for ((name, _), b) in variants.iter().zip(&best) {
+    let mut rows = Vec::new();
+    for ((key, name, _), b) in variants.iter().zip(&best) {
         println!(
             "  {name:<40} {:>7.1} M steps/s  ({:.2}x slower than the limit)",
             b / 1e6,
             best[0] / b
         );
+        rows.push(serde_json::json!({
+            "key": key,
+            "name": name.trim(),
+            "m_steps_per_second": b / 1e6,
+            "slower_than_first": best[0] / b,
+        }));
+    }
+    if let Some(path) = std::env::var_os("MUTATIONS_BENCH_SUMMARY") {
+        let json = serde_json::json!({
+            "date": common::today(),
+            "steps": steps(),
+            "repeats": repeats(),
+            "load_average_before": load_before,
+            "load_average_after": common::load_average(),
+            "rows": rows,
+        });
+        common::write_summary(std::path::Path::new(&path), &json);
     }
 }

@@ -62,6 +62,8 @@
 //! are also written there as JSON (the date, the load average before and after, each
 //! series and each equal-error comparison), for the book's speed appendix to quote.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
@@ -71,6 +73,8 @@ use metropolis::film::{self, Film};
 use metropolis::render::integrators::image_render::render;
 use metropolis::render::integrators::path_tracer::PathTracer;
 use metropolis::render::scene::Scene;
+
+use common::{load_average, today, write_summary};
 
 /// Image side.
 const SIDE: usize = 128;
@@ -438,34 +442,6 @@ fn equal_error(case: &Case, ours: &[&Series], theirs: &Series) -> serde_json::Va
     })
 }
 
-/// The load average over the last 1, 5 and 15 minutes.
-fn load_average() -> Vec<f64> {
-    std::fs::read_to_string("/proc/loadavg")
-        .unwrap_or_default()
-        .split_whitespace()
-        .take(3)
-        .filter_map(|v| v.parse().ok())
-        .collect()
-}
-
-/// Today's date (UTC) as `YYYY-MM-DD`.
-fn today() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    // Days since 1970-01-01 to a civil date (Howard Hinnant's algorithm).
-    let z = (secs / 86_400) as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!("{year:04}-{month:02}-{day:02}")
-}
-
 fn main() {
     println!(
         "path tracer, 128 x 128, {} threads; seconds are means over {} seeds",
@@ -558,13 +534,6 @@ fn main() {
             "load_average_after": load_average(),
             "scenes": summary,
         });
-        let text = serde_json::to_string_pretty(&json).expect("plain JSON") + "\n";
-        // Written beside it, then renamed: an interrupted run leaves the old file whole.
-        let path = PathBuf::from(path);
-        let part = path.with_extension("json.part");
-        std::fs::write(&part, text)
-            .and_then(|()| std::fs::rename(&part, &path))
-            .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        println!("summary written to {}", Path::new(&path).display());
+        write_summary(Path::new(&path), &json);
     }
 }
