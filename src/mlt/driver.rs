@@ -621,7 +621,20 @@ const GROUPS: usize = 16;
 
 /// A salt that keeps the direct lighting's streams apart from the bootstrap's and the
 /// chains'.
-pub(crate) const DIRECT_SEED: u64 = 0xD1EC_7000_0000_0000;
+const DIRECT_SEED: u64 = 0xD1EC_7000_0000_0000;
+
+/// The direct lighting that MLT, PSSMLT and MMLT can leave out of their chains: paths of
+/// at most one bounce, rendered by the path tracer with `spp` samples per pixel from
+/// streams of `seed` salted apart from the bootstrap's and the chains'.
+pub(crate) fn render_direct(
+    scene: &Scene,
+    spp: usize,
+    seed: u64,
+    cancel: &AtomicBool,
+) -> image_render::Render {
+    let tracer = PathTracer::new(scene, Some(1), seed ^ DIRECT_SEED);
+    image_render::render(&tracer, spp, &|_| {}, cancel)
+}
 
 /// The most states of a diagnosed chain whose statistic is kept (8 bytes each).
 const MAX_SERIES: usize = 1 << 20;
@@ -748,8 +761,7 @@ pub fn render_mlt_with(
     // 1. The direct lighting, if it is left out of the chains: a whole pass at least.
     let direct = match cfg.direct_spp {
         Some(spp) => {
-            let tracer = PathTracer::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
-            let direct = image_render::render(&tracer, spp, &|_| {}, cancel);
+            let direct = render_direct(scene, spp, cfg.seed, cancel);
             if direct.spp_done == 0 {
                 return Ok(nothing(direct.rays));
             }

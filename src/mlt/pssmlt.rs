@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::film::{Film, luminance};
 use crate::mcmc::chain::{Chain, MutationStats, Target};
 use crate::mcmc::recording::{Recorder, Recording};
-use crate::mlt::driver::{DIAGNOSED_CHAINS, DIRECT_SEED, MltError};
+use crate::mlt::driver::{DIAGNOSED_CHAINS, MltError, render_direct};
 use crate::mlt::path_space::MAX_VERTICES;
 use crate::mlt::primary_sample::{
     CAMERA_STREAM, CONNECTION_STREAM, LIGHT_STREAM, PrimarySample, SmallStep, pss_mutations,
@@ -21,8 +21,6 @@ use crate::mlt::primary_sample::{
 use crate::render::integrators::bdpt::{
     Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
 };
-use crate::render::integrators::image_render;
-use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
 use crate::rng::{self, Sampler};
@@ -830,8 +828,7 @@ fn with_direct(
     let Some(spp) = cfg.direct_spp else {
         return render();
     };
-    let tracer = PathTracer::new(scene, Some(1), cfg.seed ^ DIRECT_SEED);
-    let direct = image_render::render(&tracer, spp, &|_| {}, cancel);
+    let direct = render_direct(scene, spp, cfg.seed, cancel);
     let mut r = render()?;
     r.film.merge(&direct.film).expect("same size");
     r.rays += direct.rays;
