@@ -4,6 +4,7 @@
 use std::sync::atomic::AtomicBool;
 
 mod common;
+use common::film_stats::{assert_agree, bound, region_means, z_scores};
 use common::path_candidates::scene;
 use metropolis::film::{Film, luminance};
 use metropolis::mlt::driver::{MltConfig, MltRender, render_mlt};
@@ -106,89 +107,6 @@ fn ratio_equals_bdpt_contribution_for_every_strategy() {
     }
 }
 
-/// Per region of a `g × g` grid: the mean luminance over `runs` independent renders and its
-/// standard error (from the spread between runs).
-fn region_means(films: &[Film], g: usize) -> Vec<(f64, f64)> {
-    let (w, h) = (films[0].width(), films[0].height());
-    let per_run: Vec<Vec<f64>> = films
-        .iter()
-        .map(|f| {
-            let mut sums = vec![0.0; g * g];
-            for py in 0..h {
-                for px in 0..w {
-                    let r = (py * g / h) * g + px * g / w;
-                    sums[r] += luminance(f.get(px, py).unwrap());
-                }
-            }
-            sums.iter()
-                .map(|s| s * (g * g) as f64 / (w * h) as f64)
-                .collect()
-        })
-        .collect();
-    let n = films.len() as f64;
-    (0..g * g)
-        .map(|r| {
-            let mean = per_run.iter().map(|v| v[r]).sum::<f64>() / n;
-            let var = per_run.iter().map(|v| (v[r] - mean).powi(2)).sum::<f64>() / (n - 1.0);
-            (mean, (var / n).sqrt())
-        })
-        .collect()
-}
-
-/// The bound of the image comparisons: Student's t with `runs - 1` degrees of freedom at a
-/// two-sided 1e-3 false-alarm rate per comparison, Bonferroni over the 10 comparisons (the
-/// whole image and the 9 regions).
-fn bound(runs: usize) -> f64 {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
-    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
-    t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0)
-}
-
-/// The z-scores of `films` against `reference` (independent runs of each): the whole
-/// image's mean first, then each region of a 3 × 3 grid; with each one's standard error
-/// relative to the mean of `films`.
-fn z_scores(films: &[Film], reference: &[Film]) -> Vec<(f64, f64)> {
-    let mut z = Vec::new();
-    for g in [1, 3] {
-        let (m, b) = (region_means(films, g), region_means(reference, g));
-        z.extend(
-            m.iter()
-                .zip(&b)
-                .map(|(m, b)| ((m.0 - b.0) / (m.1.powi(2) + b.1.powi(2)).sqrt(), m.1 / m.0)),
-        );
-    }
-    z
-}
-
-/// Asserts that `films` agree with `reference` in the image mean and every region of a
-/// 3 × 3 grid, and that the comparison has power (each region's standard error under 5%
-/// of its mean).
-fn assert_agree(name: &str, films: &[Film], reference: &[Film]) {
-    let bound = bound(films.len());
-    for (r, (z, rel)) in z_scores(films, reference).into_iter().enumerate() {
-        println!(
-            "{name}, {}: z = {z:.2}, standard error {:.1}%",
-            region(r),
-            100.0 * rel
-        );
-        assert!(
-            z.abs() < bound,
-            "{name}: {} is off by {z:.2} standard errors (bound {bound:.2})",
-            region(r)
-        );
-        assert!(rel < 0.05, "{name}: {} too noisy to test", region(r));
-    }
-}
-
-/// The name of comparison `r` of [`z_scores`].
-fn region(r: usize) -> String {
-    if r == 0 {
-        "the image mean".into()
-    } else {
-        format!("region {}", r - 1)
-    }
-}
-
 /// `runs` MLT renders of `scene` (seeds 300 + i), with the direct lighting on the side at
 /// `direct_spp` samples per pixel or none.
 fn mlt_renders(scene: &Scene, runs: u64, direct_spp: Option<usize>) -> Vec<MltRender> {
@@ -264,7 +182,7 @@ fn mlt_agrees_with_bdpt_on_the_cornell_box() {
             film
         })
         .collect();
-    let (z, _) = z_scores(&twice, &bdpt)[0];
+    let z = z_scores(&twice, &bdpt)[0];
     println!("direct lighting counted twice: z = {z:.2}");
     assert!(
         z > bound(twice.len()),
@@ -418,7 +336,6 @@ fn mlt_renders_a_scene_lit_only_through_a_mirror() {
             }
         }
     }
-    use statrs::distribution::{ContinuousCDF, StudentsT};
     let runs = 10;
     let mlt: Vec<_> = (0..runs)
         .map(|i| {
@@ -435,8 +352,7 @@ fn mlt_renders_a_scene_lit_only_through_a_mirror() {
     let bdpt: Vec<_> = (0..runs)
         .map(|i| render_bdpt(&scene, 64, None, 80 + i, &|_| {}))
         .collect();
-    let t = StudentsT::new(0.0, 1.0, (runs - 1) as f64).unwrap();
-    let bound = t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0);
+    let bound = bound(runs as usize);
     let mut lit = 0;
     for g in [1, 3] {
         let (m, b) = (region_means(&mlt, g), region_means(&bdpt, g));

@@ -4,7 +4,9 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-use metropolis::film::{Film, luminance};
+mod common;
+use common::film_stats::{bound, z_scores};
+use metropolis::film::Film;
 use metropolis::mcmc::chain::{Chain, Mutation, Target, Transition};
 use metropolis::mcmc::recording::Discard;
 use metropolis::mlt::primary_sample::{
@@ -345,53 +347,6 @@ use metropolis::render::integrators::bdpt::{Bdpt, Subpaths};
 use metropolis::render::integrators::path_tracer::render_path;
 use metropolis::render::scene::Scene;
 
-/// Per run, the mean luminance of each region of a `g × g` grid.
-fn regions(film: &Film, g: usize) -> Vec<f64> {
-    let (w, h) = (film.width(), film.height());
-    let mut sums = vec![0.0; g * g];
-    for (i, p) in film.pixels().iter().enumerate() {
-        let (px, py) = (i % w, i / w);
-        sums[(py * g / h) * g + px * g / w] += luminance(*p);
-    }
-    sums.iter()
-        .map(|s| s * (g * g) as f64 / (w * h) as f64)
-        .collect()
-}
-
-/// Per region: the mean over the runs and its standard error.
-fn mean_and_se(runs: &[Vec<f64>]) -> Vec<(f64, f64)> {
-    let n = runs.len() as f64;
-    (0..runs[0].len())
-        .map(|r| {
-            let m = runs.iter().map(|v| v[r]).sum::<f64>() / n;
-            let var = runs.iter().map(|v| (v[r] - m).powi(2)).sum::<f64>() / (n - 1.0);
-            (m, (var / n).sqrt())
-        })
-        .collect()
-}
-
-/// The z-scores of `a` against `b`: the image mean and the 9 regions of a 3 × 3 grid.
-fn z_scores(a: &[Film], b: &[Film]) -> Vec<f64> {
-    let per = |films: &[Film]| {
-        let runs: Vec<Vec<f64>> = films
-            .iter()
-            .map(|f| {
-                let mut v = regions(f, 1);
-                v.extend(regions(f, 3));
-                v
-            })
-            .collect();
-        mean_and_se(&runs)
-    };
-    let (a, b) = (per(a), per(b));
-    let worst = a.iter().map(|(m, se)| se / m).fold(0.0, f64::max);
-    println!("  largest relative standard error of a region: {worst:.4}");
-    a.iter()
-        .zip(&b)
-        .map(|(a, b)| (a.0 - b.0) / (a.1.powi(2) + b.1.powi(2)).sqrt())
-        .collect()
-}
-
 const SIDE: u32 = 24;
 const RUNS: u64 = 10;
 
@@ -435,14 +390,6 @@ impl Integrand for PerDepthBootstrap<'_> {
     }
 }
 
-/// Student's t bound for `RUNS - 1` degrees of freedom at a two-sided false-alarm rate of
-/// 1e-3 per image, Bonferroni over its 10 comparisons.
-fn bound() -> f64 {
-    use statrs::distribution::{ContinuousCDF, StudentsT};
-    let t = StudentsT::new(0.0, 1.0, (RUNS - 1) as f64).unwrap();
-    t.inverse_cdf(1.0 - 1e-3 / 2.0 / 10.0)
-}
-
 /// PSSMLT, MMLT and MMLT with pbrt-v4's per-depth bootstrap agree with the path tracer on
 /// the Cornell box, in the image mean and each ninth of the image; MMLT without the
 /// strategy count (with that bootstrap: without it, the factor cancels) is rejected.
@@ -483,7 +430,7 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
         })
     };
     let (pbrt, uncounted) = (per_depth(true), per_depth(false));
-    let bound = bound();
+    let bound = bound(RUNS as usize);
     for (name, films) in [
         ("pssmlt", &pssmlt),
         ("mmlt", &mmlt),
@@ -532,7 +479,7 @@ fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
             r.film
         })
         .collect();
-    let bound = bound();
+    let bound = bound(RUNS as usize);
     let z = z_scores(&cut, &path);
     println!("pssmlt cancelled halfway: z = {z:.2?} (bound {bound:.2})");
     assert!(
@@ -590,7 +537,7 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
             r.film
         })
         .collect();
-    let bound = bound();
+    let bound = bound(RUNS as usize);
     for (name, films) in [("pssmlt", &pssmlt), ("mmlt", &mmlt)] {
         let z = z_scores(films, &path);
         println!("{name}, direct on the side: z = {z:.2?} (bound {bound:.2})");
@@ -724,7 +671,7 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         });
         render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap()
     });
-    let bound = bound();
+    let bound = bound(RUNS as usize);
     for (name, films) in [
         ("pssmlt, large-step MIS", &pssmlt),
         ("pssmlt, large-step MIS, plain recording", &plain),

@@ -4,12 +4,12 @@
 //! Each test runs a chapter binary with a deadline (a run that would hang is killed and the
 //! test fails), and those that could exhaust memory run under an address-space limit.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 mod common;
-use common::cli::{out_dir, read_summary, stderr};
+use common::cli::{OutDir, out_dir, read_summary, stderr};
 #[allow(dead_code)]
 mod scenes_for_tests;
 use scenes_for_tests::inward_cube_obj;
@@ -69,11 +69,11 @@ fn signal(child: &std::process::Child, sig: &str) {
 
 /// A scene folder: the inside of the cube [-1, 1]^3 with the material `mtl` on every wall,
 /// the camera inside (or at `origin`).
-fn box_scene(name: &str, mtl: &str) -> PathBuf {
+fn box_scene(name: &str, mtl: &str) -> OutDir {
     box_scene_with(name, mtl, &inward_cube_obj(), [0.1, -0.2, 0.3])
 }
 
-fn box_scene_with(name: &str, mtl: &str, obj: &str, origin: [f64; 3]) -> PathBuf {
+fn box_scene_with(name: &str, mtl: &str, obj: &str, origin: [f64; 3]) -> OutDir {
     let dir = out_dir(&format!("scene-{name}"));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("furnace.obj"), obj).unwrap();

@@ -1,19 +1,59 @@
 //! Running the chapter binaries in the end-to-end tests: an output folder of the test's
-//! own, the run, its summary and its messages.
+//! own (removed when the test ends), the run, its summary and its messages.
 
+use std::ffi::OsStr;
+use std::ops::Deref;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// An empty output folder for the test `name` under the temporary folder (named for the
-/// test crate and the process, so that parallel test runs do not share it).
-pub fn out_dir(name: &str) -> PathBuf {
+/// A test's own output folder, removed when the test ends. A failing test (one that
+/// panics) keeps it for a look and names it on standard error.
+pub struct OutDir(PathBuf);
+
+impl Deref for OutDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for OutDir {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<OsStr> for OutDir {
+    fn as_ref(&self) -> &OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for OutDir {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!(
+                "the failed test's output folder is kept: {}",
+                self.0.display()
+            );
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+/// An output folder for the test `name` under the temporary folder (named for the test
+/// crate and the process, so that parallel test runs do not share it), not yet created: the
+/// binaries under test make it.
+pub fn out_dir(name: &str) -> OutDir {
     let d = std::env::temp_dir().join(format!(
         "metropolis-{}-{name}-{}",
         env!("CARGO_CRATE_NAME"),
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&d);
-    d
+    OutDir(d)
 }
 
 /// Runs `bin` with `args` (which end with `--out`) and then the folder `out`.

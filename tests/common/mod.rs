@@ -1,12 +1,14 @@
 //! What the integration tests share: here, for the image chain, an analytic L(u, v, t) with
 //! exact pixel integrals and exact sampling, and the one-step stationarity check on it;
 //! [`path_candidates`], the path-space mutations' stationarity harness on BDPT's weighted
-//! candidates; [`cli`], running the chapter binaries; [`stats_table`], the statistics a test
-//! measured, written for the book's tables.
+//! candidates; [`cli`], running the chapter binaries; [`film_stats`], images against images
+//! over independent runs; [`stats_table`], the statistics a test measured, written for the
+//! book's tables.
 // Each test crate includes this module and uses only part of it.
 #![allow(dead_code)]
 
 pub mod cli;
+pub mod film_stats;
 pub mod path_candidates;
 pub mod stats_table;
 
