@@ -10,6 +10,7 @@
 use realfft::RealFftPlanner;
 use realfft::num_complex::Complex;
 
+use crate::stats::StatsError;
 use crate::stats::sum::CompensatedSum;
 
 /// The window constant c of Sokal's rule M ≥ c · τ(M).
@@ -44,18 +45,21 @@ impl Iat {
 }
 
 /// Checks the series (non-empty, finite, not constant) and returns its mean.
-fn checked_mean(x: &[f64], who: &str) -> Result<f64, String> {
+fn checked_mean(x: &[f64], who: &str) -> Result<f64, StatsError> {
     if x.is_empty() {
-        return Err(format!("{who}: the series is empty"));
+        return Err(StatsError(format!("{who}: the series is empty")));
     }
     if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-        return Err(format!("{who}: x[{i}] = {} is not finite", x[i]));
+        return Err(StatsError(format!(
+            "{who}: x[{i}] = {} is not finite",
+            x[i]
+        )));
     }
     if x.iter().all(|&v| v == x[0]) {
-        return Err(format!(
+        return Err(StatsError(format!(
             "{who}: the series is constant (zero variance), so its autocorrelation is 0/0 and \
              undefined: the chain may be stuck, or the quantity may be constant under the target"
-        ));
+        )));
     }
     Ok(x.iter().copied().collect::<CompensatedSum>().value() / x.len() as f64)
 }
@@ -138,13 +142,13 @@ fn autocorrelation_of(x: &[f64], mean: f64, max_lag: usize) -> Vec<f64> {
 ///
 /// Fails if the series is empty, holds a non-finite value, is constant, or if
 /// `max_lag >= x.len()`.
-pub fn autocorrelation(x: &[f64], max_lag: usize) -> Result<Vec<f64>, String> {
+pub fn autocorrelation(x: &[f64], max_lag: usize) -> Result<Vec<f64>, StatsError> {
     let mean = checked_mean(x, "autocorrelation")?;
     if max_lag >= x.len() {
-        return Err(format!(
+        return Err(StatsError(format!(
             "autocorrelation: max_lag {max_lag} must be less than the series length {}",
             x.len()
-        ));
+        )));
     }
     Ok(autocorrelation_of(x, mean, max_lag))
 }
@@ -168,7 +172,7 @@ fn with_growing_lags(
     mean: f64,
     cap: usize,
     scan: impl Fn(&[f64]) -> (f64, usize, bool),
-) -> Result<Iat, String> {
+) -> Result<Iat, StatsError> {
     let mut lags = FIRST_LAGS.min(cap);
     loop {
         let rho = autocorrelation_of(x, mean, lags);
@@ -199,7 +203,7 @@ fn with_growing_lags(
 /// The result is floored at 1 / max(1, log10 n) (see [`Iat::tau`]).
 ///
 /// Fails like [`autocorrelation`] (empty, non-finite or constant series).
-pub fn integrated_autocorrelation_time(x: &[f64]) -> Result<Iat, String> {
+pub fn integrated_autocorrelation_time(x: &[f64]) -> Result<Iat, StatsError> {
     let mean = checked_mean(x, "integrated_autocorrelation_time")?;
     let n = x.len();
     let cap = (n / 4).clamp(1, n - 1);
@@ -226,7 +230,7 @@ pub fn integrated_autocorrelation_time(x: &[f64]) -> Result<Iat, String> {
 ///
 /// Meant for reversible chains (Metropolis–Hastings is), for which the true Γ_k are positive and
 /// decreasing. Fails like [`autocorrelation`].
-pub fn integrated_autocorrelation_time_geyer(x: &[f64]) -> Result<Iat, String> {
+pub fn integrated_autocorrelation_time_geyer(x: &[f64]) -> Result<Iat, StatsError> {
     let mean = checked_mean(x, "integrated_autocorrelation_time_geyer")?;
     let n = x.len();
     with_growing_lags(x, mean, n - 1, |rho| {
@@ -248,7 +252,7 @@ pub fn integrated_autocorrelation_time_geyer(x: &[f64]) -> Result<Iat, String> {
 
 /// Effective sample size n / τ of the series, with τ from Sokal's adaptive window
 /// ([`integrated_autocorrelation_time`]). Fails like it.
-pub fn effective_sample_size(x: &[f64]) -> Result<f64, String> {
+pub fn effective_sample_size(x: &[f64]) -> Result<f64, StatsError> {
     Ok(integrated_autocorrelation_time(x)?.ess())
 }
 
@@ -331,22 +335,24 @@ mod tests {
                         assert!((a - b).abs() < 1e-12, "n = {n}, lag {t}: {a} vs {b}");
                     }
                 }
-                Err(e) => assert!(n == 1 && e.contains("constant"), "{e}"),
+                Err(e) => assert!(n == 1 && e.0.contains("constant"), "{e}"),
             }
         }
     }
 
     #[test]
     fn autocorrelation_rejects_bad_input() {
-        assert!(autocorrelation(&[], 0).unwrap_err().contains("empty"));
+        assert!(autocorrelation(&[], 0).unwrap_err().0.contains("empty"));
         assert!(
             autocorrelation(&[1.0, f64::NAN], 0)
                 .unwrap_err()
+                .0
                 .contains("x[1]")
         );
         assert!(
             autocorrelation(&[1.0, 2.0, 3.0], 3)
                 .unwrap_err()
+                .0
                 .contains("max_lag")
         );
         assert!(autocorrelation(&[1.0, 2.0, 3.0], 2).is_ok());
@@ -459,7 +465,7 @@ mod tests {
             integrated_autocorrelation_time_geyer(&x).map(|_| ()),
             effective_sample_size(&x).map(|_| ()),
         ] {
-            assert!(r.unwrap_err().contains("constant"));
+            assert!(r.unwrap_err().0.contains("constant"));
         }
         // One move in the whole chain is not constant: a finite, large τ.
         let mut y = vec![0.0; 1000];

@@ -8,6 +8,8 @@
 
 use statrs::function::gamma::checked_gamma_ur;
 
+use crate::stats::StatsError;
+
 /// Result of a Pearson chi-square test.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ChiSquare {
@@ -33,12 +35,16 @@ pub const MIN_EXPECTED: f64 = 5.0;
 ///
 /// Returns 1 for a statistic ≤ 0, 0 for an infinite statistic, and an error for dof = 0 or a
 /// NaN statistic.
-pub fn chi_square_p_value(statistic: f64, dof: usize) -> Result<f64, String> {
+pub fn chi_square_p_value(statistic: f64, dof: usize) -> Result<f64, StatsError> {
     if dof == 0 {
-        return Err("chi_square_p_value: dof must be at least 1".to_string());
+        return Err(StatsError(
+            "chi_square_p_value: dof must be at least 1".to_string(),
+        ));
     }
     if statistic.is_nan() {
-        return Err("chi_square_p_value: statistic is NaN".to_string());
+        return Err(StatsError(
+            "chi_square_p_value: statistic is NaN".to_string(),
+        ));
     }
     if statistic <= 0.0 {
         return Ok(1.0);
@@ -48,19 +54,19 @@ pub fn chi_square_p_value(statistic: f64, dof: usize) -> Result<f64, String> {
     }
     // P(X ≥ s) = Q(k/2, s/2), the regularised upper incomplete gamma function.
     let p = checked_gamma_ur(0.5 * dof as f64, 0.5 * statistic)
-        .map_err(|e| format!("chi_square_p_value({statistic}, {dof}): {e}"))?;
+        .map_err(|e| StatsError(format!("chi_square_p_value({statistic}, {dof}): {e}")))?;
     Ok(p.clamp(0.0, 1.0))
 }
 
-fn check_probabilities(name: &str, p: &[f64]) -> Result<(), String> {
+fn check_probabilities(name: &str, p: &[f64]) -> Result<(), StatsError> {
     if let Some((i, v)) = p
         .iter()
         .enumerate()
         .find(|(_, v)| !v.is_finite() || **v < 0.0)
     {
-        return Err(format!(
+        return Err(StatsError(format!(
             "{name}[{i}] = {v}: probabilities must be finite and non-negative"
-        ));
+        )));
     }
     Ok(())
 }
@@ -86,38 +92,46 @@ fn check_probabilities(name: &str, p: &[f64]) -> Result<(), String> {
 ///
 /// Fails on mismatched lengths, negative or non-finite inputs, probabilities that do not sum to
 /// 1, no observations, or so few expected counts that fewer than two groups remain.
-pub fn chi_square(observed: &[f64], expected_probs: &[f64], n: f64) -> Result<ChiSquare, String> {
+pub fn chi_square(
+    observed: &[f64],
+    expected_probs: &[f64],
+    n: f64,
+) -> Result<ChiSquare, StatsError> {
     // Step 1: check the input.
     if observed.len() != expected_probs.len() {
-        return Err(format!(
+        return Err(StatsError(format!(
             "chi_square: {} observed bins but {} expected probabilities",
             observed.len(),
             expected_probs.len()
-        ));
+        )));
     }
     if !(n.is_finite() && n > 0.0) {
-        return Err(format!("chi_square: n = {n} must be finite and positive"));
+        return Err(StatsError(format!(
+            "chi_square: n = {n} must be finite and positive"
+        )));
     }
     if let Some((i, v)) = observed
         .iter()
         .enumerate()
         .find(|(_, v)| !v.is_finite() || **v < 0.0)
     {
-        return Err(format!(
+        return Err(StatsError(format!(
             "chi_square: observed[{i}] = {v} must be finite and non-negative"
-        ));
+        )));
     }
     check_probabilities("chi_square: expected_probs", expected_probs)?;
     let p_total: f64 = expected_probs.iter().sum();
     if (p_total - 1.0).abs() > 1e-6 {
-        return Err(format!(
+        return Err(StatsError(format!(
             "chi_square: expected probabilities sum to {p_total}, not 1 (add a bin for the mass \
              outside the histogram, or renormalise)"
-        ));
+        )));
     }
     let o_total: f64 = observed.iter().sum();
     if o_total <= 0.0 {
-        return Err("chi_square: nothing observed (all bins are zero)".to_string());
+        return Err(StatsError(
+            "chi_square: nothing observed (all bins are zero)".to_string(),
+        ));
     }
 
     // Step 2: rescale the observations to n samples in total.
@@ -150,10 +164,10 @@ pub fn chi_square(observed: &[f64], expected_probs: &[f64], n: f64) -> Result<Ch
         }
     }
     if groups.len() < 2 {
-        return Err(format!(
+        return Err(StatsError(format!(
             "chi_square: expected counts (n = {n}) are too small: fewer than two groups of \
              expected count >= {MIN_EXPECTED} remain after pooling"
-        ));
+        )));
     }
     let dof = groups.len() - 1;
 
@@ -182,13 +196,13 @@ pub fn chi_square(observed: &[f64], expected_probs: &[f64], n: f64) -> Result<Ch
 /// Total variation distance 0.5 · Σ |p_i - q_i| between two binned probability vectors (for
 /// example [`crate::stats::histogram::Histogram::probabilities`] and
 /// [`crate::stats::histogram::Histogram::bin_probabilities`]). It lies in [0, 1] when both sum to 1.
-pub fn total_variation(p: &[f64], q: &[f64]) -> Result<f64, String> {
+pub fn total_variation(p: &[f64], q: &[f64]) -> Result<f64, StatsError> {
     if p.len() != q.len() {
-        return Err(format!(
+        return Err(StatsError(format!(
             "total_variation: lengths differ ({} vs {})",
             p.len(),
             q.len()
-        ));
+        )));
     }
     check_probabilities("total_variation: p", p)?;
     check_probabilities("total_variation: q", q)?;
@@ -262,9 +276,9 @@ pub fn kolmogorov_sf(lambda: f64) -> f64 {
 /// close to its level down to a few samples (a test below checks n = 10).
 ///
 /// Fails on an empty sample, a NaN sample, or a CDF value outside [0, 1] or NaN.
-pub fn ks(samples: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, String> {
+pub fn ks(samples: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, StatsError> {
     if let Some(i) = samples.iter().position(|x| x.is_nan()) {
-        return Err(format!("ks: sample {i} is NaN"));
+        return Err(StatsError(format!("ks: sample {i} is NaN")));
     }
     let mut sorted = samples.to_vec();
     sorted.sort_unstable_by(f64::total_cmp);
@@ -273,24 +287,24 @@ pub fn ks(samples: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, String> {
 
 // ANCHOR: ks
 /// [`ks`] for samples already sorted in increasing order (checked).
-pub fn ks_sorted(sorted: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, String> {
+pub fn ks_sorted(sorted: &[f64], cdf: impl Fn(f64) -> f64) -> Result<Ks, StatsError> {
     let n = sorted.len();
     if n == 0 {
-        return Err("ks: no samples".to_string());
+        return Err(StatsError("ks: no samples".to_string()));
     }
     let nf = n as f64;
     let mut d: f64 = 0.0;
     let mut prev = f64::NEG_INFINITY;
     for (i, &x) in sorted.iter().enumerate() {
         if x.is_nan() || x < prev {
-            return Err(format!(
+            return Err(StatsError(format!(
                 "ks_sorted: samples are not sorted at index {i} ({x})"
-            ));
+            )));
         }
         prev = x;
         let f = cdf(x);
         if !(0.0..=1.0).contains(&f) {
-            return Err(format!("ks: cdf({x}) = {f} is not in [0, 1]"));
+            return Err(StatsError(format!("ks: cdf({x}) = {f} is not in [0, 1]")));
         }
         // The empirical CDF jumps from i/n to (i+1)/n at x: check the gap on both sides.
         d = d.max((i + 1) as f64 / nf - f).max(f - i as f64 / nf);
@@ -390,6 +404,7 @@ mod tests {
         assert!(
             chi_square(&[1.0, 2.0], &[0.5, 0.5], 9.0)
                 .unwrap_err()
+                .0
                 .contains("too small")
         );
     }
@@ -407,11 +422,13 @@ mod tests {
         assert!(
             chi_square(&[1.0, 2.0], &[1.0], 3.0)
                 .unwrap_err()
+                .0
                 .contains("observed")
         );
         assert!(
             chi_square(&[1.0, 2.0], &[0.5, 0.6], 3.0)
                 .unwrap_err()
+                .0
                 .contains("sum")
         );
         assert!(chi_square(&[1.0, -2.0], &[0.5, 0.5], 3.0).is_err());
@@ -526,12 +543,13 @@ mod tests {
     #[test]
     fn ks_rejects_bad_input() {
         assert!(ks(&[], |x| x).is_err());
-        assert!(ks(&[0.1, f64::NAN], |x| x).unwrap_err().contains("NaN"));
-        assert!(ks(&[0.5], |_| 1.5).unwrap_err().contains("cdf"));
+        assert!(ks(&[0.1, f64::NAN], |x| x).unwrap_err().0.contains("NaN"));
+        assert!(ks(&[0.5], |_| 1.5).unwrap_err().0.contains("cdf"));
         assert!(ks(&[0.5], |_| f64::NAN).is_err());
         assert!(
             ks_sorted(&[0.5, 0.1], |x| x)
                 .unwrap_err()
+                .0
                 .contains("sorted")
         );
     }

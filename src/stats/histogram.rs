@@ -13,6 +13,7 @@
 //! "outside". [`Histogram::bin_probabilities`] turns an exact CDF into the exact mass of each
 //! bin, the numbers a histogram should approach.
 
+use crate::stats::StatsError;
 use crate::stats::sum::BlockedSum;
 
 /// A weighted histogram on [lo, hi] with equal-width bins.
@@ -37,27 +38,29 @@ impl Histogram {
     ///
     /// Fails if `bins` is zero, if `lo` or `hi` is not finite, if `lo >= hi`, or if the width
     /// of the range or of a bin cannot be represented (overflow or underflow).
-    pub fn new(lo: f64, hi: f64, bins: usize) -> Result<Self, String> {
+    pub fn new(lo: f64, hi: f64, bins: usize) -> Result<Self, StatsError> {
         if bins == 0 {
-            return Err("Histogram::new: bins must be at least 1, got 0".to_string());
+            return Err(StatsError(
+                "Histogram::new: bins must be at least 1, got 0".to_string(),
+            ));
         }
         if !lo.is_finite() || !hi.is_finite() {
-            return Err(format!(
+            return Err(StatsError(format!(
                 "Histogram::new: range must be finite, got lo = {lo}, hi = {hi}"
-            ));
+            )));
         }
         if lo >= hi {
-            return Err(format!(
+            return Err(StatsError(format!(
                 "Histogram::new: need lo < hi, got lo = {lo}, hi = {hi}"
-            ));
+            )));
         }
         let width = hi - lo;
         let scale = bins as f64 / width;
         if !width.is_finite() || !scale.is_finite() || scale <= 0.0 {
-            return Err(format!(
+            return Err(StatsError(format!(
                 "Histogram::new: range [{lo}, {hi}] with {bins} bins has a bin width that f64 \
                  cannot represent"
-            ));
+            )));
         }
         Ok(Histogram {
             lo,
@@ -118,9 +121,9 @@ impl Histogram {
     // ANCHOR_END: add
 
     /// Adds the contents of `other`, which must have exactly the same range and bin count.
-    pub fn merge(&mut self, other: &Histogram) -> Result<(), String> {
+    pub fn merge(&mut self, other: &Histogram) -> Result<(), StatsError> {
         if self.lo != other.lo || self.hi != other.hi || self.bins.len() != other.bins.len() {
-            return Err(format!(
+            return Err(StatsError(format!(
                 "Histogram::merge: binning differs: [{}, {}] with {} bins vs [{}, {}] with {} bins",
                 self.lo,
                 self.hi,
@@ -128,7 +131,7 @@ impl Histogram {
                 other.lo,
                 other.hi,
                 other.bins()
-            ));
+            )));
         }
         for (a, b) in self.bins.iter_mut().zip(&other.bins) {
             a.merge(b);
@@ -305,8 +308,13 @@ mod tests {
 
     #[test]
     fn rejects_bad_binning() {
-        assert!(Histogram::new(0.0, 1.0, 0).unwrap_err().contains("bins"));
-        assert!(Histogram::new(1.0, 1.0, 4).unwrap_err().contains("lo < hi"));
+        assert!(Histogram::new(0.0, 1.0, 0).unwrap_err().0.contains("bins"));
+        assert!(
+            Histogram::new(1.0, 1.0, 4)
+                .unwrap_err()
+                .0
+                .contains("lo < hi")
+        );
         assert!(Histogram::new(2.0, 1.0, 4).is_err());
         assert!(Histogram::new(f64::NAN, 1.0, 4).is_err());
         assert!(Histogram::new(0.0, f64::INFINITY, 4).is_err());
@@ -444,7 +452,7 @@ mod tests {
         assert!((a.outside_weight() - whole.outside_weight()).abs() < 1e-12);
 
         let other = Histogram::new(0.0, 2.0, 15).unwrap();
-        assert!(a.merge(&other).unwrap_err().contains("binning"));
+        assert!(a.merge(&other).unwrap_err().0.contains("binning"));
         let shifted = Histogram::new(0.0, 2.5, 16).unwrap();
         assert!(a.merge(&shifted).is_err());
     }
