@@ -7,6 +7,7 @@
 use std::fmt;
 
 use crate::film::Rgb;
+use crate::render::error::SceneError;
 
 /// The largest emitted radiance a material may have: far below the largest 32-bit float
 /// (3.4e38), which an EXR pixel holds, so that a pixel lit by many bounces still fits.
@@ -123,7 +124,7 @@ struct Raw {
 impl Raw {
     /// The material these fields describe (see the module documentation); an error if its
     /// reflectance is above 1.
-    fn finish(self, file: &str, warnings: &mut Vec<Warning>) -> Result<Material, String> {
+    fn finish(self, file: &str, warnings: &mut Vec<Warning>) -> Result<Material, SceneError> {
         let kd = self.kd.map_or([0.8; 3], |(c, _)| c);
         let lambertian = Surface::Lambertian { reflectance: kd };
         let eta = self.ni.unwrap_or(1.5);
@@ -159,7 +160,7 @@ impl Raw {
             _ => self.ks.map(|(_, l)| l),
         };
         if reflectance.iter().any(|&r| r > 1.0) {
-            return Err(format!(
+            return Err(SceneError(format!(
                 "{file}:{}: material '{}': {field} {} {} {} reflects more light than arrives; \
                  a reflectance is at most 1",
                 line.unwrap_or(self.line),
@@ -167,7 +168,7 @@ impl Raw {
                 reflectance[0],
                 reflectance[1],
                 reflectance[2]
-            ));
+            )));
         }
         if field == "Kd" && reflectance.contains(&1.0) {
             warnings.push(Warning {
@@ -213,12 +214,12 @@ fn numbers<const N: usize>(
     what: &str,
     file: &str,
     line: usize,
-) -> Result<[f64; N], String> {
+) -> Result<[f64; N], SceneError> {
     let bad = || {
-        format!(
+        SceneError(format!(
             "{file}:{line}: '{what}' needs {N} non-negative numbers, found '{}'",
             rest.join(" ")
-        )
+        ))
     };
     // `Kd`/`Ks`/`Ke` may also be written `spectral ...` or `xyz ...`: not supported.
     if rest.len() < N
@@ -277,7 +278,7 @@ pub fn parse_mtl(
     file: &str,
     texture_exists: &dyn Fn(&str) -> bool,
     warnings: &mut Vec<Warning>,
-) -> Result<Vec<Material>, String> {
+) -> Result<Vec<Material>, SceneError> {
     let mut done: Vec<Material> = Vec::new();
     let mut current: Option<Raw> = None;
     for (k, raw_line) in text.lines().enumerate() {
@@ -300,7 +301,9 @@ pub fn parse_mtl(
             }
             let name = content.trim_start()[6..].trim().to_string();
             if name.is_empty() {
-                return Err(format!("{file}:{line}: 'newmtl' without a name"));
+                return Err(SceneError(format!(
+                    "{file}:{line}: 'newmtl' without a name"
+                )));
             }
             if done.iter().any(|m| m.name == name) {
                 warn(
@@ -316,7 +319,9 @@ pub fn parse_mtl(
             continue;
         }
         let Some(m) = current.as_mut() else {
-            return Err(format!("{file}:{line}: '{key}' before any 'newmtl'"));
+            return Err(SceneError(format!(
+                "{file}:{line}: '{key}' before any 'newmtl'"
+            )));
         };
         match key {
             "Kd" => m.kd = Some((numbers::<3>(rest, key, file, line)?, line)),
@@ -327,11 +332,11 @@ pub fn parse_mtl(
                     .iter()
                     .any(|&e| e != 0.0 && !(MIN_RADIANCE..=MAX_RADIANCE).contains(&e))
                 {
-                    return Err(format!(
+                    return Err(SceneError(format!(
                         "{file}:{line}: 'Ke {}': each emitted radiance must be 0 or within \
                          {MIN_RADIANCE:e} to {MAX_RADIANCE:e}, what an image can hold",
                         rest.join(" ")
-                    ));
+                    )));
                 }
                 m.ke = Some(ke);
             }
@@ -349,20 +354,24 @@ pub fn parse_mtl(
                     .and_then(|s| s.parse::<i64>().ok())
                     .filter(|_| rest.len() == 1);
                 let n = n.ok_or_else(|| {
-                    format!(
+                    SceneError(format!(
                         "{file}:{line}: 'illum' needs one integer, found '{}'",
                         rest.join(" ")
-                    )
+                    ))
                 })?;
                 m.illum = Some((n, line));
             }
             _ if IGNORED.contains(&key) => {}
             _ if TEXTURES.contains(&key) => {
                 let Some(name) = rest.last() else {
-                    return Err(format!("{file}:{line}: '{key}' without a file name"));
+                    return Err(SceneError(format!(
+                        "{file}:{line}: '{key}' without a file name"
+                    )));
                 };
                 if !texture_exists(name) {
-                    return Err(format!("{file}:{line}: texture '{name}' not found"));
+                    return Err(SceneError(format!(
+                        "{file}:{line}: texture '{name}' not found"
+                    )));
                 }
                 warn(
                     warnings,
@@ -383,7 +392,7 @@ pub fn parse_mtl(
 mod tests {
     use super::*;
 
-    fn parse(text: &str) -> (Result<Vec<Material>, String>, Vec<Warning>) {
+    fn parse(text: &str) -> (Result<Vec<Material>, SceneError>, Vec<Warning>) {
         let mut w = Vec::new();
         let r = parse_mtl(text, "t.mtl", &|name| name == "here.png", &mut w);
         (r, w)
@@ -471,7 +480,7 @@ mod tests {
         ] {
             let err = parse(text).0.unwrap_err();
             assert!(
-                err.starts_with(&format!("t.mtl:{line}:")),
+                err.0.starts_with(&format!("t.mtl:{line}:")),
                 "{text:?}: {err}"
             );
         }

@@ -3,6 +3,7 @@
 //! tracing, bidirectional path tracing) that MLT builds on and is compared with.
 
 pub mod bsdf;
+pub mod error;
 pub mod geometry;
 pub mod integrators;
 pub mod light;

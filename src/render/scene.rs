@@ -17,6 +17,8 @@ use crate::render::geometry::ray::{MAX_COORDINATE, Ray};
 use crate::render::geometry::triangle::Triangle;
 use crate::render::material::{Material, Warning, parse_mtl};
 
+pub use crate::render::error::SceneError;
+
 /// The embedded Cornell box: its description, OBJ and MTL text.
 pub const CORNELL_BOX_JSON: &str = include_str!("../../scenes/cornell-box/scene.json");
 /// The embedded Cornell box OBJ (the same file as `scenes/cornell-box/cornell-box.obj`).
@@ -55,11 +57,6 @@ pub struct SceneDescription {
     pub camera: CameraDescription,
 }
 
-/// Why a scene could not be loaded: a message naming the file (and line, where known).
-#[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{0}")]
-pub struct SceneError(pub String);
-
 impl SceneDescription {
     /// Parses the JSON text of description file `file` (the name is used in errors).
     pub fn parse(text: &str, file: &str) -> Result<SceneDescription, SceneError> {
@@ -86,7 +83,7 @@ impl SceneDescription {
     }
 
     /// The camera this describes.
-    pub fn camera(&self) -> Result<Camera, String> {
+    pub fn camera(&self) -> Result<Camera, SceneError> {
         let c = &self.camera;
         let [w, h] = self.resolution;
         Camera::look_at(
@@ -265,7 +262,7 @@ impl Scene {
         //    each `mtllib` file with our MTL parser, so its material ids index our list.
         let materials = RefCell::new(Vec::new());
         let warnings = RefCell::new(Vec::new());
-        let mtl_error: RefCell<Option<String>> = RefCell::new(None);
+        let mtl_error: RefCell<Option<SceneError>> = RefCell::new(None);
         let libraries = Cell::new(0usize);
         let loader = |path: &Path| -> tobj::MTLLoadResult {
             let k = libraries.get();
@@ -273,7 +270,9 @@ impl Scene {
             let file = path.to_string_lossy();
             let read = (source.read)(&file).map_err(|e| {
                 let line = keyword_line(&obj_text, "mtllib", k).unwrap_or(0);
-                format!("{obj_label}:{line}: material library not found: {e}")
+                SceneError(format!(
+                    "{obj_label}:{line}: material library not found: {e}"
+                ))
             });
             let mats = read.and_then(|text| {
                 parse_mtl(
@@ -310,7 +309,7 @@ impl Scene {
         };
         let loaded = tobj::load_obj_buf(&mut obj_text.as_bytes(), &options, loader);
         if let Some(e) = mtl_error.into_inner() {
-            return Err(SceneError(e));
+            return Err(e);
         }
         // 2. What tobj refuses or lets through (coordinates that are not finite or beyond
         //    the renderer's range) is explained by the first bad line.

@@ -17,6 +17,7 @@
 
 use glam::DVec3;
 
+use crate::render::error::SceneError;
 use crate::render::geometry::ray::{MAX_COORDINATE, Ray};
 
 /// A pinhole perspective camera with an image of `width × height` pixels.
@@ -44,35 +45,41 @@ impl Camera {
         fov_degrees: f64,
         width: u32,
         height: u32,
-    ) -> Result<Camera, String> {
+    ) -> Result<Camera, SceneError> {
         if !(origin.is_finite() && look_at.is_finite() && up.is_finite()) {
-            return Err("camera: origin, look-at and up must be finite".into());
+            return Err(SceneError(
+                "camera: origin, look-at and up must be finite".into(),
+            ));
         }
         for (name, p) in [("origin", origin), ("look-at point", look_at), ("up", up)] {
             if p.abs().max_element() > MAX_COORDINATE {
-                return Err(format!(
+                return Err(SceneError(format!(
                     "camera: {name} [{:e}, {:e}, {:e}] has a coordinate beyond ±{MAX_COORDINATE:e}, \
                      the range the renderer computes in",
                     p.x, p.y, p.z
-                ));
+                )));
             }
         }
         if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
-            return Err(format!(
+            return Err(SceneError(format!(
                 "camera: field of view {fov_degrees} is not in (0, 180) degrees"
-            ));
+            )));
         }
         if width == 0 || height == 0 {
-            return Err(format!("camera: empty image {width}x{height}"));
+            return Err(SceneError(format!("camera: empty image {width}x{height}")));
         }
         let forward = (look_at - origin).normalize_or_zero();
         if forward == DVec3::ZERO {
-            return Err("camera: look-at point equals the camera origin".into());
+            return Err(SceneError(
+                "camera: look-at point equals the camera origin".into(),
+            ));
         }
         // Right-handed: image-right = forward × up.
         let right = forward.cross(up).normalize_or_zero();
         if right == DVec3::ZERO || forward.cross(up).length() < 1e-9 * up.length() {
-            return Err("camera: up vector is zero or parallel to the view direction".into());
+            return Err(SceneError(
+                "camera: up vector is zero or parallel to the view direction".into(),
+            ));
         }
         let up = right.cross(forward);
         let t = (0.5 * fov_degrees.to_radians()).tan();
