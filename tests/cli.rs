@@ -1026,3 +1026,26 @@ fn ch05_small_steps_default_per_integrator_and_bad_ranges_are_refused() {
     }
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// The tests' output folders: removed when the test that made one ends, kept (and named on
+/// standard error) when it fails.
+#[test]
+fn output_folders_are_removed_unless_the_test_fails() {
+    let passed = out_dir("guard-passed");
+    std::fs::create_dir_all(passed.join("sub")).unwrap();
+    let path = passed.to_path_buf();
+    drop(passed);
+    assert!(!path.exists(), "{}", path.display());
+    let failed = std::panic::catch_unwind(|| {
+        let out = out_dir("guard-failed");
+        std::fs::create_dir_all(&out).unwrap();
+        let path = out.to_path_buf();
+        std::panic::panic_any(path);
+    });
+    let path = *failed
+        .unwrap_err()
+        .downcast::<std::path::PathBuf>()
+        .unwrap();
+    assert!(path.is_dir(), "{}", path.display());
+    std::fs::remove_dir_all(&path).unwrap();
+}
