@@ -99,7 +99,7 @@ pub fn acceptance(fx: f64, fy: f64, t: Transition) -> Result<f64, Rejection> {
         }
     };
     // Form the ratio from two ratios; where all three are normal numbers (the usual case:
-    // f(y), f(x) and T(y → x) are not zero, and nothing overflows), it is a
+    // f(y), f(x) and T(y → x) are not zero, and nothing overflows), a(x → y) = min(1, r)
     let rf = fy / fx;
     let (rt, r) = match t {
         Transition::Symmetric => (1.0, rf),
