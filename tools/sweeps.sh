@@ -78,10 +78,25 @@ with() {
     done
 }
 
+# The scene a sweep's name names: "" (the embedded Cornell box) for cornell-box,
+# scenes/cornell-glass for glass, scenes/door-ajar for door-ajar
+scene_of() {
+    case $1 in
+    *cornell-box*) echo "" ;;
+    *glass*) echo scenes/cornell-glass ;;
+    *door-ajar*) echo scenes/door-ajar ;;
+    *)
+        echo "sweep '$1': its name names no scene (cornell-box, glass, door-ajar)" >&2
+        return 2
+        ;;
+    esac
+}
+
 # Runs the sweep $1
 one() {
     local name=$1 integrator mpp scene chains n
     settings=()
+    [ "$name" = mean_drift ] || scene=$(scene_of "$name") || return
     case $name in
     doubling_glass_pssmlt_bdpt)
         # PSSMLT's mutations against BDPT's samples, doubling, interleaved
@@ -89,7 +104,7 @@ one() {
             settings+=("pssmlt $n mpp|--integrator pssmlt --mutations-per-pixel $n"
                 "bdpt $n spp|--integrator bdpt --spp $n")
         done
-        sweep "$name" scenes/cornell-glass 3 "${settings[@]}"
+        sweep "$name" "$scene" 3 "${settings[@]}"
         ;;
     mean_drift)
         [ -z "${print:-}" ] || { echo "mean_drift: tools/mean_drift.sh OUT $refs"; return; }
@@ -110,49 +125,40 @@ one() {
         done
         n=3
         [ "$mpp" = 64 ] && n=2
-        sweep "$name" scenes/cornell-glass $n "${settings[@]}"
+        sweep "$name" "$scene" $n "${settings[@]}"
         ;;
     direct_spp_glass_pssmlt_4)
         # The direct pass's samples per pixel around the default (8), relative to it
         with "--integrator pssmlt --mutations-per-pixel 4" \
             "direct-spp=8|--direct-spp 8" "direct-spp=2|--direct-spp 2" \
             "direct-spp=4|--direct-spp 4" "direct-spp=16|--direct-spp 16"
-        sweep "$name" scenes/cornell-glass 3 "${settings[@]}"
+        sweep "$name" "$scene" 3 "${settings[@]}"
         ;;
     direct_spp_glass_mmlt_16)
         with "--integrator mmlt --mutations-per-pixel 16" \
             "direct-spp=16|--direct-spp 16" "direct-spp=4|--direct-spp 4" \
             "direct-spp=8|--direct-spp 8" "direct-spp=32|--direct-spp 32"
-        sweep "$name" scenes/cornell-glass 3 "${settings[@]}"
+        sweep "$name" "$scene" 3 "${settings[@]}"
         ;;
     direct_*_pss)
         # PSSMLT and MMLT with and without the direct pass, at their defaults
-        scene=${name#direct_}
-        scene=${scene%_pss}
         with "--integrator pssmlt --mutations-per-pixel 4" \
             "pssmlt no direct pass|--direct-spp 0" "pssmlt default|"
         with "--integrator mmlt --mutations-per-pixel 16" \
             "mmlt no direct pass|--direct-spp 0" "mmlt default|"
-        [ "$scene" = cornell-box ] && scene="" || scene=scenes/$scene
         sweep "$name" "$scene" 3 "${settings[@]}"
         ;;
     direct_*_mlt_32)
         # MLT without the direct pass, with a quarter of its mutations per pixel in
         # path-tracer samples, and with half (the default), relative to none
-        scene=${name#direct_}
-        scene=${scene%_mlt_32}
         with "--integrator mlt --mutations-per-pixel 32" \
             "no direct pass|--direct-spp 0" "a quarter|--direct-spp 8" "half (default)|"
-        [ "$scene" = cornell-box ] && scene="" || scene=scenes/$scene
         sweep "$name" "$scene" 2 "${settings[@]}"
         ;;
     large_step_*_mlt_32)
         # MLT with the large step as a mutation, relative to without
-        scene=${name#large_step_}
-        scene=${scene%_mlt_32}
         with "--integrator mlt --mutations-per-pixel 32" \
             "without|" "weight 0.1|--large-step 0.1" "weight 0.3|--large-step 0.3"
-        [ "$scene" = cornell-box ] && scene="" || scene=scenes/$scene
         sweep "$name" "$scene" 2 "${settings[@]}"
         ;;
     perturbation_sizes_glass_mlt_32)
@@ -160,7 +166,7 @@ one() {
         with "--integrator mlt --mutations-per-pixel 32" "default|" \
             "caustic_theta2=0.3|--caustic-max-angle 0.3" "caustic_theta2=1|--caustic-max-angle 1" \
             "lens_r2=0.02|--lens-max-step 0.02" "lens_r2=0.15|--lens-max-step 0.15"
-        sweep "$name" scenes/cornell-glass 2 "${settings[@]}"
+        sweep "$name" "$scene" 2 "${settings[@]}"
         ;;
     bootstrap_glass_*)
         # The bootstrap's size, relative to 100,000 samples
@@ -170,7 +176,7 @@ one() {
         with "--integrator $integrator --mutations-per-pixel $mpp" \
             "bootstrap=100000|--bootstrap 100000" "bootstrap=30000|--bootstrap 30000" \
             "bootstrap=10000|--bootstrap 10000"
-        sweep "$name" scenes/cornell-glass 2 "${settings[@]}"
+        sweep "$name" "$scene" 2 "${settings[@]}"
         ;;
     chains_door-ajar_mlt_*)
         # MLT's chains and bootstrap on door-ajar, relative to the defaults
@@ -178,7 +184,7 @@ one() {
         with "--integrator mlt --mutations-per-pixel $mpp" "defaults|" \
             "1024 chains|--chains 1024" "100000 bootstrap|--bootstrap 100000" \
             "1024 chains, 100000 bootstrap, no direct|--chains 1024 --bootstrap 100000 --direct-spp 0"
-        sweep "$name" scenes/door-ajar 2 "${settings[@]}"
+        sweep "$name" "$scene" 2 "${settings[@]}"
         # The chain cap's numbers: the defaults' first seed
         if [ "$mpp" = 4 ] && [ -z "${print:-}" ]; then
             cp "$work/$name/defaults/1/summary.json" "$dest/door-ajar_mlt_4_defaults_seed1.json"
