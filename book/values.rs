@@ -4,7 +4,7 @@
 //! text cannot drift from the figure beside it:
 //!
 //! ```text
-//! {{#value figures/ch05/compare_glass/summary.json runs[method=mlt,effort=64].rmse | 2s}}
+//! {{#value figures/ch05/compare_glass/summary.json runs[method=mlt,from_equal_time=-1].rmse | 2s}}
 //! ```
 //!
 //! The file is relative to the chapter. The path walks the JSON: `.key` into an object,
@@ -19,6 +19,10 @@
 //! - `eN`: N significant digits as TeX, `7.4 \times 10^{-5}`, to use inside `$...$`;
 //! - none: an integer with thousands separators, any other number with 3 significant
 //!   digits, a string as it is.
+//!
+//! The comparison's runs stop at a time budget, so which budgets exist depends on the
+//! machine: a sentence names such a run by where it stands (`from_equal_time=-1`,
+//! `before_last=0`), not by its budget, so that a slower machine cannot break the build.
 //!
 //! A missing file or key, an ambiguous selector, a value that is not a number where a
 //! number is needed, or an unknown format stops the build with the chapter, the line and

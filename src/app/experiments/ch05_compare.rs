@@ -527,6 +527,7 @@ pub fn compare(
             a.mix, a.rmse, a.seconds,
         ));
     }
+    let run_rows = run_summaries(&runs, &equal);
     let summary = CompareSummary {
         chapter: "ch05_mlt",
         scene: scene.name.clone(),
@@ -546,23 +547,38 @@ pub fn compare(
         ablation,
         ablation_pss_mutations_per_pixel: cfg.compare.pss_ablation_mpp,
         ablation_pss,
-        runs: runs
-            .iter()
-            .map(|r| RunSummary {
-                method: r.method,
-                effort: r.effort,
-                seconds: r.seconds,
-                rmse: r.rmse,
-                rmse_range: [r.rmse_range.0, r.rmse_range.1],
-                mean: r.mean.to_vec(),
-            })
-            .collect(),
+        runs: run_rows,
     };
     let summary = output::to_json(&summary)?;
     output::write_json(&out.join("summary.json"), &summary)?;
     Ok((runs, report))
 }
 // ANCHOR_END: compare
+
+/// The summary's rows of `runs`, each placed against its method's equal-time run and its
+/// longest run, so that the book can name a run by where it stands.
+fn run_summaries(runs: &[CompareRun], equal: &[EqualTime]) -> Vec<RunSummary> {
+    runs.iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let nearest = equal.iter().find(|e| e.method == r.method);
+            RunSummary {
+                method: r.method,
+                effort: r.effort,
+                seconds: r.seconds,
+                rmse: r.rmse,
+                rmse_range: [r.rmse_range.0, r.rmse_range.1],
+                mean: r.mean.to_vec(),
+                // Efforts double from one run to the next
+                from_equal_time: nearest.map_or(0, |e| (r.effort / e.effort).log2().round() as i32),
+                before_last: runs[i + 1..]
+                    .iter()
+                    .filter(|s| s.method == r.method)
+                    .count(),
+            }
+        })
+        .collect()
+}
 
 /// Renders the equal-time MLT run again (same seed and effort, so the same image) with a
 /// probe that finds where its error comes from; writes its per-class error images'
@@ -881,5 +897,50 @@ mod tests {
         // The light is a small rectangle near the top of the image.
         assert!((4..60).contains(&left_out), "{left_out} pixels left out");
         assert!(mask[32 * 31..].iter().all(|&k| k), "the bottom row is kept");
+    }
+
+    #[test]
+    fn each_run_is_placed_against_its_methods_equal_time_run_and_its_longest() {
+        // Two methods taking turns, as `compare` runs them: path at 1, 2, 4 and 8 samples,
+        // MLT at 4 and 8 mutations per pixel
+        let run = |method, effort| CompareRun {
+            method,
+            effort,
+            seconds: effort,
+            rmse: 1.0,
+            rmse_range: (1.0, 1.0),
+            mean: [0.0; 3],
+            film: Film::new(1, 1).unwrap(),
+        };
+        let runs = [
+            run("path", 1.0),
+            run("mlt", 4.0),
+            run("path", 2.0),
+            run("mlt", 8.0),
+            run("path", 4.0),
+            run("path", 8.0),
+        ];
+        let equal = |method, effort| EqualTime {
+            method,
+            effort,
+            seconds: effort,
+            rmse: 1.0,
+        };
+        let rows = run_summaries(&runs, &[equal("path", 2.0), equal("mlt", 8.0)]);
+        let placed: Vec<(&str, i32, usize)> = rows
+            .iter()
+            .map(|r| (r.method, r.from_equal_time, r.before_last))
+            .collect();
+        assert_eq!(
+            placed,
+            [
+                ("path", -1, 3),
+                ("mlt", -1, 1),
+                ("path", 0, 2),
+                ("mlt", 0, 0),
+                ("path", 1, 1),
+                ("path", 2, 0),
+            ]
+        );
     }
 }

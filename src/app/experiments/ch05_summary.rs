@@ -499,6 +499,13 @@ pub struct RunSummary {
     pub rmse_range: [f64; 2],
     /// The image's mean over the repeats, per channel.
     pub mean: Vec<f64>,
+    /// The run's budget in doublings from its method's equal-time run: 0 for that run, -1
+    /// for the one at half its budget, 1 at twice. A sentence that quotes a run by this
+    /// (or by `before_last`) names the same run on a slower or faster machine, where the
+    /// budgets reached differ.
+    pub from_equal_time: i32,
+    /// How many of its method's runs come after it: 0 for the method's longest run.
+    pub before_last: usize,
 }
 
 /// A row of the mutation ablation.
