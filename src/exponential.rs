@@ -25,23 +25,27 @@ pub struct ExponentialPerturbation {
     pub t_max: f64,
 }
 
+/// Why an exponential perturbation cannot be built: a message naming the range and its ends.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("exponential perturbation: {0}")]
+pub struct ExponentialError(pub String);
+
 /// Checks one (min, max) range: both finite, min > 0, min ≤ max.
-fn check_range(what: &str, unit: &str, lo: f64, hi: f64) -> Result<(), String> {
+fn check_range(what: &str, unit: &str, lo: f64, hi: f64) -> Result<(), ExponentialError> {
     if !(lo.is_finite() && hi.is_finite()) {
-        return Err(format!(
-            "exponential perturbation: {what} range [{lo}, {hi}]{unit} must be finite numbers"
-        ));
+        return Err(ExponentialError(format!(
+            "{what} range [{lo}, {hi}]{unit} must be finite numbers"
+        )));
     }
     if lo <= 0.0 {
-        return Err(format!(
-            "exponential perturbation: smallest {what} {lo}{unit} must be > 0 \
-             (its logarithm is taken)"
-        ));
+        return Err(ExponentialError(format!(
+            "smallest {what} {lo}{unit} must be > 0 (its logarithm is taken)"
+        )));
     }
     if lo > hi {
-        return Err(format!(
-            "exponential perturbation: smallest {what} {lo}{unit} is larger than the largest, {hi}{unit}"
-        ));
+        return Err(ExponentialError(format!(
+            "smallest {what} {lo}{unit} is larger than the largest, {hi}{unit}"
+        )));
     }
     Ok(())
 }
@@ -84,7 +88,7 @@ impl ExponentialPerturbation {
     /// A perturbation with (u, v) steps in [`r_min`, `r_max`] pixels and time steps in
     /// [`t_min`, `t_max`]. All four must be finite, the minima > 0 and no larger than the
     /// maxima; equal ends give a fixed step size.
-    pub fn new(r_min: f64, r_max: f64, t_min: f64, t_max: f64) -> Result<Self, String> {
+    pub fn new(r_min: f64, r_max: f64, t_min: f64, t_max: f64) -> Result<Self, ExponentialError> {
         check_range("step", " px", r_min, r_max)?;
         check_range("time step", "", t_min, t_max)?;
         Ok(ExponentialPerturbation {
@@ -293,9 +297,13 @@ mod tests {
             (f64::NAN, 10.0, "finite"),
             (0.1, f64::INFINITY, "finite"),
         ] {
-            let e = ExponentialPerturbation::new(lo, hi, ok.2, ok.3).unwrap_err();
+            let e = ExponentialPerturbation::new(lo, hi, ok.2, ok.3)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(what) && e.contains("step"), "{e}");
-            let e = ExponentialPerturbation::new(ok.0, ok.1, lo, hi).unwrap_err();
+            let e = ExponentialPerturbation::new(ok.0, ok.1, lo, hi)
+                .unwrap_err()
+                .to_string();
             assert!(e.contains(what) && e.contains("time step"), "{e}");
         }
         assert!(ExponentialPerturbation::new(ok.0, ok.1, ok.2, ok.3).is_ok());

@@ -8,12 +8,27 @@
 //! where the chain starts; [`run`] runs one chain into a weighted histogram and measures its
 //! error against the exact pdf as it goes.
 
-use crate::mcmc::chain::{Chain, Mutation, MutationStats, Transition};
+use crate::mcmc::chain::{Chain, ChainError, Mutation, MutationStats, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
 use crate::rng::{self, Rng};
+use crate::stats::StatsError;
 use crate::stats::autocorr;
 use crate::stats::gof;
 use crate::stats::histogram::Histogram;
+
+/// Why a chapter 2 chain cannot be built or measured.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum OneDimError {
+    /// A parameter out of its range: the message names it and its value.
+    #[error("{0}")]
+    Invalid(String),
+    /// The chain refused its mutations or its start.
+    #[error(transparent)]
+    Chain(#[from] ChainError),
+    /// The histogram or a statistic of the run could not be computed.
+    #[error(transparent)]
+    Stats(#[from] StatsError),
+}
 
 // ANCHOR: target
 /// The target f(x) = (x − 0.5)² on [0, 1], zero elsewhere.
@@ -89,9 +104,11 @@ pub struct Perturbation1D {
 
 impl Perturbation1D {
     /// A perturbation of width `width` (finite, > 0).
-    pub fn new(width: f64) -> Result<Self, String> {
+    pub fn new(width: f64) -> Result<Self, OneDimError> {
         if !(width.is_finite() && width > 0.0) {
-            return Err(format!("perturbation width {width} must be finite and > 0"));
+            return Err(OneDimError::Invalid(format!(
+                "perturbation width {width} must be finite and > 0"
+            )));
         }
         Ok(Perturbation1D { width })
     }
@@ -224,9 +241,12 @@ impl Strategy {
     }
 
     /// The chain for this strategy, started as [`Strategy::start`] says.
-    pub fn chain(&self, recording: Recording, rng: Rng) -> Result<Chain1D, String> {
+    pub fn chain(&self, recording: Recording, rng: Rng) -> Result<Chain1D, OneDimError> {
         if !(0.0..=1.0).contains(&self.p1) {
-            return Err(format!("P(mutate1) = {} is not in [0, 1]", self.p1));
+            return Err(OneDimError::Invalid(format!(
+                "P(mutate1) = {} is not in [0, 1]",
+                self.p1
+            )));
         }
         let mut muts = Vec::new();
         if self.p1 > 0.0 {
@@ -236,14 +256,13 @@ impl Strategy {
             let m = Perturbation1D::new(self.width)?;
             muts.push((1.0 - self.p1, Mutation1D::Perturbation(m)));
         }
-        let mut c = Chain::new(Target1D, muts, 0.5, rng).map_err(|e| e.to_string())?;
+        let mut c = Chain::new(Target1D, muts, 0.5, rng)?;
         c.set_recording(recording);
         // ANCHOR: start
         match self.start {
             Start::Uniform => c.start_from_pdf(rng::uniform, |_| 1.0),
             Start::BelowHalf => c.start_from_pdf(|r| 0.5 * rng::uniform(r), |_| 2.0),
-        }
-        .map_err(|e| e.to_string())?;
+        }?;
         // ANCHOR_END: start
         Ok(c)
     }
@@ -337,7 +356,7 @@ fn chi_square_divergence(est: &[f64], exact: &[f64]) -> f64 {
 
 // ANCHOR: run
 /// Runs one chain of `strategy` and measures its histogram against the exact pdf.
-pub fn run(strategy: &Strategy, cfg: &RunConfig, rng: Rng) -> Result<RunResult, String> {
+pub fn run(strategy: &Strategy, cfg: &RunConfig, rng: Rng) -> Result<RunResult, OneDimError> {
     let mut chain = strategy.chain(cfg.recording, rng)?;
     let mut hist = Histogram::new(0.0, 1.0, cfg.bins)?;
     let exact = hist.bin_probabilities(cdf);

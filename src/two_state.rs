@@ -55,6 +55,11 @@ pub fn f(x: &State) -> f64 {
 pub const FRACTION_A: f64 = 0.9;
 // ANCHOR_END: target
 
+/// Why a two-state proposal cannot be built: a message naming the mutation and the value.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct TwoStateError(pub String);
+
 // ANCHOR: proposal
 /// Proposes a with probability `p_a` and b otherwise, whatever the current state.
 #[derive(Clone, Debug)]
@@ -67,11 +72,11 @@ pub struct TwoStateProposal {
 
 impl TwoStateProposal {
     /// A proposal with P(a) = `p_a`; `p_a` must lie in (0, 1).
-    pub fn new(name: &str, p_a: f64) -> Result<Self, String> {
+    pub fn new(name: &str, p_a: f64) -> Result<Self, TwoStateError> {
         if !(p_a > 0.0 && p_a < 1.0) {
-            return Err(format!(
+            return Err(TwoStateError(format!(
                 "mutation '{name}': P(propose a) = {p_a} must lie strictly between 0 and 1"
-            ));
+            )));
         }
         Ok(TwoStateProposal {
             name: name.to_string(),

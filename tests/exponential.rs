@@ -159,7 +159,9 @@ fn bad_parameters_get_a_clear_error() {
         ((0.1, 1.0, 0.2, 0.1), "time step 0.2 is larger"),
         ((0.1, 1.0, 0.01, nan), "time step range"),
     ] {
-        let e = ExponentialPerturbation::new(args.0, args.1, args.2, args.3).unwrap_err();
+        let e = ExponentialPerturbation::new(args.0, args.1, args.2, args.3)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains(needle), "{args:?}: {e}");
     }
 }
@@ -247,7 +249,8 @@ fn a_render_with_the_exponential_mutation_is_unbiased_and_records_its_steps() {
     diag.size_lo = 0.0;
     let e = image_chain::render_metropolis_with(&img, &cfg(1), Some(&diag), &|_| {})
         .err()
-        .unwrap();
+        .unwrap()
+        .to_string();
     assert!(e.contains("diagnostics"), "{e}");
 }
 

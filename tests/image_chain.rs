@@ -258,7 +258,8 @@ fn borders_and_black_images() {
     }
     let e = image_chain::render_metropolis(&Black, &config(1), &|_| {})
         .err()
-        .unwrap();
+        .unwrap()
+        .to_string();
     assert!(e.contains("b = 0"), "{e}");
     assert!(UniformPerturbation::new(0.0, 0.1).is_err());
     assert!(UniformPerturbation::new(1.0, f64::NAN).is_err());

@@ -168,7 +168,8 @@ pub fn check_ramp_b(answer: fn(usize, usize, f64) -> f64) -> Verdict {
         },
         20_000,
         7,
-    )?;
+    )
+    .map_err(|e| e.to_string())?;
     let got = answer(w, h, c);
     if got.is_nan() || (got - boot.b).abs() > B_STD_ERRORS * boot.std_error {
         return Err(format!(
@@ -297,7 +298,9 @@ pub fn check_perturbation_density(answer: fn([f64; 3], [f64; 3], f64, f64) -> f6
                  y − x alone, whatever Ω is)"
             ));
         }
-        let want = UniformPerturbation::new(du, dt)?.density(&sample(x), &sample(y));
+        let want = UniformPerturbation::new(du, dt)
+            .map_err(|e| e.to_string())?
+            .density(&sample(x), &sample(y));
         close(
             &format!("T(x -> y) for x = {x:?}, y = {y:?}, du = {du}, dt = {dt}"),
             forward,
@@ -352,12 +355,12 @@ fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
             chains: 16,
             mutations: 10_000,
             p_new: 0.1,
-            perturbation: UniformPerturbation::new(du, dt)?,
+            perturbation: UniformPerturbation::new(du, dt).map_err(|e| e.to_string())?,
             recording: Recording::ExpectedValues,
             filter: Filter::Box,
             seed,
         };
-        let m = image_chain::render_metropolis(&scene, &cfg, &|_| {})?;
+        let m = image_chain::render_metropolis(&scene, &cfg, &|_| {}).map_err(|e| e.to_string())?;
         *rate = m
             .stats
             .iter()

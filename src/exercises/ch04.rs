@@ -146,7 +146,8 @@ pub fn check_sample_radius(answer: fn(f64, f64, f64) -> f64) -> Verdict {
             continue;
         }
         // 2. The distribution: log-uniform
-        let exact = ExponentialPerturbation::new(r_min, r_max, 1.0, 1.0)?;
+        let exact =
+            ExponentialPerturbation::new(r_min, r_max, 1.0, 1.0).map_err(|e| e.to_string())?;
         let ks = gof::ks(&radii, |s| exact.radius_cdf(s))?;
         let alarm = RADIUS_FALSE_ALARM / tested as f64;
         if ks.p_value < alarm {
@@ -290,7 +291,8 @@ pub fn check_offset_density(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
             ));
         }
         // The library's values, with its time factor (1/2 per sign of a fixed dt) divided out
-        let lib = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01)?;
+        let lib =
+            ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01).map_err(|e| e.to_string())?;
         for i in 0..20 {
             let frac = (i as f64 + 0.5) / 20.0;
             let r = r_min * (r_max / r_min).powf(frac);
@@ -386,7 +388,7 @@ fn disc_acceptance_measured(
     r_min: f64,
     r_max: f64,
 ) -> Result<(f64, f64), String> {
-    let m = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01)?;
+    let m = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01).map_err(|e| e.to_string())?;
     let mut g = rng::stream(43, case as u64);
     let mut accepted = 0usize;
     for _ in 0..DISC_N {

@@ -9,11 +9,26 @@ use std::cell::Cell;
 
 use rayon::prelude::*;
 
-use crate::film::{Film, Rgb, luminance};
-use crate::mcmc::chain::{Chain, Mutation, MutationStats, Target, Transition};
+use crate::film::{Film, FilmError, Rgb, luminance};
+use crate::mcmc::chain::{Chain, ChainError, Mutation, MutationStats, Target, Transition};
 use crate::mcmc::recording::{Recorder, Recording};
 use crate::rng::{self, Rng};
 use crate::stats::sum::CompensatedSum;
+
+/// Why an image chain cannot run: a parameter out of its range or an image without light
+/// (the message names it), or an error of the chain or the film beneath.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ImageChainError {
+    /// A parameter or an image the chain cannot use.
+    #[error("{0}")]
+    Invalid(String),
+    /// The chain refused its mutations or its start.
+    #[error(transparent)]
+    Chain(#[from] ChainError),
+    /// A film could not be made or merged.
+    #[error(transparent)]
+    Film(#[from] FilmError),
+}
 
 /// A radiance function over the image plane and the shutter interval.
 pub trait ImageFunction: Sync {
@@ -121,16 +136,16 @@ pub struct UniformPerturbation {
 
 impl UniformPerturbation {
     /// A perturbation of ±`du` pixels and ±`dt` in time; both finite and > 0.
-    pub fn new(du: f64, dt: f64) -> Result<Self, String> {
+    pub fn new(du: f64, dt: f64) -> Result<Self, ImageChainError> {
         if !(du.is_finite() && du > 0.0) {
-            return Err(format!(
+            return Err(ImageChainError::Invalid(format!(
                 "perturbation size {du} pixels must be finite and > 0"
-            ));
+            )));
         }
         if !(dt.is_finite() && dt > 0.0) {
-            return Err(format!(
+            return Err(ImageChainError::Invalid(format!(
                 "perturbation time size {dt} must be finite and > 0"
-            ));
+            )));
         }
         Ok(UniformPerturbation { du, dt })
     }
@@ -286,9 +301,11 @@ pub fn estimate_b<L: ImageFunction>(
     image: &L,
     n: usize,
     seed: u64,
-) -> Result<ImageBootstrap, String> {
+) -> Result<ImageBootstrap, ImageChainError> {
     if n < 2 {
-        return Err(format!("{n} samples cannot estimate b (need at least 2)"));
+        return Err(ImageChainError::Invalid(format!(
+            "{n} samples cannot estimate b (need at least 2)"
+        )));
     }
     let target = ImageTarget::new(image);
     let mut rng = rng::stream(seed, u64::MAX);
@@ -307,7 +324,10 @@ pub fn estimate_b<L: ImageFunction>(
         };
         let f = target.eval(&mut x);
         if !f.is_finite() || f < 0.0 {
-            return Err(format!("L({}, {}, {}) has luminance {f}", x.u, x.v, x.t));
+            return Err(ImageChainError::Invalid(format!(
+                "L({}, {}, {}) has luminance {f}",
+                x.u, x.v, x.t
+            )));
         }
         s.add(f * volume);
         s2.add(f * volume * f * volume);
@@ -317,10 +337,10 @@ pub fn estimate_b<L: ImageFunction>(
     let b = s.value() / n as f64;
     let var = (s2.value() / n as f64 - b * b).max(0.0) / (n - 1) as f64;
     if b <= 0.0 {
-        return Err(format!(
+        return Err(ImageChainError::Invalid(format!(
             "the image is black at all {n} samples (b = 0): no light reaches the camera, \
              so there is nothing for the chain to sample"
-        ));
+        )));
     }
     Ok(ImageBootstrap {
         b,
@@ -482,7 +502,7 @@ impl<P: ImagePerturbation> TracedChain<'_, P> {
         rec: &mut FilmRecorder,
         diag: &mut ChainDiagnostics,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<Vec<MutationStats>, String> {
+    ) -> Result<Vec<MutationStats>, ImageChainError> {
         let last = Cell::new(0.0);
         let traced = self
             .mutations
@@ -497,7 +517,7 @@ impl<P: ImagePerturbation> TracedChain<'_, P> {
                 )
             })
             .collect();
-        let mut c = Chain::new(target, traced, x0, rng).map_err(|e| e.to_string())?;
+        let mut c = Chain::new(target, traced, x0, rng)?;
         c.set_recording(cfg.recording);
         let [u0, u1, v0, v1] = self.region;
         let chunk = 10_000;
@@ -558,7 +578,7 @@ pub fn render_metropolis<L: ImageFunction, P: ImagePerturbation>(
     image: &L,
     cfg: &MetropolisConfig<P>,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<MetropolisImage, String> {
+) -> Result<MetropolisImage, ImageChainError> {
     render_metropolis_with(image, cfg, None, progress)
 }
 
@@ -569,12 +589,17 @@ pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
     cfg: &MetropolisConfig<P>,
     diagnostics: Option<&DiagnosticsConfig>,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<MetropolisImage, String> {
+) -> Result<MetropolisImage, ImageChainError> {
     if !(0.0..=1.0).contains(&cfg.p_new) {
-        return Err(format!("P(new sample) = {} is not in [0, 1]", cfg.p_new));
+        return Err(ImageChainError::Invalid(format!(
+            "P(new sample) = {} is not in [0, 1]",
+            cfg.p_new
+        )));
     }
     if cfg.chains == 0 {
-        return Err("at least one chain is needed".into());
+        return Err(ImageChainError::Invalid(
+            "at least one chain is needed".into(),
+        ));
     }
     // Estimate b by standard Monte Carlo
     let boot = estimate_b(image, cfg.bootstrap, cfg.seed)?;
@@ -596,18 +621,18 @@ pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
     if let Some(d) = diagnostics
         && !(d.size_lo > 0.0 && d.size_lo < d.size_hi && d.size_hi.is_finite() && d.size_bins > 0)
     {
-        return Err(format!(
+        return Err(ImageChainError::Invalid(format!(
             "diagnostics: step-length bins [{}, {}] px ({} bins) need 0 < low < high < ∞ \
              and one bin or more",
             d.size_lo, d.size_hi, d.size_bins
-        ));
+        )));
     }
     let chunk = 10_000;
     // Run the chains in fixed groups: group g fills its own film with chains g, g + groups,
     // g + 2 groups, ... in that order
     let groups = GROUPS.min(cfg.chains);
     type GroupResult = (Vec<MutationStats>, Option<ChainDiagnostics>);
-    let run_group = |g: usize, rec: &mut FilmRecorder| -> Result<GroupResult, String> {
+    let run_group = |g: usize, rec: &mut FilmRecorder| -> Result<GroupResult, ImageChainError> {
         let mut stats: Vec<MutationStats> = Vec::new();
         // The first chain (k = 0) is in group 0: only it is traced
         let trace_len = |d: &DiagnosticsConfig| {
@@ -624,8 +649,7 @@ pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
             let x0 = boot.draw(&mut rng);
             let target = ImageTarget::new(image);
             let (Some(diag), Some(d)) = (diag.as_mut(), diagnostics) else {
-                let mut c =
-                    Chain::new(target, mutations.clone(), x0, rng).map_err(|e| e.to_string())?;
+                let mut c = Chain::new(target, mutations.clone(), x0, rng)?;
                 c.set_recording(cfg.recording);
                 let mut done = 0;
                 while done < cfg.mutations {
@@ -662,13 +686,12 @@ pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
                 filter: cfg.filter,
             })
         })
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| e.to_string())?;
-    let mut film = Film::new(w, h).map_err(|e| e.to_string())?;
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut film = Film::new(w, h)?;
     let mut stats: Vec<MutationStats> = Vec::new();
     let mut traced: Option<ChainDiagnostics> = None;
     for wave in (0..groups).step_by(threads) {
-        let results: Vec<Result<GroupResult, String>> = recorders
+        let results: Vec<Result<GroupResult, ImageChainError>> = recorders
             .par_iter_mut()
             .zip(wave..(wave + threads).min(groups))
             .map(|(rec, g)| run_group(g, rec))
@@ -676,7 +699,7 @@ pub fn render_metropolis_with<L: ImageFunction, P: ImagePerturbation>(
         // Merge in group order
         for (rec, r) in recorders.iter_mut().zip(results) {
             let (s, d) = r?;
-            film.merge(&rec.film).map_err(|e| e.to_string())?;
+            film.merge(&rec.film)?;
             rec.film.clear();
             merge_stats(&mut stats, &s);
             if let Some(d) = d {
@@ -710,9 +733,11 @@ pub fn render_stratified<L: ImageFunction>(
     image: &L,
     spp: usize,
     seed: u64,
-) -> Result<Film, String> {
+) -> Result<Film, ImageChainError> {
     if spp == 0 {
-        return Err("at least one sample per pixel is needed".into());
+        return Err(ImageChainError::Invalid(
+            "at least one sample per pixel is needed".into(),
+        ));
     }
     let (w, h) = (image.width(), image.height());
     let sx = (1..=spp)
@@ -745,10 +770,10 @@ pub fn render_stratified<L: ImageFunction>(
                 .collect()
         })
         .collect();
-    let mut film = Film::new(w, h).map_err(|e| e.to_string())?;
+    let mut film = Film::new(w, h)?;
     for (py, row) in rows.iter().enumerate() {
         for (px, rgb) in row.iter().enumerate() {
-            film.set(px, py, *rgb).map_err(|e| e.to_string())?;
+            film.set(px, py, *rgb)?;
         }
     }
     Ok(film)

@@ -42,7 +42,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
     let alarm = LENS_FALSE_ALARM / (3 * LENS_RANGES.len()) as f64;
     for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
         let call = |xi: [f64; 2]| format!("lens_offset(r1 = {r1}, r2 = {r2}, xi = {xi:?})");
-        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0).map_err(|e| e.to_string())?;
         // 1. Finite offsets of length in [r1, r2]
         let mut r = rng::stream(5, 20 + k as u64);
         let (mut lengths, mut angles) = (Vec::with_capacity(LENS_N), Vec::with_capacity(LENS_N));
@@ -170,7 +170,7 @@ pub const RING_TOL: f64 = 1e-6;
 pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdict {
     for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
         let call = |d: [f64; 2]| format!("lens_offset_density(d = {d:?}, r1 = {r1}, r2 = {r2})");
-        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0).map_err(|e| e.to_string())?;
         // 1. Zero where no offset is proposed
         for len in [0.0, r1 * (1.0 - 1e-6), r2 * (1.0 + 1e-6), 10.0 * r2] {
             let d = [0.8 * len, -0.6 * len];
