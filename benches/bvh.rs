@@ -9,6 +9,13 @@
 //! (the next-event-estimation query). Each figure is the best of several repeats.
 //!
 //!     cargo bench --bench bvh
+//!     BVH_BENCH_SUMMARY=book/pages/figures/speed/bvh.json cargo bench --bench bvh
+//!
+//! The second also writes what it prints there as JSON (the date, the load average before
+//! and after, and per scene its triangles, nodes and one row per ray set), which the book
+//! quotes.
+
+mod common;
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -43,18 +50,36 @@ fn main() {
     let load = |name: &str| Scene::load(&dir.join(name)).expect("a scene of scenes/");
     let scenes = [
         (
+            "cornell-box",
             "Cornell box",
             Scene::cornell_box([128, 128]).expect("the embedded Cornell box"),
         ),
-        ("Cornell box, glass sphere", load("cornell-glass")),
-        ("door ajar", load("door-ajar")),
+        (
+            "cornell-glass",
+            "Cornell box, glass sphere",
+            load("cornell-glass"),
+        ),
+        ("door-ajar", "door ajar", load("door-ajar")),
     ];
-    for (name, scene) in &scenes {
-        bench(name, scene);
+    let load_before = common::load_average();
+    let summaries: Vec<serde_json::Value> = scenes
+        .iter()
+        .map(|(key, name, scene)| bench(key, name, scene))
+        .collect();
+    if let Some(path) = std::env::var_os("BVH_BENCH_SUMMARY") {
+        let json = serde_json::json!({
+            "date": common::today(),
+            "repeats": REPEATS,
+            "load_average_before": load_before,
+            "load_average_after": common::load_average(),
+            "scenes": summaries,
+        });
+        common::write_summary(std::path::Path::new(&path), &json);
     }
 }
 
-fn bench(scene_name: &str, scene: &Scene) {
+/// Times the three ray sets on `scene` and prints them; the scene's part of the summary.
+fn bench(key: &str, scene_name: &str, scene: &Scene) -> serde_json::Value {
     let cam = &scene.camera;
     let camera_rays: Vec<Ray> = (0..cam.height())
         .flat_map(|v| (0..cam.width()).map(move |u| (u, v)))
@@ -98,9 +123,10 @@ fn bench(scene_name: &str, scene: &Scene) {
         triangles.len(),
         scene.bvh.node_count()
     );
-    for (name, rays) in [
-        ("camera rays (128x128)", &camera_rays),
-        ("diffuse bounce rays", &bounce_rays),
+    let mut rows = Vec::new();
+    for (set, name, rays) in [
+        ("camera", "camera rays (128x128)", &camera_rays),
+        ("bounce", "diffuse bounce rays", &bounce_rays),
     ] {
         let bvh = rays_per_second(rays, 40, |ray| {
             scene.intersect(ray, f64::INFINITY).map_or(0.0, |h| h.t)
@@ -108,7 +134,7 @@ fn bench(scene_name: &str, scene: &Scene) {
         let brute = rays_per_second(rays, if triangles.len() > 100 { 1 } else { 10 }, |ray| {
             brute_force_intersect(triangles, ray, f64::INFINITY).map_or(0.0, |h| h.t)
         });
-        report(name, bvh, brute, rays.len());
+        rows.push(report(set, name, bvh, brute, rays.len()));
     }
     // Shadow rays stop short of the light point, as the path tracer's do.
     let t_max = 1.0 - 1e-6;
@@ -128,19 +154,36 @@ fn bench(scene_name: &str, scene: &Scene) {
         .iter()
         .filter(|ray| scene.occluded(ray, t_max))
         .count();
-    report(
+    let mut shadow = report(
+        "shadow",
         &format!("shadow rays ({blocked} blocked)"),
         bvh,
         brute,
         shadow_rays.len(),
     );
+    shadow["blocked"] = blocked.into();
+    rows.push(shadow);
+    serde_json::json!({
+        "scene": key,
+        "triangles": triangles.len(),
+        "nodes": scene.bvh.node_count(),
+        "rays": rows,
+    })
 }
 
-fn report(name: &str, bvh: f64, brute: f64, rays: usize) {
+/// Prints one ray set's rates; its row of the summary (`set`: camera, bounce or shadow).
+fn report(set: &str, name: &str, bvh: f64, brute: f64, rays: usize) -> serde_json::Value {
     println!(
         "{name:>30}: BVH {:6.2} M rays/s, brute force {:6.2} M rays/s, ratio {:.2}x ({rays} rays)",
         bvh / 1e6,
         brute / 1e6,
         bvh / brute,
     );
+    serde_json::json!({
+        "set": set,
+        "rays": rays,
+        "bvh_m_rays_per_second": bvh / 1e6,
+        "brute_force_m_rays_per_second": brute / 1e6,
+        "ratio": bvh / brute,
+    })
 }

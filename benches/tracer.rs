@@ -14,10 +14,17 @@
 //! statistics, no bootstrap), and the random numbers its steps draw, drawn alone.
 //!
 //!     cargo bench --bench tracer
+//!     TRACER_BENCH_SUMMARY=book/pages/figures/speed/tracer.json cargo bench --bench tracer
+//!
+//! The second also writes what it prints there as JSON (the date, the load average before
+//! and after, every rate and time, and the overheads and shares as fractions), which the
+//! book quotes.
 //!
 //! With `--instructions stratified|metropolis|flat|hand` it runs one such render (or the
 //! hand-written chain) and its replay for `tools/instructions.sh`, which counts their
 //! instructions with callgrind: figures that do not wander with the machine's speed.
+
+mod common;
 
 use std::hint::black_box;
 use std::sync::Mutex;
@@ -55,6 +62,7 @@ fn main() {
         instructions(&scene, args.get(i + 1).map_or("", String::as_str));
         return;
     }
+    let load_before = common::load_average();
     let (mut best_calls, mut best_rays) = (0.0f64, 0.0f64);
     for _ in 0..REPEATS {
         let (mut calls, mut rays, mut acc) = (0u64, 0u64, 0.0);
@@ -240,6 +248,48 @@ fn main() {
     println!(
         "(rates: best of {REPEATS}; shares, step cost and fixed cost: medians over the repeats, shares of the ratio within each)"
     );
+    if let Some(path) = std::env::var_os("TRACER_BENCH_SUMMARY") {
+        // A rate in millions per second with its nanoseconds each, and (when given) its
+        // cost as a fraction of a radiance call at random points
+        let rate = |rate: f64, share: Option<f64>| {
+            let mut r = serde_json::json!({ "m_per_second": rate / 1e6, "ns": ns(rate) });
+            if let Some(share) = share {
+                r["share_of_radiance_call"] = (share / 100.0).into();
+            }
+            r
+        };
+        let json = serde_json::json!({
+            "date": common::today(),
+            "load_average_before": load_before,
+            "load_average_after": common::load_average(),
+            "width": w,
+            "height": h,
+            "spp": spp,
+            "repeats": REPEATS,
+            "radiance_grid": {
+                "m_calls_per_second": best_calls / 1e6,
+                "m_rays_per_second": best_rays / 1e6,
+                "rays_per_call": best_rays / best_calls,
+            },
+            "radiance_random": rate(best(0), None),
+            "stratified": rate(best(1), None),
+            "metropolis": rate(best(2), None),
+            "metropolis_replay": rate(best(10), None),
+            "overhead": {
+                "stratified": median(8) / 100.0,
+                "metropolis": median(9) / 100.0,
+            },
+            "flat": rate(best(3), Some(share(3))),
+            "flat_step": rate(median(6), Some(share(6))),
+            "flat_fixed": {
+                "ms": 1e3 * median(7),
+                "ns_per_sample": 1e9 * median(7) / total as f64,
+            },
+            "hand": rate(best(4), Some(share(4))),
+            "hand_random_numbers": rate(best(5), Some(share(5))),
+        });
+        common::write_summary(std::path::Path::new(&path), &json);
+    }
 }
 
 /// Steps of the hand-written loop.

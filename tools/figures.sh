@@ -9,9 +9,9 @@
 #     bash tools/figures.sh ch01 ch03    only those chapters
 #
 # Chapter 5's sweeps (book/pages/figures/ch05/sweeps/) are tools/sweeps.sh's, and the
-# appendix's benchmark and instruction counts (book/pages/figures/speed/) those of
-# `cargo bench --bench mutations` and tools/instructions.sh, each with the summary variable
-# its header names.
+# appendix's benchmarks and instruction counts (book/pages/figures/speed/) those of
+# `cargo bench` (--bench mutations, tracer and bvh) and tools/instructions.sh, each with the
+# summary variable its header names.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 figures=book/pages/figures
