@@ -65,9 +65,19 @@ impl CommonArgs {
 pub trait ChapterFlags: clap::Args {
     /// The settings the chapter runs with.
     type Config;
-    /// The settings of these flags and `common` (its `--seed`), or a message saying which
-    /// flags do not go together.
-    fn config(self, common: &CommonArgs) -> Result<Self::Config, String>;
+    /// The settings of these flags and `common` (its `--seed`), or which flags do not go
+    /// together.
+    fn config(self, common: &CommonArgs) -> Result<Self::Config, FlagsError>;
+}
+
+/// Flags whose values parse one by one but do not go together: which flags, and why.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{flags}: {why}")]
+pub struct FlagsError {
+    /// The flags, as the command line names them.
+    pub flags: String,
+    /// What is wrong with their values.
+    pub why: String,
 }
 
 /// [`ChapterFlags`] for a chapter whose settings are its own flags, with the seed (its
@@ -76,7 +86,10 @@ macro_rules! flags_with_seed {
     ($config:ty) => {
         impl $crate::app::cli::ChapterFlags for $config {
             type Config = $config;
-            fn config(self, common: &$crate::app::cli::CommonArgs) -> Result<$config, String> {
+            fn config(
+                self,
+                common: &$crate::app::cli::CommonArgs,
+            ) -> Result<$config, $crate::app::cli::FlagsError> {
                 Ok(Self {
                     seed: common.seed,
                     ..self

@@ -14,21 +14,37 @@ pub fn available() -> Option<u64> {
     Some(kib.saturating_mul(1024))
 }
 
-/// An error if `needed` bytes (for `what`) are more than `available`: "needs N GB, have M
-/// GB".
-pub fn check_against(needed: u64, available: u64, what: &str) -> Result<(), String> {
+/// A run that needs more memory than the machine has: "needs N GB, have M GB".
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{what} needs {:.1} GB of memory, have {:.1} GB available", gb(*.needed), gb(*.available))]
+pub struct MemoryError {
+    /// What the memory is for ("a 4096 × 4096 render").
+    pub what: String,
+    /// The bytes it needs.
+    pub needed: u64,
+    /// The bytes available.
+    pub available: u64,
+}
+
+/// Bytes in gigabytes.
+fn gb(bytes: u64) -> f64 {
+    bytes as f64 / GB
+}
+
+/// An error if `needed` bytes (for `what`) are more than `available`.
+pub fn check_against(needed: u64, available: u64, what: &str) -> Result<(), MemoryError> {
     if needed > available {
-        return Err(format!(
-            "{what} needs {:.1} GB of memory, have {:.1} GB available",
-            needed as f64 / GB,
-            available as f64 / GB
-        ));
+        return Err(MemoryError {
+            what: what.to_string(),
+            needed,
+            available,
+        });
     }
     Ok(())
 }
 
 /// [`check_against`] the memory available now (no check where it cannot be read).
-pub fn check(needed: u64, what: &str) -> Result<(), String> {
+pub fn check(needed: u64, what: &str) -> Result<(), MemoryError> {
     match available() {
         Some(have) => check_against(needed, have, what),
         None => Ok(()),
@@ -44,7 +60,7 @@ mod tests {
         assert!(check_against(10, 10, "x").is_ok());
         let e = check_against(110_000_000_000, 21_300_000_000, "a render").unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "a render needs 110.0 GB of memory, have 21.3 GB available"
         );
         if cfg!(target_os = "linux") {

@@ -208,14 +208,17 @@ mod tests {
     #[test]
     fn checkers_reject_known_wrong_answers() {
         // Forgetting the T ratio
-        let e =
-            check_acceptance(|_, x, y| (two_state::f(&y) / two_state::f(&x)).min(1.0)).unwrap_err();
+        let e = check_acceptance(|_, x, y| (two_state::f(&y) / two_state::f(&x)).min(1.0))
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "a(a -> b) with P(propose a) = 0.9: you returned 0.1111111111111111, expected 1"
         );
         // Multiplying the products: overflows
-        let e = check_accept(|fx, fy, txy, tyx| ((fy * tyx) / (fx * txy)).min(1.0)).unwrap_err();
+        let e = check_accept(|fx, fy, txy, tyx| ((fy * tyx) / (fx * txy)).min(1.0))
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "accept(f(x)=1e200, f(y)=1e300, T(x->y)=1e120, T(y->x)=10000000000) (hint: f(y) \
@@ -223,13 +226,17 @@ mod tests {
              returned 1, expected 1e-10"
         );
         // Forgetting T altogether
-        let e = check_accept(|fx, fy, _, _| (fy / fx).min(1.0)).unwrap_err();
+        let e = check_accept(|fx, fy, _, _| (fy / fx).min(1.0))
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "accept(f(x)=9, f(y)=1, T(x->y)=0.1, T(y->x)=0.9): you returned 0.1111111111111111, expected 1"
         );
         // Flows without the acceptance probability
-        let e = check_balance_flows(|p| [9.0 * (1.0 - p), p]).unwrap_err();
+        let e = check_balance_flows(|p| [9.0 * (1.0 - p), p])
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "flow a -> b with P(propose a) = 0.5: you returned 4.5, expected 0.5"
@@ -247,7 +254,8 @@ mod tests {
                 })
                 .sum::<f64>()
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("the acceptance rate with P(propose a) = 0.5 (weigh each state by the fraction of time the chain spends there): you returned 0.7777777777777778, expected 0.6"),
             "{e}"

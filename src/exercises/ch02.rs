@@ -3,7 +3,7 @@
 //! The learner's stubs are in `chapters/exercises/ch02.rs`; [`EXERCISES`] lists them with
 //! their checkers and hints.
 
-use super::{Exercise, Verdict, close};
+use super::{CheckError, Exercise, Verdict, close, wrong};
 use crate::mcmc::chain::{self, Transition};
 use crate::mcmc::recording::Recording;
 use crate::one_dim::{self, Perturbation1D, Strategy};
@@ -108,7 +108,7 @@ pub fn check_mix_acceptance(answer: fn(f64, f64) -> f64) -> Verdict {
     ];
     for (x, y) in cases {
         let want = chain::acceptance(one_dim::f(&x), one_dim::f(&y), Transition::Symmetric)
-            .map_err(|e| format!("a({x} -> {y}): {e:?}"))?;
+            .or_else(|e| wrong(format!("a({x} -> {y}): {e:?}")))?;
         let hint = if !(0.0..=1.0).contains(&y) {
             " (y is outside the domain)"
         } else if x == 0.5 {
@@ -178,11 +178,11 @@ pub fn check_inverse_cdf(answer: fn(f64) -> f64) -> Verdict {
     let mut r = rng::stream(2, 4);
     let xs: Vec<f64> = (0..20_000).map(|_| answer(rng::uniform(&mut r))).collect();
     if let Some(bad) = xs.iter().find(|x| !x.is_finite()) {
-        return Err(format!("inverse_cdf returned {bad}"));
+        return wrong(format!("inverse_cdf returned {bad}"));
     }
     let ks = gof::ks(&xs, one_dim::cdf)?;
     if ks.p_value < 1e-3 {
-        return Err(format!(
+        return wrong(format!(
             "samples of inverse_cdf(xi) do not follow 12 (x - 0.5)^2: KS statistic {:.4}, p = {:.2e}",
             ks.statistic, ks.p_value
         ));
@@ -233,7 +233,7 @@ pub fn check_predicted_density(answer: fn(f64) -> f64) -> Verdict {
     let predicted = predicted_probabilities(&h, answer)?;
     let tv = gof::total_variation(&observed, &predicted)?;
     if tv > PREDICTION_TV {
-        return Err(format!(
+        return wrong(format!(
             "your predicted density differs from the measured histogram by a total variation of \
              {tv:.3} (allowed {PREDICTION_TV}); look at the weight on each side of x = 0.5"
         ));
@@ -242,7 +242,7 @@ pub fn check_predicted_density(answer: fn(f64) -> f64) -> Verdict {
 }
 
 /// Bin probabilities of a predicted density (midpoint rule with 20 points per bin).
-fn predicted_probabilities(h: &Histogram, density: fn(f64) -> f64) -> Result<Vec<f64>, String> {
+fn predicted_probabilities(h: &Histogram, density: fn(f64) -> f64) -> Result<Vec<f64>, CheckError> {
     let mut p: Vec<f64> = (0..h.bins())
         .map(|i| {
             let (lo, hi) = h.bin_edges(i);
@@ -253,13 +253,13 @@ fn predicted_probabilities(h: &Histogram, density: fn(f64) -> f64) -> Result<Vec
         })
         .collect();
     if p.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
-        return Err(
+        return wrong(
             "your predicted density is negative, NaN or infinite somewhere in [0, 1]".into(),
         );
     }
     let total: f64 = p.iter().sum();
     if total <= 0.0 {
-        return Err("your predicted density is zero everywhere on [0, 1]".into());
+        return wrong("your predicted density is zero everywhere on [0, 1]".into());
     }
     p.iter_mut().for_each(|v| *v /= total);
     Ok(p)
@@ -292,34 +292,40 @@ mod tests {
     fn checkers_reject_known_wrong_answers() {
         // Forgetting the 1/w normalisation
         let e = check_mutate2_density(|x, y, w| if (y - x).abs() < 0.5 * w { 1.0 } else { 0.0 })
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "T2(0.3 -> 0.32) with width 0.1: you returned 1, expected 10"
         );
         // The full width instead of the half width
         let e = check_mutate2_density(|x, y, w| if (y - x).abs() < w { 1.0 / w } else { 0.0 })
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "T2(0.3 -> 0.36) with width 0.1: you returned 10, expected 0"
         );
         // The inverted ratio
-        let e =
-            check_mix_acceptance(|x, y| (one_dim::f(&x) / one_dim::f(&y)).min(1.0)).unwrap_err();
+        let e = check_mix_acceptance(|x, y| (one_dim::f(&x) / one_dim::f(&y)).min(1.0))
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "a(0.2 -> 0.9): you returned 0.5624999999999999, expected 1"
         );
         // Forgetting that f = 0 outside [0, 1]: the formula of f extended
         let e = check_mix_acceptance(|x, y| ((y - 0.5) * (y - 0.5) / one_dim::f(&x)).min(1.0))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("a(0.7 -> 1.03) (y is outside the domain): you returned 1, expected 0"),
             "{e}"
         );
         // Only the accepted state recorded with the whole weight
-        let e = check_record_expected(|_, y, _, w, r| r(y, w)).unwrap_err();
+        let e = check_record_expected(|_, y, _, w, r| r(y, w))
+            .unwrap_err()
+            .to_string();
         assert_eq!(
             e,
             "weight recorded at x=0.2 (a=0.3, w=1): you returned 0, expected 0.7"
@@ -329,19 +335,22 @@ mod tests {
             r(x, a * w);
             r(y, (1.0 - a) * w)
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("weight recorded at x=0.2 (a=0.3, w=1): you returned 0.3"),
             "{e}"
         );
         // The identity is not the inverse CDF
-        let e = check_inverse_cdf(|u| u).unwrap_err();
+        let e = check_inverse_cdf(|u| u).unwrap_err().to_string();
         assert!(
             e.starts_with("F(inverse_cdf(0.000000001)), which should give back u: you returned 3"),
             "{e}"
         );
         // The exact pdf ignores that the chain never crosses 0.5
-        let e = check_predicted_density(one_dim::pdf).unwrap_err();
+        let e = check_predicted_density(one_dim::pdf)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("your predicted density differs from the measured histogram by a total variation of 0.5")
                 && e.ends_with("look at the weight on each side of x = 0.5"),

@@ -4,7 +4,7 @@
 //! their checkers and hints. Points of Ω are passed as plain `[u, v, t]` arrays so that the
 //! stubs need no library types.
 
-use super::{Exercise, Verdict, close};
+use super::{CheckError, Exercise, Verdict, close, wrong};
 use crate::film::{Rgb, luminance};
 use crate::mcmc::recording::Recording;
 use crate::motion_blur::image_chain::{
@@ -168,11 +168,10 @@ pub fn check_ramp_b(answer: fn(usize, usize, f64) -> f64) -> Verdict {
         },
         20_000,
         7,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     let got = answer(w, h, c);
     if got.is_nan() || (got - boot.b).abs() > B_STD_ERRORS * boot.std_error {
-        return Err(format!(
+        return wrong(format!(
             "b of the ramp on a {w} x {h} image with c = {c}: you returned {got}, but \
              image_chain::estimate_b measures {:.5} ± {:.5} (more than {B_STD_ERRORS} standard \
              errors away)",
@@ -213,14 +212,14 @@ pub fn check_perturb(answer: fn([f64; 3], f64, f64, [f64; 3]) -> [f64; 3]) -> Ve
         let xi = [0, 1, 2].map(|_| rng::uniform(&mut r));
         let y = answer(x, du, dt, xi);
         if y.iter().any(|c| !c.is_finite()) {
-            return Err(format!("{call} returned {y:?} for xi = {xi:?}"));
+            return wrong(format!("{call} returned {y:?} for xi = {xi:?}"));
         }
         // Inside the box ±du × ±du × ±dt
         let mut cell = 0;
         for k in 0..3 {
             let off = y[k] - x[k];
             if off.abs() > d[k] * (1.0 + 1e-12) {
-                return Err(format!(
+                return wrong(format!(
                     "{call} returned y = {y:?} for xi = {xi:?}: y.{} − x.{} = {off} is outside \
                      ±{}",
                     ["u", "v", "t"][k],
@@ -238,7 +237,7 @@ pub fn check_perturb(answer: fn([f64; 3], f64, f64, [f64; 3]) -> [f64; 3]) -> Ve
     // Proposals that leave Ω must stay where they are (and be rejected), not be clamped
     for (n, what, expected) in [(below_u, "u", 0.48), (below_t, "t", 0.3)] {
         if n == 0 {
-            return Err(format!(
+            return wrong(format!(
                 "none of {PERTURB_N} proposals of {call} has y.{what} < 0 (about {:.0}% should): \
                  proposals outside Ω must be kept, they have f = 0 and are rejected; clamping \
                  them piles density on the border and breaks the symmetry",
@@ -249,7 +248,7 @@ pub fn check_perturb(answer: fn([f64; 3], f64, f64, [f64; 3]) -> [f64; 3]) -> Ve
     let probs = vec![1.0 / counts.len() as f64; counts.len()];
     let chi = gof::chi_square(&counts, &probs, PERTURB_N as f64)?;
     if chi.p_value < PERTURB_FALSE_ALARM {
-        return Err(format!(
+        return wrong(format!(
             "the proposals of {call} do not fill the box ±{du} × ±{du} × ±{dt} uniformly: \
              chi-square {:.1} with {} degrees of freedom over {} cells, p = {:.2e} (false alarm \
              {PERTURB_FALSE_ALARM:e}); each of u, v and t needs its own uniform, spread over \
@@ -292,15 +291,13 @@ pub fn check_perturbation_density(answer: fn([f64; 3], [f64; 3], f64, f64) -> f6
             || reverse.is_nan()
             || (forward - reverse).abs() > 1e-9 * forward.abs().max(reverse.abs()).max(1.0)
         {
-            return Err(format!(
+            return wrong(format!(
                 "T(x -> y) = {forward} but T(y -> x) = {reverse} for x = {x:?}, y = {y:?}, \
                  du = {du}, dt = {dt}: the perturbation is symmetric (its density depends on \
                  y − x alone, whatever Ω is)"
             ));
         }
-        let want = UniformPerturbation::new(du, dt)
-            .map_err(|e| e.to_string())?
-            .density(&sample(x), &sample(y));
+        let want = UniformPerturbation::new(du, dt)?.density(&sample(x), &sample(y));
         close(
             &format!("T(x -> y) for x = {x:?}, y = {y:?}, du = {du}, dt = {dt}"),
             forward,
@@ -346,8 +343,8 @@ pub fn rate_tolerance(m: f64) -> f64 {
 /// chapter's default scene at 320 × 240, with P(new sample) = 0.1 as in the chapter: 16
 /// chains of 10,000 mutations per size, started in proportion to f (so in the stationary
 /// regime from the first step).
-fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
-    let scene = MotionScene::default_scene(320, 240).map_err(|e| e.to_string())?;
+fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], CheckError> {
+    let scene = MotionScene::default_scene(320, 240)?;
     let mut rates = [0.0; 3];
     for (rate, &(du, dt)) in rates.iter_mut().zip(&STUDY_SIZES) {
         let cfg = MetropolisConfig {
@@ -355,17 +352,17 @@ fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], String> {
             chains: 16,
             mutations: 10_000,
             p_new: 0.1,
-            perturbation: UniformPerturbation::new(du, dt).map_err(|e| e.to_string())?,
+            perturbation: UniformPerturbation::new(du, dt)?,
             recording: Recording::ExpectedValues,
             filter: Filter::Box,
             seed,
         };
-        let m = image_chain::render_metropolis(&scene, &cfg, &|_| {}).map_err(|e| e.to_string())?;
+        let m = image_chain::render_metropolis(&scene, &cfg, &|_| {})?;
         *rate = m
             .stats
             .iter()
             .find(|s| s.name == "perturbation")
-            .ok_or("the chain has no perturbation statistics")?
+            .ok_or_else(|| CheckError::Wrong("the chain has no perturbation statistics".into()))?
             .acceptance_rate();
     }
     Ok(rates)
@@ -380,7 +377,7 @@ const RATE_SEED: u64 = 36;
 pub fn check_acceptance_rates(answer: fn() -> [f64; 3]) -> Verdict {
     let got = answer();
     if let Some(a) = got.iter().find(|a| !(0.0..=1.0).contains(*a)) {
-        return Err(format!(
+        return wrong(format!(
             "you returned the rates {got:?}: {a} is not a probability in [0, 1]"
         ));
     }
@@ -389,7 +386,7 @@ pub fn check_acceptance_rates(answer: fn() -> [f64; 3]) -> Verdict {
         let tol = rate_tolerance(m);
         if (a - m).abs() > tol {
             let side = if a > m { "too high" } else { "too low" };
-            return Err(format!(
+            return wrong(format!(
                 "the acceptance rate you gave for the ±{du} pixel, ±{dt} perturbation, {a}, is \
                  {side} (allowed: ±{tol:.4} of the measured rate); which proposals are rejected \
                  at this size?"
@@ -436,7 +433,7 @@ mod tests {
     #[test]
     fn sample_colour_rejects_known_wrong_answers() {
         // L itself
-        let e = check_sample_colour(|l| l).unwrap_err();
+        let e = check_sample_colour(|l| l).unwrap_err().to_string();
         assert!(
             e.contains("R of the colour added by a sample with L = [2.0, 2.0, 2.0]: you returned 2, expected 1"),
             "{e}"
@@ -446,7 +443,8 @@ mod tests {
             let m = l[0].max(l[1]).max(l[2]);
             l.map(|c| c / m)
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("R of the colour added by a sample with L = [0.8, 0.1, 0.08]: you returned 1, expected 3.23"),
             "{e}"
@@ -456,19 +454,25 @@ mod tests {
     #[test]
     fn ramp_b_rejects_known_wrong_answers() {
         // Forgetting the t integral (a factor 1/2)
-        let e = check_ramp_b(|w, h, c| c * (w * h) as f64 * ramp_luminance() / 2.0).unwrap_err();
+        let e = check_ramp_b(|w, h, c| c * (w * h) as f64 * ramp_luminance() / 2.0)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("b of the ramp on a 320 x 240 image with c = 1: you returned 24657.408, expected 12328.704"),
             "{e}"
         );
         // Forgetting the pixel area w h
-        let e = check_ramp_b(|_, _, c| c * ramp_luminance() / 4.0).unwrap_err();
+        let e = check_ramp_b(|_, _, c| c * ramp_luminance() / 4.0)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("b of the ramp on a 320 x 240 image with c = 1: you returned 0.16"),
             "{e}"
         );
         // Integrating L's red channel instead of its luminance
-        let e = check_ramp_b(|w, h, c| c * (w * h) as f64 * RAMP_COLOUR[0] / 4.0).unwrap_err();
+        let e = check_ramp_b(|w, h, c| c * (w * h) as f64 * RAMP_COLOUR[0] / 4.0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("you returned 17280, expected 12328.7"), "{e}");
     }
 
@@ -502,7 +506,8 @@ mod tests {
             let y = solution::perturb(x, du, dt, xi);
             [y[0].max(0.0), y[1].max(0.0), y[2].clamp(0.0, 1.0)]
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "none of 100000 proposals of perturb([0.3, 120.0, 0.004], du = 8, dt = 0.01, xi) \
@@ -515,7 +520,8 @@ mod tests {
             let d = [du, du, dt];
             [0, 1, 2].map(|k| x[k] + 0.5 * d[k] * (2.0 * xi[k] - 1.0))
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("the proposals of perturb([0.3, 120.0, 0.004], du = 8, dt = 0.01, xi) do not fill the box ±8 × ±8 × ±0.01 uniformly"),
             "{e}"
@@ -525,7 +531,8 @@ mod tests {
             let d = [du, du, dt];
             [0, 1, 2].map(|k| x[k] + 2.0 * d[k] * (2.0 * xi[k] - 1.0))
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("y.u − x.u = "), "{e}");
         assert!(e.contains("is outside ±8"), "{e}");
         // One uniform for all three coordinates: uniform marginals, wrong joint
@@ -533,7 +540,8 @@ mod tests {
             let d = [du, du, dt];
             [0, 1, 2].map(|k| x[k] + d[k] * (2.0 * xi[0] - 1.0))
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("do not fill the box"), "{e}");
     }
 
@@ -547,7 +555,8 @@ mod tests {
                 solution::perturbation_density(x, y, du, dt)
             }
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "T(x -> y) = 0 but T(y -> x) = 500 for x = [0.2, 5.0, 0.0005], \
@@ -559,7 +568,8 @@ mod tests {
         let e = check_perturbation_density(|x, y, du, dt| {
             (solution::perturbation_density(x, y, du, dt) > 0.0) as u8 as f64
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "T(x -> y) for x = [10.0, 10.0, 0.5], y = [17.9, 2.1, 0.509], du = 8, dt = 0.01: \
@@ -571,14 +581,17 @@ mod tests {
         let e = check_perturbation_density(|x, y, du, dt| {
             solution::perturbation_density(x, y, du / 2.0, dt / 2.0)
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("you returned 0, expected 0.1953125"), "{e}");
     }
 
     #[test]
     fn acceptance_rates_rejects_known_wrong_answers() {
         // "Small steps are always accepted"
-        let e = check_acceptance_rates(|| [0.28, 0.80, 1.0]).unwrap_err();
+        let e = check_acceptance_rates(|| [0.28, 0.80, 1.0])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with(
                 "the acceptance rate you gave for the ±0.5 pixel, ±0.001 perturbation, 1, is too \
@@ -587,13 +600,17 @@ mod tests {
             "{e}"
         );
         // The trend the wrong way round
-        let e = check_acceptance_rates(|| [0.983, 0.80, 0.28]).unwrap_err();
+        let e = check_acceptance_rates(|| [0.983, 0.80, 0.28])
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("the acceptance rate you gave for the ±80 pixel, ±0.5 perturbation, 0.983, is too high"),
             "{e}"
         );
         // Not a probability
-        let e = check_acceptance_rates(|| [28.0, 80.0, 98.3]).unwrap_err();
+        let e = check_acceptance_rates(|| [28.0, 80.0, 98.3])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("28 is not a probability"), "{e}");
     }
 

@@ -9,7 +9,7 @@
 
 use std::f64::consts::PI;
 
-use super::{Exercise, Verdict};
+use super::{CheckError, Exercise, Verdict, wrong};
 use crate::exponential::ExponentialPerturbation;
 use crate::rng;
 use crate::stats::gof;
@@ -64,7 +64,7 @@ pub const EXERCISES: &[Exercise<Answers>] = &[
 /// of 0 needs exactly 0.
 fn close_relative(what: &str, got: f64, want: f64, tol: f64) -> Verdict {
     if got.is_nan() || (got - want).abs() > tol * want.abs() {
-        Err(format!("{what}: you returned {got}, expected {want}"))
+        wrong(format!("{what}: you returned {got}, expected {want}"))
     } else {
         Ok(())
     }
@@ -133,7 +133,7 @@ pub fn check_sample_radius(answer: fn(f64, f64, f64) -> f64) -> Verdict {
             let inside =
                 s >= r_min * (1.0 - RADIUS_RANGE_SLACK) && s <= r_max * (1.0 + RADIUS_RANGE_SLACK);
             if !inside {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {s}, which is not in [r_min, r_max] = [{r_min}, {r_max}]",
                     call(xi)
                 ));
@@ -146,12 +146,11 @@ pub fn check_sample_radius(answer: fn(f64, f64, f64) -> f64) -> Verdict {
             continue;
         }
         // 2. The distribution: log-uniform
-        let exact =
-            ExponentialPerturbation::new(r_min, r_max, 1.0, 1.0).map_err(|e| e.to_string())?;
+        let exact = ExponentialPerturbation::new(r_min, r_max, 1.0, 1.0)?;
         let ks = gof::ks(&radii, |s| exact.radius_cdf(s))?;
         let alarm = RADIUS_FALSE_ALARM / tested as f64;
         if ks.p_value < alarm {
-            return Err(format!(
+            return wrong(format!(
                 "the radii of sample_radius(r_min = {r_min}, r_max = {r_max}, xi) are not \
                  log-uniform: over {RADIUS_N} uniforms xi their largest gap from the CDF \
                  ln(r / r_min) / ln(r_max / r_min) is {:.4}, p = {:.2e} (a KS test, false alarm \
@@ -174,7 +173,7 @@ pub fn check_sample_radius(answer: fn(f64, f64, f64) -> f64) -> Verdict {
         for xi in RADIUS_XI {
             let (got, want) = (answer(r_min, r_max, xi), form(xi));
             if got.is_nan() || (got - want).abs() > RADIUS_TOL * want {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {got}, but the inverse CDF {name} gives {want}: your radii \
                      look log-uniform, but r must be a monotone function of xi (the inverse of \
                      the CDF at xi or at 1 - xi), so that nearby xi give nearby r",
@@ -250,7 +249,7 @@ pub fn check_offset_density(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
             let (du, dv) = (r * c, -r * s);
             let t = answer(du, dv, r_min, r_max);
             if t != 0.0 {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {t}, expected 0: the step length |d| = {r} is outside \
                      [r_min, r_max], so no such offset is ever proposed",
                     call(du, dv)
@@ -266,13 +265,13 @@ pub fn check_offset_density(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
             let (du, dv) = (r * theta.sin(), r * theta.cos());
             let (t, back) = (answer(du, dv, r_min, r_max), answer(-du, -dv, r_min, r_max));
             if !(t.is_finite() && t >= 0.0) {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {t}: a density is a finite number ≥ 0",
                     call(du, dv)
                 ));
             }
             if (t - back).abs() > 1e-12 * t.max(back) {
-                return Err(format!(
+                return wrong(format!(
                     "{} = {t} but {} = {back}: the offset's density depends on |d| alone, so \
                      d and -d are equally likely (which makes the mutation symmetric)",
                     call(du, dv),
@@ -283,7 +282,7 @@ pub fn check_offset_density(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
         // One over the plane
         let integral = plane_integral(answer, r_min, r_max);
         if integral.is_nan() || (integral - 1.0).abs() > INTEGRAL_TOL {
-            return Err(format!(
+            return wrong(format!(
                 "offset_density(du, dv, r_min = {r_min}, r_max = {r_max}) integrates to \
                  {integral} over the (du, dv) plane, not 1: it is a density over area, and the \
                  length density p(r) = 1 / (r ln(r_max / r_min)) is spread over a circle of \
@@ -291,8 +290,7 @@ pub fn check_offset_density(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
             ));
         }
         // The library's values, with its time factor (1/2 per sign of a fixed dt) divided out
-        let lib =
-            ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01).map_err(|e| e.to_string())?;
+        let lib = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01)?;
         for i in 0..20 {
             let frac = (i as f64 + 0.5) / 20.0;
             let r = r_min * (r_max / r_min).powf(frac);
@@ -387,8 +385,8 @@ fn disc_acceptance_measured(
     radius: f64,
     r_min: f64,
     r_max: f64,
-) -> Result<(f64, f64), String> {
-    let m = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01).map_err(|e| e.to_string())?;
+) -> Result<(f64, f64), CheckError> {
+    let m = ExponentialPerturbation::new(r_min, r_max, 0.01, 0.01)?;
     let mut g = rng::stream(43, case as u64);
     let mut accepted = 0usize;
     for _ in 0..DISC_N {
@@ -414,12 +412,12 @@ pub fn check_disc_acceptance(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
         );
         let got = answer(rho, radius, r_min, r_max);
         if !(0.0..=1.0).contains(&got) {
-            return Err(format!("{call} returned {got}, which is not a probability"));
+            return wrong(format!("{call} returned {got}, which is not a probability"));
         }
         let (mc, se) = disc_acceptance_measured(k, rho, radius, r_min, r_max)?;
         if (got - mc).abs() > DISC_STD_ERRORS * se + DISC_TOL {
             let side = if got > mc { "too high" } else { "too low" };
-            return Err(format!(
+            return wrong(format!(
                 "{call} returned {got}, {side}: the library's exponential perturbation, run \
                  {DISC_N} times from (rho, 0), accepts {mc:.4} ± {se:.4} of its proposals (you \
                  are more than {DISC_STD_ERRORS} standard errors + {DISC_TOL} away). A proposal is \
@@ -428,7 +426,7 @@ pub fn check_disc_acceptance(answer: fn(f64, f64, f64, f64) -> f64) -> Verdict {
         }
         let exact = disc_acceptance_exact(rho, radius, r_min, r_max);
         if (got - exact).abs() > DISC_TOL {
-            return Err(format!(
+            return wrong(format!(
                 "{call}: you returned {got}, expected {exact:.6} (to within {DISC_TOL}); is \
                  your integral over the step length fine enough, and weighted by its density?"
             ));
@@ -491,7 +489,9 @@ mod tests {
     #[test]
     fn sample_radius_rejects_known_wrong_answers() {
         // Uniform in r: in range, but most steps are large
-        let e = check_sample_radius(|lo, hi, xi| lo + (hi - lo) * xi).unwrap_err();
+        let e = check_sample_radius(|lo, hi, xi| lo + (hi - lo) * xi)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with(
                 "the radii of sample_radius(r_min = 0.1, r_max = 12, xi) are not log-uniform"
@@ -500,22 +500,29 @@ mod tests {
         );
         assert!(e.contains("false alarm 3.3e-4"), "{e}");
         // The wrong sign in the exponent: grows past r_max
-        let e = check_sample_radius(|lo, hi, xi| hi * ((hi / lo).ln() * xi).exp()).unwrap_err();
+        let e = check_sample_radius(|lo, hi, xi| hi * ((hi / lo).ln() * xi).exp())
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with("sample_radius(r_min = 0.1, r_max = 12, xi = 0.05) returned 15.24")
                 && e.ends_with("which is not in [r_min, r_max] = [0.1, 12]"),
             "{e}"
         );
         // Starting from r_min with the deck's sign: shrinks below r_min
-        let e = check_sample_radius(|lo, hi, xi| lo * (-(hi / lo).ln() * xi).exp()).unwrap_err();
+        let e = check_sample_radius(|lo, hi, xi| lo * (-(hi / lo).ln() * xi).exp())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("xi = 0.05) returned 0.07"), "{e}");
         // A decimal logarithm: in range, but the lengths stop short of r_min
-        let e = check_sample_radius(|lo, hi, xi| hi * (-(hi / lo).log10() * xi).exp()).unwrap_err();
+        let e = check_sample_radius(|lo, hi, xi| hi * (-(hi / lo).log10() * xi).exp())
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("are not log-uniform"), "{e}");
         // The right distribution, but not an inversion: ξ reused as frac(2ξ)
         let e =
             check_sample_radius(|lo, hi, xi| solution::sample_radius(lo, hi, (2.0 * xi).fract()))
-                .unwrap_err();
+                .unwrap_err()
+                .to_string();
         assert!(
             e.starts_with("sample_radius(r_min = 0.1, r_max = 12, xi = 0.05) returned 7.4346")
                 && e.contains("but the inverse CDF r_max exp(-ln(r_max / r_min) xi) gives 9.4454"),
@@ -535,7 +542,8 @@ mod tests {
                 0.0
             }
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with("offset_density(du, dv, r_min = 0.1, r_max = 12) integrates to 15.6")
                 && e.contains("over the (du, dv) plane, not 1"),
@@ -545,7 +553,8 @@ mod tests {
         let e = check_offset_density(|du, dv, lo, hi| {
             2.0 * PI * solution::offset_density(du, dv, lo, hi)
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("integrates to 6.28318"), "{e}");
         // Uniform on the annulus: integrates to one, wrong shape
         let e = check_offset_density(|du, dv, lo, hi| {
@@ -556,7 +565,8 @@ mod tests {
                 0.0
             }
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "offset_density(du = 0, dv = 0.11271443311841459, r_min = 0.1, r_max = 12): you \
@@ -568,7 +578,8 @@ mod tests {
         let e = check_offset_density(|du, dv, lo, hi| {
             1.0 / (2.0 * PI * (du * du + dv * dv) * (hi / lo).ln())
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "offset_density(du = 0, dv = -0, r_min = 0.1, r_max = 12) returned inf, \
@@ -580,7 +591,8 @@ mod tests {
         let e = check_offset_density(|du, dv, lo, hi| {
             2.0 * solution::offset_density(du, dv, lo, hi) * f64::from(u8::from(du > 0.0))
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("d and -d are equally likely"), "{e}");
     }
 
@@ -595,7 +607,9 @@ mod tests {
     #[test]
     fn disc_acceptance_rejects_known_wrong_answers() {
         // Every proposal accepted, as if f were positive outside the disc
-        let e = check_disc_acceptance(|_, _, _, _| 1.0).unwrap_err();
+        let e = check_disc_acceptance(|_, _, _, _| 1.0)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.starts_with(
                 "disc_acceptance(rho = 0, radius = 10, r_min = 0.1, r_max = 12) returned 1, too \
@@ -618,13 +632,15 @@ mod tests {
                 .sum::<f64>()
                 / n as f64
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("too low"), "{e}");
         // Close, but not close enough: off by 2.5 · 10⁻³ (within the Monte Carlo bound)
         let e = check_disc_acceptance(|rho, radius, lo, hi| {
             solution::disc_acceptance(rho, radius, lo, hi) - 2.5e-3
         })
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(
             e.starts_with(
                 "disc_acceptance(rho = 0, radius = 10, r_min = 0.1, r_max = 12): you returned 0.95"
@@ -632,7 +648,9 @@ mod tests {
             "{e}"
         );
         // Not a probability
-        let e = check_disc_acceptance(|_, _, _, _| -0.5).unwrap_err();
+        let e = check_disc_acceptance(|_, _, _, _| -0.5)
+            .unwrap_err()
+            .to_string();
         assert!(
             e.ends_with("returned -0.5, which is not a probability"),
             "{e}"
@@ -658,7 +676,8 @@ mod tests {
     fn disc_tolerance_needs_a_fine_enough_quadrature() {
         check_disc_acceptance(|rho, radius, lo, hi| midpoint(rho, radius, lo, hi, 1000)).unwrap();
         let e = check_disc_acceptance(|rho, radius, lo, hi| midpoint(rho, radius, lo, hi, 100))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(
             e.contains("is your integral over the step length fine enough"),
             "{e}"

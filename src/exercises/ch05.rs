@@ -16,7 +16,7 @@ use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use super::{Exercise, Verdict};
+use super::{Exercise, Verdict, wrong};
 use crate::film::{Film, Rgb, luminance};
 use crate::mcmc::chain::Transition;
 use crate::mcmc::recording::Recorder;
@@ -281,7 +281,7 @@ pub fn check_geometry_term(answer: fn(&Vertex, &Vertex) -> f64) -> Verdict {
         let (got, want) = (answer(&a, &b), geometry_term(&a, &b));
         let slack = G_TOL * want + G_TOL_ABS / (b.p - a.p).length_squared();
         if got.is_nan() || (got - want).abs() > slack {
-            return Err(format!(
+            return wrong(format!(
                 "geometry_term(a, b) with a = {}, b = {}: you returned {got}, expected \
                  {want}; {}",
                 describe(&a),
@@ -363,7 +363,7 @@ pub fn check_lambertian_pdf(answer: fn(DVec3, DVec3, DVec3) -> f64) -> Verdict {
     for (wo, wi, n) in lambertian_cases() {
         let (got, want) = (answer(wo, wi, n), bsdf::pdf(&surface, wo, wi, n));
         if !near(got, want, PDF_TOL) {
-            return Err(format!(
+            return wrong(format!(
                 "lambertian_pdf(wo = {wo}, wi = {wi}, n = {n}): you returned {got}, expected \
                  {want}; {}",
                 lambertian_hint(wo, wi, n, got, want)
@@ -452,7 +452,7 @@ pub fn check_light_pdf_solid_angle(answer: fn(f64, DVec3, DVec3, DVec3) -> f64) 
         let got = answer(pdf_area, p_ref, p_light, n);
         let want = area_to_solid_angle(pdf_area, p_ref, p_light, n);
         if !near(got, want, PDF_TOL) {
-            return Err(format!(
+            return wrong(format!(
                 "light_pdf_solid_angle(pdf_area = {pdf_area}, p_ref = {p_ref}, p_light = \
                  {p_light}, n_light = {n}): you returned {got}, expected {want}; {}",
                 light_hint(pdf_area, p_ref, p_light, n, got, want)
@@ -575,7 +575,7 @@ pub fn check_splat(answer: fn(f64, usize, u64, Rgb, f64) -> Rgb) -> Verdict {
                 let ok =
                     (0..3).all(|i| !got[i].is_nan() && (got[i] - want[i]).abs() <= SPLAT_TOL * m);
                 if !ok {
-                    return Err(format!(
+                    return wrong(format!(
                         "splat(b = {b}, pixels = {p}, mutations = {n}, f = {f:?}, w = {w}): you \
                          returned {got:?}, expected {want:?}; {}",
                         splat_hint(b, p, n, f, w, got, want)
@@ -738,27 +738,27 @@ fn split_hint(s: &SplitParts, got: f64, want: f64) -> String {
 /// [`Bidirectional::densities`] hands to the chain (`split_sum · lum(f(y))` times the two
 /// probabilities), to a relative [`SPLIT_TOL`].
 pub fn check_split_density(answer: fn(&PathSpace<'_>, &[Vertex]) -> f64) -> Verdict {
-    let scene = Scene::cornell_box(SPLIT_RESOLUTION).map_err(|e| e.0)?;
+    let scene = Scene::cornell_box(SPLIT_RESOLUTION)?;
     for (k, depth) in SPLIT_DEPTHS.into_iter().enumerate() {
         let space = PathSpace::new(&scene, depth);
         let mutation = Bidirectional::new(&space);
         let mut r = rng::stream(5, 10 + k as u64);
         let Some(mut x) = three_vertex_path(&space, &mut r) else {
-            return Err("split_density: no 3-vertex path of the Cornell box found".into());
+            return wrong("split_density: no 3-vertex path of the Cornell box found".into());
         };
         for i in 0..SPLIT_PATHS {
             let Some(y) = three_vertex_path(&space, &mut r) else {
-                return Err("split_density: no 3-vertex path of the Cornell box found".into());
+                return wrong("split_density: no 3-vertex path of the Cornell box found".into());
             };
             let Transition::Densities { forward: want, .. } = mutation.densities(&x, &y, 0, 2, 2)
             else {
-                return Err("split_density: the library returned no densities".into());
+                return wrong("split_density: the library returned no densities".into());
             };
             let got = answer(&space, &y.vertices);
             if !near(got, want, SPLIT_TOL) {
                 let s = split_parts(&space, &y.vertices);
                 let v = &y.vertices;
-                return Err(format!(
+                return wrong(format!(
                     "split_density(space with max_vertices = {}, y) for path {i} with y0 = {}, \
                      y1 = {} (normal {}), y2 = {} (normal {}): you returned {got}, expected \
                      {want}; {}. Here P_d = {}, P_a = {}, p_camera(y1) = {} and p_light(y1) = {} \

@@ -44,7 +44,8 @@ fn geometry_term_rejects_known_wrong_answers() {
         };
         c / d.length_squared()
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.starts_with("geometry_term(a, b) with a = a surface point at [0, 0, 0]")
             && e.contains("you returned 0.0426692")
@@ -58,7 +59,8 @@ fn geometry_term_rejects_known_wrong_answers() {
         let w = d.normalize();
         a.n_geo.dot(w).abs() * b.n_geo.dot(w).abs() / d.length_squared()
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("a = the pinhole at [0, 1, 3]"), "{e}");
     assert!(e.contains("a pinhole has no surface"), "{e}");
     // Signed cosines
@@ -66,11 +68,13 @@ fn geometry_term_rejects_known_wrong_answers() {
         let w = (b.p - a.p).normalize();
         -solution::geometry_term(a, b) * a.n_geo.dot(w).signum()
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("G is never negative"), "{e}");
     // The distance, not its square
     let e = check_geometry_term(|a, b| solution::geometry_term(a, b) * (b.p - a.p).length())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.ends_with("not by its square"), "{e}");
     // Near grazing the tolerance still separates a missing cosine
     let e = check_geometry_term(|a, b| {
@@ -81,7 +85,8 @@ fn geometry_term_rejects_known_wrong_answers() {
             solution::geometry_term(a, b)
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.contains("[1, 0, 0] with normal [-1, 0, 0]: you returned 1"),
         "{e}"
@@ -98,11 +103,14 @@ fn lambertian_pdf_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.starts_with("lambertian_pdf(wo = [0, 0, -1], wi = [-0.8660254037844386, 0, -0.5], n = [0, 0, 1]): you returned -0.159"), "{e}");
     assert!(e.ends_with("a density is never negative: use |cos θi|, since the normal may face away from wo and wi"), "{e}");
     // Transmission: no test of the side
-    let e = check_lambertian_pdf(|_, wi, n| wi.dot(n).abs() / PI).unwrap_err();
+    let e = check_lambertian_pdf(|_, wi, n| wi.dot(n).abs() / PI)
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("lambertian_pdf(wo = [0, 0, 1], wi = [-0.8660254037844386, 0, -0.5], n = [0, 0, 1]): you returned 0.159"), "{e}");
     assert!(
         e.ends_with("a Lambertian surface only reflects, so the density there is 0"),
@@ -116,10 +124,13 @@ fn lambertian_pdf_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.ends_with("you returned 0, expected 0.15915494309189535; the surface is two-sided: with wo below the normal, turn the normal to wo's side"), "{e}");
     // Without 1/π, uniform, the cosine of wo
-    let e = check_lambertian_pdf(|wo, wi, n| PI * solution::lambertian_pdf(wo, wi, n)).unwrap_err();
+    let e = check_lambertian_pdf(|wo, wi, n| PI * solution::lambertian_pdf(wo, wi, n))
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("lambertian_pdf(wo = [0, 0, 1], wi = [0, 0, 1], n = [0, 0, 1]): you returned 1, expected 0.3183"), "{e}");
     assert!(
         e.ends_with("you left out the 1 / π: ∫ cos θ dω over the hemisphere is π"),
@@ -132,7 +143,8 @@ fn lambertian_pdf_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.ends_with("1 / (2π) is the density of uniform directions on the hemisphere; these are cosine-weighted"), "{e}");
     let e = check_lambertian_pdf(|wo, wi, n| {
         if solution::lambertian_pdf(wo, wi, n) > 0.0 {
@@ -141,7 +153,8 @@ fn lambertian_pdf_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.starts_with("lambertian_pdf(wo = [0, 0, 1], wi = [0.8660254037844386, 0, 0.5], n = [0, 0, 1]): you returned 0.3183"), "{e}");
     assert!(
         e.ends_with("the cosine is that of wi, the direction drawn, not that of wo"),
@@ -159,7 +172,8 @@ fn light_pdf_solid_angle_rejects_known_wrong_answers() {
     }
     // The conversion the wrong way round
     let e = check_light_pdf_solid_angle(|pa, p, l, n| pa * cos(p, l, n).abs() / dist2(p, l))
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("light_pdf_solid_angle(pdf_area = 0.25, p_ref = [0, 0, 2], p_light = [0, 0, 0], n_light = [0, 0, 1]): you returned 0.0625, expected 1;"), "{e}");
     assert!(
         e.ends_with("here it is the other way round: p_ω = p_A d² / |cos θ|"),
@@ -167,17 +181,22 @@ fn light_pdf_solid_angle_rejects_known_wrong_answers() {
     );
     // d, not d²
     let e = check_light_pdf_solid_angle(|pa, p, l, n| pa * dist2(p, l).sqrt() / cos(p, l, n).abs())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.ends_with("you returned 0.5, expected 1; the solid angle falls with the square of the distance: d², not d"), "{e}");
     // Without the cosine: right straight above, wrong at 45°
-    let e = check_light_pdf_solid_angle(|pa, p, l, _| pa * dist2(p, l)).unwrap_err();
+    let e = check_light_pdf_solid_angle(|pa, p, l, _| pa * dist2(p, l))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("light_pdf_solid_angle(pdf_area = 0.25, p_ref = [2, 0, 2]"),
         "{e}"
     );
     assert!(e.ends_with("you left out the cosine at the light"), "{e}");
     // The signed cosine: negative behind the light
-    let e = check_light_pdf_solid_angle(|pa, p, l, n| pa * dist2(p, l) / cos(p, l, n)).unwrap_err();
+    let e = check_light_pdf_solid_angle(|pa, p, l, n| pa * dist2(p, l) / cos(p, l, n))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("light_pdf_solid_angle(pdf_area = 0.25, p_ref = [0, 1, -3]"),
         "{e}"
@@ -185,7 +204,8 @@ fn light_pdf_solid_angle_rejects_known_wrong_answers() {
     assert!(e.contains("a density is never negative"), "{e}");
     // Dividing by a zero cosine edge-on
     let e = check_light_pdf_solid_angle(|pa, p, l, n| pa * dist2(p, l) / cos(p, l, n).abs())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("light_pdf_solid_angle(pdf_area = 0.25, p_ref = [3, 1, 0], p_light = [0, 0, 0], n_light = [0, 0, 1]): you returned inf, expected 0"), "{e}");
     assert!(
         e.ends_with("return 0 rather than dividing by a zero cosine"),
@@ -219,7 +239,9 @@ fn library_splat_is_the_closed_form() {
 #[test]
 fn splat_rejects_known_wrong_answers() {
     // Without P
-    let e = check_splat(|b, _, n, f, w| solution::splat(b, 1, n, f, w)).unwrap_err();
+    let e = check_splat(|b, _, n, f, w| solution::splat(b, 1, n, f, w))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("splat(b = 12.5, pixels = 6, mutations = 64, f = [0.5, 0.5, 0.5], w = 1)")
             && e.ends_with("you left out the number of pixels P"),
@@ -233,15 +255,19 @@ fn splat_rejects_known_wrong_answers() {
         }
         f.map(|c| w * b * p as f64 / n as f64 * c / m)
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("f = [2.0, 0.0, 0.0], w = 1)"), "{e}");
     assert!(e.ends_with("not the mean of the channels"), "{e}");
     // Without the division by lum(f)
-    let e = check_splat(|b, p, n, f, w| f.map(|c| w * b * p as f64 / n as f64 * c)).unwrap_err();
+    let e = check_splat(|b, p, n, f, w| f.map(|c| w * b * p as f64 / n as f64 * c))
+        .unwrap_err()
+        .to_string();
     assert!(e.ends_with("you left out the division by lum(f)"), "{e}");
     // 0 / 0 for a black path
     let e = check_splat(|b, p, n, f, w| f.map(|c| w * b * p as f64 / n as f64 * c / luminance(f)))
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("f = [0.0, 0.0, 0.0], w = 1): you returned [NaN"),
         "{e}"
@@ -251,7 +277,9 @@ fn splat_rejects_known_wrong_answers() {
         "{e}"
     );
     // Without w
-    let e = check_splat(|b, p, n, f, _| solution::splat(b, p, n, f, 1.0)).unwrap_err();
+    let e = check_splat(|b, p, n, f, _| solution::splat(b, p, n, f, 1.0))
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("w = 0.25)") && e.ends_with("the weight w"),
         "{e}"
@@ -295,14 +323,18 @@ fn split_density_rejects_known_wrong_answers() {
             _ => f64::NAN,
         }
     }
-    let e = check_split_density(leave_out_light).unwrap_err();
+    let e = check_split_density(leave_out_light)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("split_density(space with max_vertices = 64, y) for path 0")
             && e.contains("you left out the split in which y1 is sampled from the light. Here P_d"),
         "{e}"
     );
     // Without the 1/2
-    let e = check_split_density(|s, y| 2.0 * solution::split_density(s, y)).unwrap_err();
+    let e = check_split_density(|s, y| 2.0 * solution::split_density(s, y))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("you left out the 1/2"), "{e}");
     // The light's density per solid angle
     let e = check_split_density(|s, y| {
@@ -311,7 +343,8 @@ fn split_density_rejects_known_wrong_answers() {
         let pp = deletion_probability(2, 2) * addition_probability(2, 2, false, 2, s.max_vertices);
         solution::split_density(s, y) + pp * 0.5 * (light_pdf_dir(y[2].n_geo, w21) - light_area)
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("the light's density is per solid angle"), "{e}");
     // P_a for unlimited paths, whatever the space allows
     let e = check_split_density(|s, y| {
@@ -321,7 +354,8 @@ fn split_density_rejects_known_wrong_answers() {
         };
         solution::split_density(&long, y)
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.starts_with("split_density(space with max_vertices = 3, y)")
             && e.contains("pass space.max_vertices"),
@@ -332,7 +366,8 @@ fn split_density_rejects_known_wrong_answers() {
         solution::split_density(s, y)
             / (deletion_probability(2, 2) * addition_probability(2, 2, false, 2, s.max_vertices))
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("(P_d) and this addition (P_a)"), "{e}");
 }
 
@@ -344,7 +379,8 @@ fn lens_offset_rejects_known_wrong_answers() {
         let t = 2.0 * PI * xi[1];
         [r * t.cos(), r * t.sin()]
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.starts_with(
             "the lengths |d| of lens_offset(r1 = 0.1, r2 = 12.8, xi) are not log-uniform"
@@ -352,26 +388,31 @@ fn lens_offset_rejects_known_wrong_answers() {
         "{e}"
     );
     // The angle from the same uniform as the length
-    let e =
-        check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [xi[0], xi[0]])).unwrap_err();
+    let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [xi[0], xi[0]]))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("are not independent"), "{e}");
     // Angles on half the circle only
     let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [xi[0], xi[1] / 2.0]))
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("the directions of lens_offset(r1 = 0.1, r2 = 12.8, xi) are not uniform"),
         "{e}"
     );
     // The other inversion: the right distribution, short steps at ξ0 = 0
     let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2, [1.0 - xi[0], xi[1]]))
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(
         e.starts_with("lens_offset(r1 = 0.1, r2 = 12.8, xi = [0.0, 0.0714")
             && e.contains("but r2 (r1 / r2)^xi[0] = 12.8"),
         "{e}"
     );
     // Past r2
-    let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2 * 1.01, xi)).unwrap_err();
+    let e = check_lens_offset(|r1, r2, xi| solution::lens_offset(r1, r2 * 1.01, xi))
+        .unwrap_err()
+        .to_string();
     assert!(e.ends_with("which is not in [r1, r2] = [0.1, 12.8]"), "{e}");
 }
 
@@ -386,7 +427,8 @@ fn lens_offset_density_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.starts_with("lens_offset_density(d, r1 = 0.1, r2 = 12.8) integrates to 16.44")
             && e.contains("not 1"),
@@ -395,7 +437,8 @@ fn lens_offset_density_rejects_known_wrong_answers() {
     // Without the 2π
     let e =
         check_lens_offset_density(|d, r1, r2| 2.0 * PI * solution::lens_offset_density(d, r1, r2))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
     assert!(e.contains("integrates to 6.28318"), "{e}");
     // Uniform on the annulus: integrates to one, but puts the mass in the wrong rings
     let e = check_lens_offset_density(|d, r1, r2| {
@@ -406,7 +449,8 @@ fn lens_offset_density_rejects_known_wrong_answers() {
             0.0
         }
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(
         e.starts_with(
             "lens_offset_density(d, r1 = 0.1, r2 = 12.8) integrates to one, but not in \
@@ -419,7 +463,8 @@ fn lens_offset_density_rejects_known_wrong_answers() {
         let r = d[0].hypot(d[1]).max(r1);
         1.0 / (2.0 * PI * r * r * (r2 / r1).ln())
     })
-    .unwrap_err();
+    .unwrap_err()
+    .to_string();
     assert!(e.contains("outside [r1, r2]"), "{e}");
 }
 

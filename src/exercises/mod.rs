@@ -24,8 +24,43 @@ pub mod runner;
 
 use serde::{Deserialize, Serialize};
 
+use crate::exponential::ExponentialError;
+use crate::motion_blur::image_chain::ImageChainError;
+use crate::motion_blur::scene::MotionSceneError;
+use crate::render::scene::SceneError;
+use crate::stats::StatsError;
+
+/// Why a check did not pass: the learner's answer is wrong, or the library could not set up
+/// the case it is checked on (the learner sees either message as the exercise's verdict).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum CheckError {
+    /// The first wrong case: what was returned and what was expected.
+    #[error("{0}")]
+    Wrong(String),
+    /// A statistic of the learner's samples could not be computed.
+    #[error(transparent)]
+    Stats(#[from] StatsError),
+    /// Chapter 3's scene could not be built.
+    #[error(transparent)]
+    MotionScene(#[from] MotionSceneError),
+    /// Chapter 3's image chain could not run.
+    #[error(transparent)]
+    ImageChain(#[from] ImageChainError),
+    /// Chapter 4's perturbation could not be built.
+    #[error(transparent)]
+    Exponential(#[from] ExponentialError),
+    /// Chapter 5's scene could not be built.
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+}
+
+/// A wrong answer: the message says which case, what was returned and what was expected.
+pub fn wrong<T>(message: String) -> Result<T, CheckError> {
+    Err(CheckError::Wrong(message))
+}
+
 /// The outcome of checking one exercise: `Err` explains what is wrong.
-pub type Verdict = Result<(), String>;
+pub type Verdict = Result<(), CheckError>;
 
 /// One exercise of a chapter whose learner's answers are an `A`.
 pub struct Exercise<A> {
@@ -118,7 +153,7 @@ pub fn show(x: f64) -> String {
 /// Checks that `got` is within `tol` (relative to max(1, |want|)) of `want`.
 pub fn close(what: &str, got: f64, want: f64, tol: f64) -> Verdict {
     if got.is_nan() || (got - want).abs() > tol * want.abs().max(1.0) {
-        Err(format!(
+        wrong(format!(
             "{what}: you returned {}, expected {}",
             show(got),
             show(want)
@@ -151,7 +186,7 @@ pub fn run_guarded(check: &dyn Fn() -> Verdict) -> CheckOutcome {
     std::panic::set_hook(hook);
     match result {
         Ok(Ok(())) => CheckOutcome::Done,
-        Ok(Err(why)) => CheckOutcome::Wrong(why),
+        Ok(Err(why)) => CheckOutcome::Wrong(why.to_string()),
         Err(payload) => {
             let msg = payload
                 .downcast_ref::<String>()
@@ -228,7 +263,7 @@ mod tests {
         assert!(close("x", 1.1, 1.0, 1e-9).is_err());
         assert!(close("x", f64::NAN, 1.0, 1e-9).is_err());
         assert_eq!(
-            close("x", 1e-10, 3e200, 1e-9).unwrap_err(),
+            close("x", 1e-10, 3e200, 1e-9).unwrap_err().to_string(),
             "x: you returned 1e-10, expected 3e200"
         );
         assert_eq!(show(0.25), "0.25");
@@ -237,7 +272,7 @@ mod tests {
         assert_eq!(show(f64::INFINITY), "inf");
         assert_eq!(run_guarded(&|| Ok(())), CheckOutcome::Done);
         assert_eq!(
-            run_guarded(&|| Err("case 3".into())),
+            run_guarded(&|| wrong("case 3".into())),
             CheckOutcome::Wrong("case 3".into())
         );
         // The message the `todo` macro of an unfinished stub panics with

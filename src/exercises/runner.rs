@@ -18,6 +18,19 @@ use serde::Serialize;
 
 use super::{Chapter, CheckOutcome, ExerciseInfo, chapters};
 
+/// Why the runner cannot check anything: a target it does not know, or cargo could not
+/// build the checkers (the message says which and why).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum RunnerError {
+    /// A chapter or exercise that does not exist, with the names that do.
+    #[error("{0}")]
+    UnknownTarget(String),
+    /// Cargo could not run, or could not build a checker for a reason other than the
+    /// learner's code.
+    #[error("{0}")]
+    Cargo(String),
+}
+
 /// Where the answers are and how to build and run their checkers.
 #[derive(Clone, Debug)]
 pub struct RunnerConfig {
@@ -63,7 +76,7 @@ pub type Selection = Vec<(usize, Vec<usize>)>;
 
 /// Reads `targets` (chapters such as `ch03`, exercises such as `1.2`; all if empty) into a
 /// [`Selection`]. A chapter or exercise named twice is checked once.
-pub fn select(chapters: &[Chapter], targets: &[String]) -> Result<Selection, String> {
+pub fn select(chapters: &[Chapter], targets: &[String]) -> Result<Selection, RunnerError> {
     let mut chosen: Vec<Vec<bool>> = chapters
         .iter()
         .map(|c| vec![targets.is_empty(); c.exercises.len()])
@@ -74,12 +87,12 @@ pub fn select(chapters: &[Chapter], targets: &[String]) -> Result<Selection, Str
         } else if let Some((k, i)) = find_exercise(chapters, t) {
             chosen[k][i] = true;
         } else {
-            return Err(format!(
+            return Err(RunnerError::UnknownTarget(format!(
                 "no chapter or exercise named '{t}': give a chapter ({}) or an exercise \
                  ({})",
                 chapter_names(chapters),
                 exercise_range(chapters)
-            ));
+            )));
         }
     }
     Ok(chosen
@@ -114,13 +127,13 @@ fn exercise_range(chapters: &[Chapter]) -> String {
 }
 
 /// The hint of exercise `id`, with where to answer it.
-pub fn hint(id: &str) -> Result<String, String> {
+pub fn hint(id: &str) -> Result<String, RunnerError> {
     let chapters = chapters();
     let (k, i) = find_exercise(&chapters, id).ok_or_else(|| {
-        format!(
+        RunnerError::UnknownTarget(format!(
             "no exercise named '{id}': give one of {}",
             exercise_range(&chapters)
-        )
+        ))
     })?;
     let (c, e) = (&chapters[k], &chapters[k].exercises[i]);
     Ok(format!(
@@ -174,7 +187,7 @@ pub fn checker_name(name: &str) -> String {
 /// passed in `METROPOLIS_EXERCISES_DIR`. Cargo's progress goes to stderr; its JSON messages
 /// give each chapter its executable or its first compile error. `Err` if cargo cannot run or
 /// fails for a reason other than a chapter's compile error (the library does not build).
-pub fn build(config: &RunnerConfig, names: &[&str]) -> Result<HashMap<String, Build>, String> {
+pub fn build(config: &RunnerConfig, names: &[&str]) -> Result<HashMap<String, Build>, RunnerError> {
     let mut builds = HashMap::new();
     let mut args: Vec<String> = vec![
         "build".into(),
@@ -205,10 +218,11 @@ pub fn build(config: &RunnerConfig, names: &[&str]) -> Result<HashMap<String, Bu
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .spawn()
-        .map_err(|e| format!("cannot run {}: {e}", config.cargo.display()))?;
+        .map_err(|e| RunnerError::Cargo(format!("cannot run {}: {e}", config.cargo.display())))?;
     let stdout = child.stdout.take().expect("stdout is piped");
     for line in std::io::BufReader::new(stdout).lines() {
-        let line = line.map_err(|e| format!("cannot read cargo's output: {e}"))?;
+        let line =
+            line.map_err(|e| RunnerError::Cargo(format!("cannot read cargo's output: {e}")))?;
         if let Some((name, b)) = read_message(&line, names) {
             match (builds.get(&name), &b) {
                 // Keep the first error of a chapter
@@ -221,16 +235,16 @@ pub fn build(config: &RunnerConfig, names: &[&str]) -> Result<HashMap<String, Bu
     }
     let status = child
         .wait()
-        .map_err(|e| format!("cargo did not finish: {e}"))?;
+        .map_err(|e| RunnerError::Cargo(format!("cargo did not finish: {e}")))?;
     let shown = |b: Build| match b {
         Build::DoesNotCompile(e) => Build::DoesNotCompile(shorten_paths(&e, config)),
         b => b,
     };
     let builds: HashMap<String, Build> = builds.into_iter().map(|(n, b)| (n, shown(b))).collect();
     if let Some(name) = names.iter().find(|n| !builds.contains_key(**n)) {
-        return Err(format!(
+        return Err(RunnerError::Cargo(format!(
             "cargo could not build the checker of {name} ({status}); its messages are above"
-        ));
+        )));
     }
     Ok(builds)
 }
@@ -493,7 +507,7 @@ pub fn check(
     config: &RunnerConfig,
     selection: &Selection,
     on_chapter: &mut dyn FnMut(&ChapterReport, &[ExerciseReport]),
-) -> Result<Report, String> {
+) -> Result<Report, RunnerError> {
     let chapters = chapters();
     let names: Vec<&str> = selection.iter().map(|(k, _)| chapters[*k].name).collect();
     let builds = build(config, &names)?;
@@ -618,7 +632,7 @@ mod tests {
             select(&c, &strings(&["3.2", "1.2", "1.2", "ch01"])).unwrap(),
             vec![(0, vec![0, 1, 2, 3]), (2, vec![1])]
         );
-        let e = select(&c, &strings(&["1.9"])).unwrap_err();
+        let e = select(&c, &strings(&["1.9"])).unwrap_err().to_string();
         assert!(
             e.starts_with("no chapter or exercise named '1.9': give a chapter (ch01 to ch05)"),
             "{e}"
@@ -634,6 +648,7 @@ mod tests {
         assert!(
             hint("ch01")
                 .unwrap_err()
+                .to_string()
                 .starts_with("no exercise named 'ch01'")
         );
     }

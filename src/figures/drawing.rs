@@ -12,7 +12,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::prelude::*;
 use plotters::style::{FontStyle, RGBColor, register_font};
 
-use super::plot::PlotError;
+use super::plot::{FigureError, PlotError, invalid};
 
 /// The largest width or height accepted, to catch a swapped or garbage size early.
 pub(super) const MAX_SIDE: u32 = 16_384;
@@ -51,7 +51,7 @@ pub(super) const REFERENCE_COLOR: RGBColor = RGBColor(0x40, 0x40, 0x40);
 /// A chart with checked data, ready to be drawn on any backend.
 pub(super) trait Figure {
     fn size(&self) -> (u32, u32);
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError>;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -59,28 +59,28 @@ pub(super) trait Figure {
 
 /// Registers DejaVu Sans as "sans-serif" (regular and bold) the first time it is called, so
 /// that a machine without system fonts draws the same figure.
-pub(super) fn ensure_fonts() -> Result<(), String> {
-    static FONTS: OnceLock<Result<(), String>> = OnceLock::new();
+pub(super) fn ensure_fonts() -> Result<(), FigureError> {
+    static FONTS: OnceLock<Result<(), FigureError>> = OnceLock::new();
     FONTS
         .get_or_init(|| {
             register_font(FONT, FontStyle::Normal, dejavu::sans::regular())
-                .map_err(|_| "the built-in DejaVu Sans font could not be read".to_string())?;
+                .map_err(|_| FigureError::Font("DejaVu Sans"))?;
             register_font(FONT, FontStyle::Bold, dejavu::sans::bold())
-                .map_err(|_| "the built-in DejaVu Sans Bold font could not be read".to_string())
+                .map_err(|_| FigureError::Font("DejaVu Sans Bold"))
         })
         .clone()
 }
 
-/// Turns a drawing error into a message.
-pub(super) fn drawing<E: fmt::Display>(e: E) -> String {
-    format!("drawing failed: {e}")
+/// A drawing error of plotters' backends.
+pub(super) fn drawing<E: fmt::Display>(e: E) -> FigureError {
+    FigureError::Drawing(e.to_string())
 }
 
 /// Draws `figure` in the format `path` asks for and writes the file atomically.
 pub(super) fn render<F: Figure>(path: &Path, figure: &F) -> Result<(), PlotError> {
-    let fail = |message: String| PlotError {
+    let fail = |problem: FigureError| PlotError {
         path: path.to_path_buf(),
-        message,
+        problem,
     };
     let ext = path
         .extension()
@@ -90,21 +90,21 @@ pub(super) fn render<F: Figure>(path: &Path, figure: &F) -> Result<(), PlotError
         Some("svg") => true,
         Some("png") => false,
         Some(other) => {
-            return Err(fail(format!(
+            return invalid(format!(
                 "unknown figure format \".{other}\" (use .svg or .png)"
-            )));
+            ))
+            .map_err(fail);
         }
         None => {
-            return Err(fail(
-                "the file name has no extension (use .svg or .png)".into(),
-            ));
+            return invalid("the file name has no extension (use .svg or .png)").map_err(fail);
         }
     };
     let size @ (w, h) = figure.size();
     if !(64..=MAX_SIDE).contains(&w) || !(64..=MAX_SIDE).contains(&h) {
-        return Err(fail(format!(
+        return invalid(format!(
             "size {w}x{h} pixels is out of range (64 to {MAX_SIDE} per side)"
-        )));
+        ))
+        .map_err(fail);
     }
     ensure_fonts().map_err(fail)?;
     let bytes = if svg {
@@ -122,20 +122,23 @@ pub(super) fn render<F: Figure>(path: &Path, figure: &F) -> Result<(), PlotError
             figure.draw(&root).map_err(fail)?;
             root.present().map_err(|e| fail(drawing(e)))?;
         }
-        let image = image::RgbImage::from_raw(w, h, rgb)
-            .ok_or_else(|| fail("pixel buffer has the wrong size".to_string()))?;
+        let image = image::RgbImage::from_raw(w, h, rgb).ok_or_else(|| {
+            fail(FigureError::Invalid(
+                "pixel buffer has the wrong size".into(),
+            ))
+        })?;
         let mut png = Vec::new();
         image
             .write_to(&mut io::Cursor::new(&mut png), image::ImageFormat::Png)
-            .map_err(|e| fail(format!("PNG encoding failed: {e}")))?;
+            .map_err(|e| fail(FigureError::Png(e.to_string())))?;
         png
     };
     crate::figures::output::write_atomic(path, &bytes)
-        .map_err(|e| fail(format!("cannot write the file: {}", e.message)))
+        .map_err(|e| fail(FigureError::Write(e.message)))
 }
 
 /// Width of `text` in pixels at font `size` (bold for titles).
-pub(super) fn text_width(text: &str, size: f64, bold: bool) -> Result<f64, String> {
+pub(super) fn text_width(text: &str, size: f64, bold: bool) -> Result<f64, FigureError> {
     let style = if bold {
         FontStyle::Bold
     } else {
@@ -144,7 +147,10 @@ pub(super) fn text_width(text: &str, size: f64, bold: bool) -> Result<f64, Strin
     let (w, _) = (FONT, size, style)
         .into_font()
         .box_size(text)
-        .map_err(|e| format!("cannot measure text \"{text}\": {e}"))?;
+        .map_err(|e| FigureError::Text {
+            text: text.to_string(),
+            message: e.to_string(),
+        })?;
     Ok(w as f64)
 }
 
@@ -152,7 +158,7 @@ pub(super) fn text_width(text: &str, size: f64, bold: bool) -> Result<f64, Strin
 pub(super) fn title_area<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     title: &str,
-) -> Result<DrawingArea<DB, Shift>, String> {
+) -> Result<DrawingArea<DB, Shift>, FigureError> {
     root.fill(&WHITE).map_err(drawing)?;
     let inner = root.margin(MARGIN, MARGIN, MARGIN, MARGIN);
     if title.is_empty() {
@@ -246,7 +252,7 @@ pub(super) fn fraction(v: f64, (lo, hi): (f64, f64), log: bool) -> f64 {
 }
 
 /// The legend's size as fractions of the plotting area (of a figure of `size` pixels).
-pub(super) fn legend_extent(names: &[&str], size: (u32, u32)) -> Result<(f64, f64), String> {
+pub(super) fn legend_extent(names: &[&str], size: (u32, u32)) -> Result<(f64, f64), FigureError> {
     let mut widest: f64 = 0.0;
     for n in names {
         widest = widest.max(text_width(n, LEGEND_SIZE, false)?);
@@ -384,7 +390,7 @@ pub(super) fn frame<'a, DB, X, Y>(
     (x_desc, y_desc): (&str, &str),
     x_ticks: XTicks<'_>,
     y_fmt: &dyn Fn(&f64) -> String,
-) -> Result<ChartContext<'a, DB, Cartesian2d<X::CoordDescType, Y::CoordDescType>>, String>
+) -> Result<ChartContext<'a, DB, Cartesian2d<X::CoordDescType, Y::CoordDescType>>, FigureError>
 where
     DB: DrawingBackend,
     X: AsRangedCoord<Value = f64>,
@@ -427,7 +433,7 @@ where
 pub(super) fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
     chart: &mut ChartContext<'a, DB, CT>,
     corner: SeriesLabelPosition,
-) -> Result<(), String> {
+) -> Result<(), FigureError> {
     chart
         .configure_series_labels()
         .position(corner)

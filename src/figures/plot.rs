@@ -20,12 +20,46 @@ pub const HALF_WIDTH_SIZE: (u32, u32) = (480, 360);
 
 /// Why a figure could not be written: the output path and what went wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("figure {}: {message}", path.display())]
+#[error("figure {}: {problem}", path.display())]
 pub struct PlotError {
     /// The figure file that was asked for.
     pub path: PathBuf,
-    /// What went wrong, in words.
-    pub message: String,
+    /// What went wrong.
+    pub problem: FigureError,
+}
+
+/// What went wrong drawing or writing a figure ([`PlotError`] adds which file).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FigureError {
+    /// The chart's data, its size or its file name cannot make a figure; the message says
+    /// which and why.
+    #[error("{0}")]
+    Invalid(String),
+    /// One of the embedded fonts (named) could not be registered.
+    #[error("the built-in {0} font could not be read")]
+    Font(&'static str),
+    /// A label could not be measured.
+    #[error("cannot measure text \"{text}\": {message}")]
+    Text {
+        /// The label.
+        text: String,
+        /// The font library's message.
+        message: String,
+    },
+    /// plotters could not draw on its backend.
+    #[error("drawing failed: {0}")]
+    Drawing(String),
+    /// The drawn pixels could not be encoded as PNG.
+    #[error("PNG encoding failed: {0}")]
+    Png(String),
+    /// The encoded figure could not be written.
+    #[error("cannot write the file: {0}")]
+    Write(String),
+}
+
+/// A figure that cannot be made from what it was given, saying why.
+pub(super) fn invalid<T>(message: impl Into<String>) -> Result<T, FigureError> {
+    Err(FigureError::Invalid(message.into()))
 }
 
 /// One curve of a [`LineChart`]: a name for the legend and its points in drawing order.
@@ -266,9 +300,9 @@ impl Figure for LineChart<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         if self.series.is_empty() {
-            return Err("no series to draw".to_string());
+            return invalid("no series to draw");
         }
         // Step 1: the drawable points, and the ranges around them.
         let ok = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
@@ -296,7 +330,7 @@ impl Figure for LineChart<'_> {
             } else {
                 ""
             };
-            return Err(format!(
+            return invalid(format!(
                 "nothing to draw: every point of every series is non-finite{log}"
             ));
         };
@@ -310,7 +344,7 @@ impl Figure for LineChart<'_> {
         let x = fit(xs, self.log_x, 0.03);
         let mut y = match self.y_range {
             Some((lo, hi)) if lo < hi && (!self.log_y || lo > 0.0) => (lo, hi),
-            Some((lo, hi)) => return Err(format!("y range [{lo}, {hi}] is empty or invalid")),
+            Some((lo, hi)) => return invalid(format!("y range [{lo}, {hi}] is empty or invalid")),
             None => fit(ys, self.log_y, 0.05),
         };
 
@@ -408,23 +442,23 @@ impl Figure for HistogramChart<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let (edges, density) = (self.bin_edges, self.density);
         if density.is_empty() {
-            return Err("the histogram has no bins".to_string());
+            return invalid("the histogram has no bins");
         }
         if edges.len() != density.len() + 1 {
-            return Err(format!(
+            return invalid(format!(
                 "{} bin edges for {} densities (need one edge more than densities)",
                 edges.len(),
                 density.len()
             ));
         }
         if let Some(i) = edges.iter().position(|e| !e.is_finite()) {
-            return Err(format!("bin edge {i} is {}", edges[i]));
+            return invalid(format!("bin edge {i} is {}", edges[i]));
         }
         if let Some(i) = edges.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(format!(
+            return invalid(format!(
                 "bin edges must increase, but edge {} = {} is not above edge {i} = {}",
                 i + 1,
                 edges[i + 1],
@@ -432,7 +466,7 @@ impl Figure for HistogramChart<'_> {
             ));
         }
         if let Some(i) = density.iter().position(|d| !d.is_finite() || *d < 0.0) {
-            return Err(format!(
+            return invalid(format!(
                 "density of bin {i} is {} (must be finite and not negative)",
                 density[i]
             ));
@@ -455,7 +489,7 @@ impl Figure for HistogramChart<'_> {
                 .collect(),
         };
         if self.exact_pdf.is_some() && pdf.is_empty() {
-            return Err(format!("the exact pdf has no finite value on [{a}, {b}]"));
+            return invalid(format!("the exact pdf has no finite value on [{a}, {b}]"));
         }
         // The tallest bar or the exact curve, but a spike of the exact density (an integrable
         // pole) is cut at three times the tallest bar
@@ -539,16 +573,16 @@ impl Figure for BarChart<'_> {
         self.size
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), FigureError> {
         let (n, groups) = (self.categories.len(), self.groups.len());
         if n == 0 {
-            return Err("the bar chart has no categories".to_string());
+            return invalid("the bar chart has no categories");
         }
         if groups == 0 {
-            return Err("the bar chart has no values".to_string());
+            return invalid("the bar chart has no values");
         }
         if let Some(g) = self.groups.iter().find(|g| g.values.len() != n) {
-            return Err(format!(
+            return invalid(format!(
                 "group \"{}\" has {} values for {n} categories",
                 g.name,
                 g.values.len()
@@ -556,12 +590,12 @@ impl Figure for BarChart<'_> {
         }
         let values = || self.groups.iter().flat_map(|g| &g.values).copied();
         if !values().any(f64::is_finite) {
-            return Err("nothing to draw: every bar value is non-finite".to_string());
+            return invalid("nothing to draw: every bar value is non-finite");
         }
         if let Some((name, r)) = self.reference
             && !r.is_finite()
         {
-            return Err(format!("reference \"{name}\" is {r}"));
+            return invalid(format!("reference \"{name}\" is {r}"));
         }
         // Step 1: the vertical range: from 0 (or below the lowest bar) to above the highest,
         // with room for the printed values.
@@ -577,7 +611,7 @@ impl Figure for BarChart<'_> {
             hi + room * span,
         ));
         if y.0 >= y.1 || y.0.is_nan() || y.1.is_nan() {
-            return Err(format!("y range [{}, {}] is empty", y.0, y.1));
+            return invalid(format!("y range [{}, {}] is empty", y.0, y.1));
         }
         // Category i spans [i - 0.5, i + 0.5] (so that plotters puts its ticks on the
         // categories); group j's bar takes its share of the middle 80%.

@@ -280,11 +280,11 @@ fn nothing_drawable_is_an_error_naming_the_file() {
     );
     assert_eq!(err.path, path);
     assert!(err.to_string().contains("nan.svg"), "{err}");
-    assert!(err.message.contains("non-finite"), "{err}");
+    assert!(err.problem.to_string().contains("non-finite"), "{err}");
     // Positive-only data on a log axis: all points at or below zero fail too.
     let err = lines(&[Series::new("neg", vec![(1.0, -1.0), (2.0, 0.0)])], true);
-    assert!(err.message.contains("log axis"), "{err}");
-    assert!(lines(&[], false).message.contains("no series"));
+    assert!(err.problem.to_string().contains("log axis"), "{err}");
+    assert!(lines(&[], false).problem.to_string().contains("no series"));
     let categories = ["a".to_string()];
     let nan = [BarGroup {
         name: "g".into(),
@@ -297,7 +297,7 @@ fn nothing_drawable_is_an_error_naming_the_file() {
     };
     let err = bars.write(&path).unwrap_err();
     assert!(
-        err.message.contains("non-finite") && err.path == path,
+        err.problem.to_string().contains("non-finite") && err.path == path,
         "{err}"
     );
     assert!(
@@ -316,7 +316,7 @@ fn unknown_or_missing_extension_is_an_error() {
         let path = dir.join(name);
         let err = log_chart(&series).write(&path).unwrap_err();
         assert_eq!(err.path, path);
-        assert!(err.message.contains(".svg or .png"), "{err}");
+        assert!(err.problem.to_string().contains(".svg or .png"), "{err}");
     }
     // Upper case is accepted.
     log_chart(&series)
@@ -338,7 +338,8 @@ fn bad_histograms_and_bars_are_errors() {
         }
         .write(path)
         .unwrap_err()
-        .message
+        .problem
+        .to_string()
     };
     assert!(one(&[0.0, 1.0], &[], None).contains("no bins"));
     assert!(one(&[0.0, 1.0], &[1.0, 2.0], None).contains("2 bin edges for 2 densities"));
@@ -362,7 +363,8 @@ fn bad_histograms_and_bars_are_errors() {
         chart
             .write(path)
             .unwrap_err()
-            .message
+            .problem
+            .to_string()
             .contains("1 values for 2")
     );
     let fine = [BarGroup {
@@ -378,7 +380,8 @@ fn bad_histograms_and_bars_are_errors() {
         chart
             .write(path)
             .unwrap_err()
-            .message
+            .problem
+            .to_string()
             .contains("reference \"r\"")
     );
     let chart = BarChart {
@@ -390,7 +393,8 @@ fn bad_histograms_and_bars_are_errors() {
         chart
             .write(path)
             .unwrap_err()
-            .message
+            .problem
+            .to_string()
             .contains("out of range")
     );
     assert!(!path.exists());

@@ -15,7 +15,7 @@ use serde::Serialize;
 use serde_json::Value;
 
 pub use super::{Error, Progress};
-use crate::app::cli::{parse_positive, parse_probability, parse_size, parse_spp};
+use crate::app::cli::{FlagsError, parse_positive, parse_probability, parse_size, parse_spp};
 use crate::figures::error_image::{ErrorScale, error_image};
 use crate::figures::output::{self, file_label};
 use crate::figures::plot::{LineChart, Series, with_power_law};
@@ -82,7 +82,7 @@ pub struct Config {
 impl crate::app::cli::ChapterFlags for Config {
     type Config = Config;
     /// The flags' settings with `--seed`, the budgets in increasing order, each once.
-    fn config(mut self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
+    fn config(mut self, common: &crate::app::cli::CommonArgs) -> Result<Config, FlagsError> {
         self.seed = common.seed;
         self.spp_list.sort_unstable();
         self.spp_list.dedup();

@@ -21,7 +21,7 @@ use serde_json::Value;
 use super::ch03::{self, Measured, Setup, render_seed};
 pub use super::{Error, Progress};
 use crate::app::cli::{
-    ChapterFlags, CommonArgs, parse_positive, parse_probability, parse_size, parse_spp,
+    ChapterFlags, CommonArgs, FlagsError, parse_positive, parse_probability, parse_size, parse_spp,
 };
 use crate::exponential::ExponentialPerturbation;
 use crate::figures::error_image::ErrorScale;
@@ -121,7 +121,7 @@ impl ChapterFlags for Flags {
     type Config = Config;
     /// The defaults of [`Config::new`] at the flags' size, with the flags' budgets (in
     /// increasing order, each once), reference, study budget, chains and P(new sample).
-    fn config(self, common: &CommonArgs) -> Result<Config, String> {
+    fn config(self, common: &CommonArgs) -> Result<Config, FlagsError> {
         let mut spp_list = self.spp;
         spp_list.sort_unstable();
         spp_list.dedup();

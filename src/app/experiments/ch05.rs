@@ -18,7 +18,9 @@ use super::ch05_summary::{
     finite_or_zero, mutation_stats, pss_summary,
 };
 pub use super::{Error, Progress};
-use crate::app::cli::{parse_count, parse_positive, parse_probability, parse_size, parse_spp};
+use crate::app::cli::{
+    FlagsError, parse_count, parse_positive, parse_probability, parse_size, parse_spp,
+};
 use crate::app::memory;
 use crate::figures::error_image::{ErrorScale, error_image};
 use crate::figures::output;
@@ -225,7 +227,7 @@ pub struct Config {
 impl crate::app::cli::ChapterFlags for Config {
     type Config = Config;
     /// The flags' settings with `--seed`; refuses a small-step range that is not one.
-    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, String> {
+    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, FlagsError> {
         // The integrator's small step, and with --compare both primary-sample integrators'
         let compared: &[Integrator] = if self.compare.run {
             &[Integrator::Pssmlt, Integrator::Mmlt]
@@ -234,8 +236,10 @@ impl crate::app::cli::ChapterFlags for Config {
         };
         for &i in std::iter::once(&self.integrator).chain(compared) {
             let s = self.small_step_of(i);
-            SmallStep::new(s.s1, s.s2)
-                .map_err(|e| format!("--small-step-min/--small-step-max ({}): {e}", i.name()))?;
+            SmallStep::new(s.s1, s.s2).map_err(|why| FlagsError {
+                flags: format!("--small-step-min/--small-step-max ({})", i.name()),
+                why,
+            })?;
         }
         Ok(Config {
             seed: common.seed,

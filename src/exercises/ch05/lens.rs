@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 
 use super::{Verdict, near};
+use crate::exercises::wrong;
 use crate::exponential::ExponentialPerturbation;
 use crate::rng::{self, uniform};
 use crate::stats::gof;
@@ -42,7 +43,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
     let alarm = LENS_FALSE_ALARM / (3 * LENS_RANGES.len()) as f64;
     for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
         let call = |xi: [f64; 2]| format!("lens_offset(r1 = {r1}, r2 = {r2}, xi = {xi:?})");
-        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0).map_err(|e| e.to_string())?;
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
         // 1. Finite offsets of length in [r1, r2]
         let mut r = rng::stream(5, 20 + k as u64);
         let (mut lengths, mut angles) = (Vec::with_capacity(LENS_N), Vec::with_capacity(LENS_N));
@@ -55,7 +56,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
                 || len < r1 * (1.0 - 1e-12)
                 || len > r2 * (1.0 + 1e-12)
             {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {d:?} of length {len}, which is not in [r1, r2] = [{r1}, {r2}]",
                     call(xi)
                 ));
@@ -70,7 +71,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
         // 2. Log-uniform lengths, uniform directions, independent of each other
         let ks = gof::ks(&lengths, |s| exact.radius_cdf(s))?;
         if ks.p_value < alarm {
-            return Err(format!(
+            return wrong(format!(
                 "the lengths |d| of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not log-uniform: \
                  over {LENS_N} uniform pairs their largest gap from the CDF ln(r / r1) / \
                  ln(r2 / r1) is {:.4}, p = {:.2e} (a KS test, false alarm {alarm:.1e}); ln |d| \
@@ -80,7 +81,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
         }
         let ks = gof::ks(&angles, |a| a.clamp(0.0, 1.0))?;
         if ks.p_value < alarm {
-            return Err(format!(
+            return wrong(format!(
                 "the directions of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not uniform: over \
                  {LENS_N} uniform pairs the largest gap of their angle's CDF from θ / 2π is \
                  {:.4}, p = {:.2e} (a KS test, false alarm {alarm:.1e}); the angle must be \
@@ -90,7 +91,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
         }
         let chi = gof::chi_square(&cells, &[1.0 / 16.0; 16], LENS_N as f64)?;
         if chi.p_value < alarm {
-            return Err(format!(
+            return wrong(format!(
                 "the length and the direction of lens_offset(r1 = {r1}, r2 = {r2}, xi) are not \
                  independent: counted in 4 × 4 cells (length quartile × quadrant), \
                  chi-square = {:.1} with {} degrees of freedom, p = {:.2e} (false alarm \
@@ -104,7 +105,7 @@ pub fn check_lens_offset(answer: fn(f64, f64, [f64; 2]) -> [f64; 2]) -> Verdict 
             let d = answer(r1, r2, xi);
             let (got, want) = (d[0].hypot(d[1]), r2 * (r1 / r2).powf(xi0));
             if !near(got, want, LENS_TOL) {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {d:?} of length {got}, but r2 (r1 / r2)^xi[0] = {want}: your \
                      lengths look log-uniform, but the length must be this function of xi[0] \
                      (the mutation's inversion, long steps at xi[0] = 0)",
@@ -170,13 +171,13 @@ pub const RING_TOL: f64 = 1e-6;
 pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdict {
     for (k, &(r1, r2)) in LENS_RANGES.iter().enumerate() {
         let call = |d: [f64; 2]| format!("lens_offset_density(d = {d:?}, r1 = {r1}, r2 = {r2})");
-        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0).map_err(|e| e.to_string())?;
+        let exact = ExponentialPerturbation::new(r1, r2, 1.0, 1.0)?;
         // 1. Zero where no offset is proposed
         for len in [0.0, r1 * (1.0 - 1e-6), r2 * (1.0 + 1e-6), 10.0 * r2] {
             let d = [0.8 * len, -0.6 * len];
             let t = answer(d, r1, r2);
             if t != 0.0 {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {t}, expected 0: the length |d| = {len} is outside [r1, r2], \
                      so the perturbation never proposes it",
                     call(d)
@@ -195,13 +196,13 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
             );
             let (t, u) = (answer(d, r1, r2), answer(e, r1, r2));
             if !(t.is_finite() && t >= 0.0) {
-                return Err(format!(
+                return wrong(format!(
                     "{} returned {t}: a density is a finite number ≥ 0",
                     call(d)
                 ));
             }
             if (t - u).abs() > 1e-9 * t.max(u) {
-                return Err(format!(
+                return wrong(format!(
                     "{} = {t} but {} = {u}: the direction is uniform, so the density depends \
                      on |d| alone",
                     call(d),
@@ -212,7 +213,7 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
         // 3. One over the annulus
         let total = ring_integral(answer, r1, r2, r1, r2, 4000);
         if total.is_nan() || (total - 1.0).abs() > RING_TOL {
-            return Err(format!(
+            return wrong(format!(
                 "lens_offset_density(d, r1 = {r1}, r2 = {r2}) integrates to {total} over the \
                  annulus r1 ≤ |d| ≤ r2, not 1: it must be a density over area in the image \
                  plane, the length's density p(r) = 1 / (r ln(r2 / r1)) spread over the circle \
@@ -243,7 +244,7 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
                     z(a).total_cmp(&z(b))
                 })
                 .unwrap_or(0);
-            return Err(format!(
+            return wrong(format!(
                 "lens_offset_density(d, r1 = {r1}, r2 = {r2}) integrates to one, but not in the \
                  right places: it gives the ring {:.3} ≤ |d| < {:.3} the probability {:.4}, and \
                  the perturbation lands there {:.4} of the time ({RING_N} offsets; chi-square \
@@ -260,7 +261,7 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
         for (i, e) in edges.windows(2).enumerate() {
             let want = (e[1] / e[0]).ln() / log_ratio;
             if (probs[i] - want).abs() > RING_TOL {
-                return Err(format!(
+                return wrong(format!(
                     "lens_offset_density(d, r1 = {r1}, r2 = {r2}) gives the ring {} ≤ |d| < {} \
                      the probability {}, expected ln(b / a) / ln(r2 / r1) = {want}",
                     e[0], e[1], probs[i]
@@ -275,7 +276,7 @@ pub fn check_lens_offset_density(answer: fn([f64; 2], f64, f64) -> f64) -> Verdi
             let want = exact.radius_pdf(len) / (2.0 * PI * len);
             let got = answer(d, r1, r2);
             if !near(got, want, 1e-9) {
-                return Err(format!(
+                return wrong(format!(
                     "{}: you returned {got}, expected p(|d|) / (2π |d|) = {want}",
                     call(d)
                 ));
