@@ -78,3 +78,75 @@ pub mod mlt;
 pub mod app;
 
 pub mod exercises;
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+    use std::path::{Path, PathBuf};
+
+    /// Every `.rs` file under `dir`, recursively.
+    fn sources(dir: &Path, files: &mut Vec<PathBuf>) {
+        for entry in std::fs::read_dir(dir).expect("src/ is readable") {
+            let path = entry.expect("a readable entry").path();
+            if path.is_dir() {
+                sources(&path, files);
+            } else if path.extension().is_some_and(|e| e == "rs") {
+                files.push(path);
+            }
+        }
+    }
+
+    /// The names declared by `pub struct`, `pub enum`, `pub type` and `pub trait` in `text`.
+    fn public_types(text: &str) -> Vec<&str> {
+        let mut names = vec![];
+        for keyword in ["pub struct ", "pub enum ", "pub type ", "pub trait "] {
+            for (at, _) in text.match_indices(keyword) {
+                let rest = &text[at + keyword.len()..];
+                let end = rest
+                    .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+                    .unwrap_or(rest.len());
+                if end > 0 {
+                    names.push(&rest[..end]);
+                }
+            }
+        }
+        names
+    }
+
+    /// One name, one concept: no two public types of the library share a name, so that a
+    /// name found in the docs or an error message says which chapter's type it is.
+    #[test]
+    fn no_two_public_types_share_a_name() {
+        let mut files = vec![];
+        sources(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("src"),
+            &mut files,
+        );
+        assert!(files.len() > 50, "found only {} sources", files.len());
+        let texts: Vec<(PathBuf, String)> = files
+            .into_iter()
+            .map(|f| {
+                let text = std::fs::read_to_string(&f).expect("a readable source");
+                (f, text)
+            })
+            .collect();
+        let mut wherever: BTreeMap<&str, Vec<&Path>> = BTreeMap::new();
+        for (file, text) in &texts {
+            for name in public_types(text) {
+                wherever.entry(name).or_default().push(file);
+            }
+        }
+        let shared: Vec<_> = wherever.iter().filter(|(_, at)| at.len() > 1).collect();
+        assert!(
+            shared.is_empty(),
+            "public types that share a name: {shared:?}"
+        );
+        // Split so that this file declares no such names itself
+        let sample = concat!(
+            "pub ",
+            "struct A<T>; pub(crate) struct B; pub ",
+            "enum C {}"
+        );
+        assert_eq!(public_types(sample), ["A", "C"]);
+    }
+}

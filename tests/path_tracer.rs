@@ -144,13 +144,13 @@ fn a_render_cancelled_before_it_starts_writes_nothing() {
     let out = std::env::temp_dir().join(format!("metropolis-ch05-cancel-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     std::fs::create_dir_all(&out).unwrap();
-    let cfg = ch05::Config {
+    let cfg = ch05::LightTransportConfig {
         width: Some(8),
         height: Some(6),
         spp: 4,
         bootstrap: Some(500),
         chains: Some(4),
-        ..ch05::Config::new(1)
+        ..ch05::LightTransportConfig::new(1)
     };
     let scene = ch05::load_scene(&cfg).unwrap();
     // Path tracing, BDPT, and MLT stopped in its bootstrap: no sample, no image
@@ -159,7 +159,7 @@ fn a_render_cancelled_before_it_starts_writes_nothing() {
         ch05::Integrator::Bdpt,
         ch05::Integrator::Mlt,
     ] {
-        let cfg = ch05::Config {
+        let cfg = ch05::LightTransportConfig {
             integrator,
             ..cfg.clone()
         };

@@ -7,7 +7,7 @@ use metropolis::app::cli::Cli;
 use metropolis::app::experiments::ch01;
 
 fn main() {
-    let (common, cfg) = Cli::<ch01::Config>::parse_about(
+    let (common, cfg) = Cli::<ch01::TwoStateConfig>::parse_about(
         "Chapter 1: Metropolis sampling on two states, f(a) = 9, f(b) = 1",
     );
     common.run_chapter("ch01_two_state", ch01::work(&cfg), |out, progress| {

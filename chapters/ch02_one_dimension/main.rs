@@ -7,7 +7,7 @@ use metropolis::app::cli::Cli;
 use metropolis::app::experiments::ch02;
 
 fn main() {
-    let (common, cfg) = Cli::<ch02::Config>::parse_about(
+    let (common, cfg) = Cli::<ch02::OneDimConfig>::parse_about(
         "Chapter 2: Metropolis sampling of f(x) = (x - 0.5)^2 in one dimension",
     );
     common.run_chapter("ch02_one_dimension", ch02::work(&cfg), |out, progress| {

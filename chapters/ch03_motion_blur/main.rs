@@ -8,7 +8,7 @@ use metropolis::app::cli::Cli;
 use metropolis::app::experiments::ch03;
 
 fn main() {
-    let (common, cfg) = Cli::<ch03::Config>::parse_about(
+    let (common, cfg) = Cli::<ch03::MotionBlurConfig>::parse_about(
         "Chapter 3: Metropolis sampling of a motion-blurred image against stratified sampling",
     );
     common.run_chapter("ch03_motion_blur", ch03::work(&cfg), |out, progress| {

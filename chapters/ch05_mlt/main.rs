@@ -11,7 +11,7 @@ use metropolis::app::experiments::{ch05, ch05_compare};
 use metropolis::app::signals::Interrupt;
 
 fn main() {
-    let (common, cfg) = Cli::<ch05::Config>::parse_about(
+    let (common, cfg) = Cli::<ch05::LightTransportConfig>::parse_about(
         "Chapter 5: render an OBJ scene by Metropolis light transport, or by path tracing or BDPT",
     );
     // Everything that can be refused is refused before the output folder is touched

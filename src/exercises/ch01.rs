@@ -7,7 +7,7 @@ use super::{Exercise, Verdict, close, show};
 use crate::two_state::{self, State, TwoStateProposal};
 
 /// The learner's answers, one function per exercise.
-pub struct Answers {
+pub struct TwoStateAnswers {
     /// 1.1: a(x → y) for the proposal that picks a with probability `p_a`.
     pub acceptance: fn(f64, State, State) -> f64,
     /// 1.2: accept(f(x), f(y), T(x → y), T(y → x)).
@@ -19,7 +19,7 @@ pub struct Answers {
 }
 
 /// Chapter 1's exercises, in order.
-pub const EXERCISES: &[Exercise<Answers>] = &[
+pub const EXERCISES: &[Exercise<TwoStateAnswers>] = &[
     Exercise {
         id: "1.1",
         function: "acceptance",
@@ -191,8 +191,8 @@ mod tests {
     use crate::mcmc::recording::{Recording, Tally};
     use crate::rng;
 
-    fn solutions() -> Answers {
-        Answers {
+    fn solutions() -> TwoStateAnswers {
+        TwoStateAnswers {
             acceptance: solution::acceptance,
             accept: solution::accept,
             balance_flows: solution::balance_flows,

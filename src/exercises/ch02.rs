@@ -12,7 +12,7 @@ use crate::stats::gof;
 use crate::stats::histogram::Histogram;
 
 /// The learner's answers, one function per exercise.
-pub struct Answers {
+pub struct OneDimAnswers {
     /// 2.1: T₂(x → y) of mutate₂ with step width `width`.
     pub mutate2_density: fn(f64, f64, f64) -> f64,
     /// 2.2: a(x → y) in the mix of mutate₁ and mutate₂.
@@ -26,7 +26,7 @@ pub struct Answers {
 }
 
 /// Chapter 2's exercises, in order.
-pub const EXERCISES: &[Exercise<Answers>] = &[
+pub const EXERCISES: &[Exercise<OneDimAnswers>] = &[
     Exercise {
         id: "2.1",
         function: "mutate2_density",
@@ -273,8 +273,8 @@ mod solution;
 mod tests {
     use super::*;
 
-    fn solutions() -> Answers {
-        Answers {
+    fn solutions() -> OneDimAnswers {
+        OneDimAnswers {
             mutate2_density: solution::mutate2_density,
             mix_acceptance: solution::mix_acceptance,
             record_expected: solution::record_expected,

@@ -15,7 +15,7 @@ use crate::rng;
 use crate::stats::gof;
 
 /// The learner's answers, one function per exercise.
-pub struct Answers {
+pub struct MotionBlurAnswers {
     /// 3.1: the colour a sample adds to the film.
     pub sample_colour: fn(Rgb) -> Rgb,
     /// 3.2: b of the ramp in closed form.
@@ -29,7 +29,7 @@ pub struct Answers {
 }
 
 /// Chapter 3's exercises, in order.
-pub const EXERCISES: &[Exercise<Answers>] = &[
+pub const EXERCISES: &[Exercise<MotionBlurAnswers>] = &[
     Exercise {
         id: "3.1",
         function: "sample_colour",
@@ -415,8 +415,8 @@ mod tests {
         luminance(RAMP_COLOUR)
     }
 
-    fn solutions() -> Answers {
-        Answers {
+    fn solutions() -> MotionBlurAnswers {
+        MotionBlurAnswers {
             sample_colour: solution::sample_colour,
             ramp_b: solution::ramp_b,
             perturb: solution::perturb,

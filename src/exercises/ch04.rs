@@ -16,7 +16,7 @@ use crate::stats::gof;
 use crate::stats::sum::CompensatedSum;
 
 /// The learner's answers, one function per exercise.
-pub struct Answers {
+pub struct ExponentialAnswers {
     /// 4.1: the step length by inversion.
     pub sample_radius: fn(f64, f64, f64) -> f64,
     /// 4.2: the density of the (du, dv) offset.
@@ -26,7 +26,7 @@ pub struct Answers {
 }
 
 /// Chapter 4's exercises, in order.
-pub const EXERCISES: &[Exercise<Answers>] = &[
+pub const EXERCISES: &[Exercise<ExponentialAnswers>] = &[
     Exercise {
         id: "4.1",
         function: "sample_radius",
@@ -443,8 +443,8 @@ mod solution;
 mod tests {
     use super::*;
 
-    fn solutions() -> Answers {
-        Answers {
+    fn solutions() -> ExponentialAnswers {
+        ExponentialAnswers {
             sample_radius: solution::sample_radius,
             offset_density: solution::offset_density,
             disc_acceptance: solution::disc_acceptance,

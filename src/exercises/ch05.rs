@@ -37,7 +37,7 @@ mod lens;
 pub use lens::*;
 
 /// The learner's answers, one function per exercise.
-pub struct Answers {
+pub struct LightTransportAnswers {
     /// 5.1: the geometry term of an edge.
     pub geometry_term: fn(&Vertex, &Vertex) -> f64,
     /// 5.2: the Lambertian BSDF's density of `wi` for `wo` at normal `n`.
@@ -55,7 +55,7 @@ pub struct Answers {
 }
 
 /// Chapter 5's exercises, in order.
-pub const EXERCISES: &[Exercise<Answers>] = &[
+pub const EXERCISES: &[Exercise<LightTransportAnswers>] = &[
     Exercise {
         id: "5.1",
         function: "geometry_term",

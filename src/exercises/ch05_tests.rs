@@ -4,8 +4,8 @@
 use super::*;
 use crate::exponential::ExponentialPerturbation;
 
-fn solutions() -> Answers {
-    Answers {
+fn solutions() -> LightTransportAnswers {
+    LightTransportAnswers {
         geometry_term: solution::geometry_term,
         lambertian_pdf: solution::lambertian_pdf,
         light_pdf_solid_angle: solution::light_pdf_solid_angle,

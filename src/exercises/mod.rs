@@ -226,17 +226,17 @@ pub fn checker_main<A>(exercises: &[Exercise<A>], answers: &A) -> std::process::
 }
 
 /// The whole of a chapter's checker program (`chapters/exercises/checkers/chNN.rs`), given
-/// the chapter and the learner's functions: declares the learner's file as `mod answers`
-/// (through the module the checkers' build script writes) and a `main` that binds each
-/// function to the field of the chapter's `Answers` of the same name and runs
-/// [`checker_main`].
+/// the chapter's module and answers type (`ch01::TwoStateAnswers`) and the learner's
+/// functions: declares the learner's file as `mod answers` (through the module the checkers'
+/// build script writes) and a `main` that binds each function to the field of the answers of
+/// the same name and runs [`checker_main`].
 #[macro_export]
 macro_rules! exercise_checker {
-    ($chapter:ident: $($function:ident),+ $(,)?) => {
+    ($chapter:ident :: $answers:ident : $($function:ident),+ $(,)?) => {
         include!(concat!(env!("OUT_DIR"), "/", stringify!($chapter), ".rs"));
 
         fn main() -> std::process::ExitCode {
-            let answers = $crate::exercises::$chapter::Answers {
+            let answers = $crate::exercises::$chapter::$answers {
                 $($function: answers::$function),+
             };
             $crate::exercises::checker_main($crate::exercises::$chapter::EXERCISES, &answers)

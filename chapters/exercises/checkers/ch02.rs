@@ -2,7 +2,7 @@
 //! library's checkers. Run it through `cargo run --release --bin exercises -- ch02`.
 
 metropolis::exercise_checker!(
-    ch02: mutate2_density,
+    ch02::OneDimAnswers: mutate2_density,
     mix_acceptance,
     record_expected,
     inverse_cdf,

@@ -2,7 +2,7 @@
 //! library's checkers. Run it through `cargo run --release --bin exercises -- ch03`.
 
 metropolis::exercise_checker!(
-    ch03: sample_colour,
+    ch03::MotionBlurAnswers: sample_colour,
     ramp_b,
     perturb,
     perturbation_density,

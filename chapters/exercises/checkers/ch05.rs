@@ -2,7 +2,7 @@
 //! library's checkers. Run it through `cargo run --release --bin exercises -- ch05`.
 
 metropolis::exercise_checker!(
-    ch05:
+    ch05::LightTransportAnswers:
     geometry_term,
     lambertian_pdf,
     light_pdf_solid_angle,

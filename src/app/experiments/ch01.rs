@@ -16,7 +16,7 @@ use crate::two_state::{self, Study};
 
 /// Settings of chapter 1.
 #[derive(Clone, Debug, clap::Args)]
-pub struct Config {
+pub struct TwoStateConfig {
     /// Seed of every random stream (the binary's `--seed`).
     #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
@@ -29,10 +29,10 @@ pub struct Config {
     pub chains: usize,
 }
 
-crate::app::cli::flags_with_seed!(Config);
+crate::app::cli::flags_with_seed!(TwoStateConfig);
 
 /// What the chapter prints and writes.
-pub struct Outcome {
+pub struct TwoStateOutcome {
     /// The text report (acceptance tables, detailed balance, measurements).
     pub report: String,
     /// The content of `summary.json`.
@@ -40,13 +40,13 @@ pub struct Outcome {
 }
 
 /// Units of progress `run` reports in total.
-pub fn work(cfg: &Config) -> u64 {
+pub fn work(cfg: &TwoStateConfig) -> u64 {
     (2 * 3 * cfg.chains as u64).saturating_mul(cfg.steps)
 }
 
 /// Runs the chapter and writes `summary.json`, its report (`report.txt`) and its figures
 /// into `out`.
-pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+pub fn run(cfg: &TwoStateConfig, out: &Path, progress: Progress) -> Result<TwoStateOutcome, Error> {
     let start = std::time::Instant::now();
     let mut report = String::new();
     let mut entries = Vec::new();
@@ -122,7 +122,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
     })?;
     output::write_json(&out.join("summary.json"), &summary)?;
     output::write_atomic(&out.join("report.txt"), report.as_bytes())?;
-    Ok(Outcome { report, summary })
+    Ok(TwoStateOutcome { report, summary })
 }
 
 fn curve(s: &Study) -> Vec<CurvePoint> {

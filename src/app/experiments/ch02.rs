@@ -21,7 +21,7 @@ use crate::rng;
 
 /// Settings of chapter 2.
 #[derive(Clone, Debug, clap::Args)]
-pub struct Config {
+pub struct OneDimConfig {
     /// Seed of every random stream (the binary's `--seed`).
     #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
@@ -50,10 +50,10 @@ pub struct Config {
     pub repeats: usize,
 }
 
-crate::app::cli::flags_with_seed!(Config);
+crate::app::cli::flags_with_seed!(OneDimConfig);
 
 /// What the chapter prints and writes.
-pub struct Outcome {
+pub struct OneDimOutcome {
     /// The text report.
     pub report: String,
     /// The content of `summary.json`.
@@ -61,7 +61,7 @@ pub struct Outcome {
 }
 
 /// The three strategies of the chapter.
-pub fn strategies(cfg: &Config) -> [Strategy; 3] {
+pub fn strategies(cfg: &OneDimConfig) -> [Strategy; 3] {
     [
         Strategy::mutate1(),
         Strategy::mix(cfg.p1, cfg.width),
@@ -70,7 +70,7 @@ pub fn strategies(cfg: &Config) -> [Strategy; 3] {
 }
 
 /// The histogram runs: (strategy, mutations).
-fn histogram_runs(cfg: &Config) -> Vec<(Strategy, u64)> {
+fn histogram_runs(cfg: &OneDimConfig) -> Vec<(Strategy, u64)> {
     let [m1, mix, m2] = strategies(cfg);
     vec![
         (m1, cfg.mutations),
@@ -81,7 +81,7 @@ fn histogram_runs(cfg: &Config) -> Vec<(Strategy, u64)> {
 }
 
 /// Units of progress `run` reports in total.
-pub fn work(cfg: &Config) -> u64 {
+pub fn work(cfg: &OneDimConfig) -> u64 {
     let hist: u64 = histogram_runs(cfg).iter().map(|(_, n)| 2 * n).sum();
     hist.saturating_add((3 * cfg.repeats as u64).saturating_mul(cfg.max_steps))
 }
@@ -207,7 +207,7 @@ fn entry(strategy: &Strategy, recording: Recording, steps: u64, r: &RunResult) -
 }
 
 /// Runs the chapter and writes `summary.json`, one CSV per histogram and the figures into `out`.
-pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+pub fn run(cfg: &OneDimConfig, out: &Path, progress: Progress) -> Result<OneDimOutcome, Error> {
     let start = std::time::Instant::now();
     let mut report = String::new();
     let mut entries = Vec::new();
@@ -311,7 +311,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         error_curves,
     })?;
     output::write_json(&out.join("summary.json"), &summary)?;
-    Ok(Outcome { report, summary })
+    Ok(OneDimOutcome { report, summary })
 }
 
 /// One histogram: its CSV (bin_lo, bin_hi, density) and its figure with the exact pdf.

@@ -29,7 +29,7 @@ use crate::motion_blur::scene::MotionScene;
 
 /// Settings of chapter 3, and the flags of `ch03_motion_blur` that set them.
 #[derive(Clone, Debug, clap::Args)]
-pub struct Config {
+pub struct MotionBlurConfig {
     /// Seed of every random stream (the binary's `--seed`).
     #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
@@ -79,10 +79,13 @@ pub struct Config {
     pub error_scale: f64,
 }
 
-impl crate::app::cli::ChapterFlags for Config {
-    type Config = Config;
+impl crate::app::cli::ChapterFlags for MotionBlurConfig {
+    type Config = MotionBlurConfig;
     /// The flags' settings with `--seed`, the budgets in increasing order, each once.
-    fn config(mut self, common: &crate::app::cli::CommonArgs) -> Result<Config, FlagsError> {
+    fn config(
+        mut self,
+        common: &crate::app::cli::CommonArgs,
+    ) -> Result<MotionBlurConfig, FlagsError> {
         self.seed = common.seed;
         self.spp_list.sort_unstable();
         self.spp_list.dedup();
@@ -99,13 +102,13 @@ fn recording(plain: bool) -> Recording {
     }
 }
 
-impl Config {
+impl MotionBlurConfig {
     /// The chapter's defaults (those of the flags) at `width × height`: budgets 1, 2, 4, …,
     /// 256 spp, a 4096 spp reference, 64 chains, P(new sample) = 0.1, perturbations of ±8
     /// pixels and ±0.01 in time, expected values, box filter, the study at 16 spp, error
     /// images full at a quarter of the mean luminance at 256 spp.
-    pub fn new(seed: u64, width: usize, height: usize) -> Config {
-        Config {
+    pub fn new(seed: u64, width: usize, height: usize) -> MotionBlurConfig {
+        MotionBlurConfig {
             seed,
             width,
             height,
@@ -115,7 +118,7 @@ impl Config {
 }
 
 /// What the chapter prints and writes.
-pub struct Outcome {
+pub struct MotionBlurOutcome {
     /// The text report.
     pub report: String,
     /// The content of `summary.json`.
@@ -135,7 +138,7 @@ pub fn split_budget(total: u64, chains: usize) -> (usize, u64) {
 
 /// Checks that every budget (the sweep's and the study's) leaves each of the `--chains`
 /// chains at least one mutation, so that no render takes more samples than its budget.
-pub fn check_budgets(cfg: &Config) -> Result<(), Error> {
+pub fn check_budgets(cfg: &MotionBlurConfig) -> Result<(), Error> {
     if cfg.spp_list.is_empty() || cfg.spp_list.contains(&0) || cfg.study_spp == 0 {
         return Err("the budgets (--spp, --study-spp) must be counts of at least 1".into());
     }
@@ -162,19 +165,19 @@ pub fn check_budgets(cfg: &Config) -> Result<(), Error> {
 }
 
 /// The perturbation sizes of the study: the deck's too large, the default, and too small.
-fn study_sizes(cfg: &Config) -> [(f64, f64); 3] {
+fn study_sizes(cfg: &MotionBlurConfig) -> [(f64, f64); 3] {
     [(80.0, 0.5), (cfg.du, cfg.dt), (0.5, 0.001)]
 }
 
 /// Units of progress `run` reports in total (samples of L).
-pub fn work(cfg: &Config) -> u64 {
+pub fn work(cfg: &MotionBlurConfig) -> u64 {
     let px = (cfg.width * cfg.height) as u64;
     let sweep: u64 = cfg.spp_list.iter().map(|&s| 2 * s as u64 * px).sum();
     cfg.reference_spp as u64 * px + sweep + 3 * cfg.study_spp as u64 * px
 }
 
 /// The cached reference image's path in `out`.
-pub fn reference_path(cfg: &Config, out: &Path) -> PathBuf {
+pub fn reference_path(cfg: &MotionBlurConfig, out: &Path) -> PathBuf {
     out.join(format!(
         "reference_{}x{}_{}_seed{}.exr",
         cfg.width, cfg.height, cfg.reference_spp, cfg.seed
@@ -267,7 +270,7 @@ pub const ERROR_SCALE_SPP: usize = 256;
 /// The scale of the error images of renders of `spp` samples per pixel against
 /// `reference`: full at `error_scale · sqrt(256 / spp)` times its mean luminance, so that
 /// two estimators equally efficient look equally bright at any budget.
-pub fn error_scale(cfg: &Config, reference: &Film, spp: usize) -> ErrorImageScale {
+pub fn error_scale(cfg: &MotionBlurConfig, reference: &Film, spp: usize) -> ErrorImageScale {
     let fraction = cfg.error_scale * (ERROR_SCALE_SPP as f64 / spp.max(1) as f64).sqrt();
     ErrorImageScale {
         spp,
@@ -328,7 +331,7 @@ pub fn write_reference_images(out: &Path, reference: &Film) -> Result<(), Error>
 /// The reference image: read from the cache in `out` if there, else rendered and cached.
 /// A cache file that cannot be read (corrupt, wrong size) is an error naming it.
 pub fn reference(
-    cfg: &Config,
+    cfg: &MotionBlurConfig,
     scene: &MotionScene,
     out: &Path,
     progress: Progress,
@@ -353,7 +356,7 @@ pub fn reference(
 /// What every render of the chapter shares.
 pub struct Setup<'a> {
     /// The chapter's settings (size, chains, P(new sample), recording, filter).
-    pub cfg: &'a Config,
+    pub cfg: &'a MotionBlurConfig,
     /// The scene.
     pub scene: &'a MotionScene,
     /// The reference image.
@@ -436,7 +439,11 @@ pub fn metropolis_with<P: ImagePerturbation>(
 }
 
 /// Runs the chapter and writes the images, the figures and `summary.json` into `out`.
-pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+pub fn run(
+    cfg: &MotionBlurConfig,
+    out: &Path,
+    progress: Progress,
+) -> Result<MotionBlurOutcome, Error> {
     let start = Instant::now();
     check_budgets(cfg)?;
     let scene = MotionScene::default_scene(cfg.width, cfg.height)?;
@@ -529,7 +536,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         estimators,
     })?;
     output::write_json(&out.join("summary.json"), &summary)?;
-    Ok(Outcome { report, summary })
+    Ok(MotionBlurOutcome { report, summary })
 }
 
 /// `summary.json` of chapter 3.
@@ -581,7 +588,7 @@ pub struct Settings {
 
 impl Settings {
     /// The settings of `cfg`, for a run of `seconds`.
-    pub fn new(cfg: &Config, seconds: f64, reference_cached: bool) -> Settings {
+    pub fn new(cfg: &MotionBlurConfig, seconds: f64, reference_cached: bool) -> Settings {
         Settings {
             seed: cfg.seed,
             seconds,

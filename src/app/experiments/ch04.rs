@@ -33,10 +33,10 @@ use crate::stats::autocorr;
 
 /// Settings of chapter 4.
 #[derive(Clone, Debug)]
-pub struct Config {
+pub struct ExponentialConfig {
     /// Chapter 3's settings: image size, seed, budgets (`spp_list`), reference, chains,
     /// P(new sample), recording, filter and the study budget (`study_spp`).
-    pub base: ch03::Config,
+    pub base: ch03::MotionBlurConfig,
     /// The (r_min, r_max) ranges of the study, in pixels.
     pub study_r: Vec<(f64, f64)>,
     /// The (t_min, t_max) ranges of the study.
@@ -51,21 +51,21 @@ pub struct Config {
     pub bins_per_decade: usize,
 }
 
-impl Config {
+impl ExponentialConfig {
     /// The chapter's defaults at `width × height`: budgets 1, 2, 4, …, 64 spp, chapter 3's
     /// reference (4096 spp), 64 chains, P(new sample) = 0.1, the study at 16 spp over
     /// r_max = 1%, 4%, 16% and 100% of the image diagonal (r_min = 0.1 px) and r_min = 0.01
     /// and 1 px (r_max = 4%), then over four time ranges; the sweep's other ranges are
     /// (0.1, 1% of the diagonal) and (0.1 px, the diagonal); the ESS block is the central
     /// quarter of the image's width and height.
-    pub fn new(seed: u64, width: usize, height: usize) -> Config {
+    pub fn new(seed: u64, width: usize, height: usize) -> ExponentialConfig {
         let diag = (width as f64).hypot(height as f64);
-        let base = ch03::Config {
+        let base = ch03::MotionBlurConfig {
             spp_list: (0..=6).map(|k| 1 << k).collect(),
-            ..ch03::Config::new(seed, width, height)
+            ..ch03::MotionBlurConfig::new(seed, width, height)
         };
         let (w, h) = (width as f64, height as f64);
-        Config {
+        ExponentialConfig {
             base,
             study_r: vec![
                 (0.1, 0.01 * diag),
@@ -118,16 +118,16 @@ pub struct Flags {
 }
 
 impl ChapterFlags for Flags {
-    type Config = Config;
-    /// The defaults of [`Config::new`] at the flags' size, with the flags' budgets (in
+    type Config = ExponentialConfig;
+    /// The defaults of [`ExponentialConfig::new`] at the flags' size, with the flags' budgets (in
     /// increasing order, each once), reference, study budget, chains and P(new sample).
-    fn config(self, common: &CommonArgs) -> Result<Config, FlagsError> {
+    fn config(self, common: &CommonArgs) -> Result<ExponentialConfig, FlagsError> {
         let mut spp_list = self.spp;
         spp_list.sort_unstable();
         spp_list.dedup();
-        let defaults = Config::new(common.seed, self.width, self.height);
-        Ok(Config {
-            base: ch03::Config {
+        let defaults = ExponentialConfig::new(common.seed, self.width, self.height);
+        Ok(ExponentialConfig {
+            base: ch03::MotionBlurConfig {
                 spp_list,
                 reference_spp: self.reference_spp,
                 study_spp: self.study_spp,
@@ -142,7 +142,7 @@ impl ChapterFlags for Flags {
 }
 
 /// What the chapter prints and writes.
-pub struct Outcome {
+pub struct ExponentialOutcome {
     /// The text report.
     pub report: String,
     /// The content of `summary.json`.
@@ -153,7 +153,7 @@ pub struct Outcome {
 const FIXED: [(f64, f64); 3] = [(8.0, 0.01), (80.0, 0.5), (0.5, 0.001)];
 
 /// Units of progress `run` reports in total (samples of L).
-pub fn work(cfg: &Config) -> u64 {
+pub fn work(cfg: &ExponentialConfig) -> u64 {
     let b = &cfg.base;
     let px = (b.width * b.height) as u64;
     let methods = 1 + FIXED.len() as u64 + 1 + cfg.compare_r.len() as u64;
@@ -182,7 +182,7 @@ fn times(p: &ExponentialPerturbation) -> (f64, f64) {
 }
 
 /// The diagnostics every exponential render records.
-fn diagnostics(cfg: &Config) -> DiagnosticsConfig {
+fn diagnostics(cfg: &ExponentialConfig) -> DiagnosticsConfig {
     let b = &cfg.base;
     let diag = (b.width as f64).hypot(b.height as f64);
     // From 1e-3 px to past the diagonal, whole decades
@@ -354,7 +354,11 @@ fn short(x: f64) -> String {
 }
 
 /// Runs the chapter and writes the images, the figures and `summary.json` into `out`.
-pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Error> {
+pub fn run(
+    cfg: &ExponentialConfig,
+    out: &Path,
+    progress: Progress,
+) -> Result<ExponentialOutcome, Error> {
     let start = std::time::Instant::now();
     let b = &cfg.base;
     ch03::check_budgets(b)?;
@@ -541,7 +545,7 @@ pub fn run(cfg: &Config, out: &Path, progress: Progress) -> Result<Outcome, Erro
         table,
     })?;
     output::write_json(&out.join("summary.json"), &summary)?;
-    Ok(Outcome { report, summary })
+    Ok(ExponentialOutcome { report, summary })
 }
 
 /// Figures 4.x: step lengths against their density, acceptance by step length, and error

@@ -132,7 +132,7 @@ const MMLT_CHAINS: usize = 16_384;
 
 /// Settings of chapter 5, and the flags of `ch05_mlt` that set them.
 #[derive(Clone, Debug, clap::Args)]
-pub struct Config {
+pub struct LightTransportConfig {
     /// Seed of every random stream (the binary's `--seed`).
     #[arg(skip = crate::app::cli::DEFAULT_SEED)]
     pub seed: u64,
@@ -224,10 +224,13 @@ pub struct Config {
     pub compare: CompareConfig,
 }
 
-impl crate::app::cli::ChapterFlags for Config {
-    type Config = Config;
+impl crate::app::cli::ChapterFlags for LightTransportConfig {
+    type Config = LightTransportConfig;
     /// The flags' settings with `--seed`; refuses a small-step range that is not one.
-    fn config(self, common: &crate::app::cli::CommonArgs) -> Result<Config, FlagsError> {
+    fn config(
+        self,
+        common: &crate::app::cli::CommonArgs,
+    ) -> Result<LightTransportConfig, FlagsError> {
         // The integrator's small step, and with --compare both primary-sample integrators'
         let compared: &[Integrator] = if self.compare.run {
             &[Integrator::Pssmlt, Integrator::Mmlt]
@@ -241,7 +244,7 @@ impl crate::app::cli::ChapterFlags for Config {
                 why,
             })?;
         }
-        Ok(Config {
+        Ok(LightTransportConfig {
             seed: common.seed,
             ..self
         })
@@ -271,12 +274,12 @@ fn bootstrap(s: &str) -> Result<usize, String> {
     }
 }
 
-impl Config {
+impl LightTransportConfig {
     /// The defaults (those of the flags): the embedded Cornell box at its own resolution,
     /// unbounded paths, MLT with 256 mutations per pixel in each integrator's default
     /// number of chains and bootstrap (64 spp for the other integrators).
-    pub fn new(seed: u64) -> Config {
-        Config {
+    pub fn new(seed: u64) -> LightTransportConfig {
+        LightTransportConfig {
             seed,
             ..crate::app::cli::defaults()
         }
@@ -338,7 +341,7 @@ impl Config {
 }
 
 /// What the chapter prints and writes.
-pub struct Outcome {
+pub struct LightTransportOutcome {
     /// The text report.
     pub report: String,
     /// The content of `summary.json`.
@@ -352,7 +355,7 @@ pub const MAX_SIDE: u32 = 16_384;
 
 /// Loads the configured scene with the resolution overrides applied; errors if it cannot be
 /// loaded or its image is larger than [`MAX_SIDE`] on a side.
-pub fn load_scene(cfg: &Config) -> Result<Scene, Error> {
+pub fn load_scene(cfg: &LightTransportConfig) -> Result<Scene, Error> {
     let apply = |d: &mut SceneDescription| {
         if let Some(w) = cfg.width {
             d.resolution[0] = w;
@@ -404,7 +407,7 @@ pub fn shown_path(path: &Path) -> String {
 }
 
 /// The MLT settings `cfg` gives for `scene`.
-fn mlt_config(cfg: &Config, scene: &Scene) -> MltConfig {
+fn mlt_config(cfg: &LightTransportConfig, scene: &Scene) -> MltConfig {
     MltConfig {
         chains: cfg.chains(),
         bootstrap: cfg.bootstrap(scene),
@@ -421,7 +424,7 @@ fn mlt_config(cfg: &Config, scene: &Scene) -> MltConfig {
 }
 
 /// The memory a render of `scene` as `cfg` says takes at its peak, in bytes.
-pub fn memory_needed(cfg: &Config, scene: &Scene) -> u64 {
+pub fn memory_needed(cfg: &LightTransportConfig, scene: &Scene) -> u64 {
     let (w, h) = (
         scene.camera.width() as usize,
         scene.camera.height() as usize,
@@ -438,7 +441,7 @@ pub fn memory_needed(cfg: &Config, scene: &Scene) -> u64 {
 
 /// Checks, before any work, that `cfg` can render `scene`: an MLT budget of at least one
 /// mutation, and the memory the render needs.
-pub fn check(cfg: &Config, scene: &Scene) -> Result<(), Error> {
+pub fn check(cfg: &LightTransportConfig, scene: &Scene) -> Result<(), Error> {
     let (w, h) = (scene.camera.width(), scene.camera.height());
     let chains = matches!(
         cfg.integrator,
@@ -457,7 +460,7 @@ pub fn check(cfg: &Config, scene: &Scene) -> Result<(), Error> {
 }
 
 /// Units of progress `run` reports for `scene` (samples, or mutations for MLT).
-pub fn work(scene: &Scene, cfg: &Config) -> u64 {
+pub fn work(scene: &Scene, cfg: &LightTransportConfig) -> u64 {
     match cfg.integrator {
         Integrator::Mlt | Integrator::Pssmlt | Integrator::Mmlt => cfg.mutations(scene),
         _ => scene.camera.width() as u64 * scene.camera.height() as u64 * cfg.spp as u64,
@@ -471,12 +474,12 @@ pub fn work(scene: &Scene, cfg: &Config) -> u64 {
 /// least) and the summary says `interrupted`; stopped before the first sample, nothing is
 /// written and the result is an error.
 pub fn run(
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     scene: &Scene,
     out: &Path,
     progress: Progress,
     cancel: &AtomicBool,
-) -> Result<Outcome, Error> {
+) -> Result<LightTransportOutcome, Error> {
     let start = Instant::now();
     let mut mlt_summary = None;
     let mut diagnosis: Option<AgainstReference> = None;
@@ -675,7 +678,7 @@ pub fn run(
         ));
     }
     report.push_str(&format!("wrote {}\n", out.join("image.png").display()));
-    Ok(Outcome {
+    Ok(LightTransportOutcome {
         report,
         summary,
         render,

@@ -11,7 +11,7 @@ use std::time::Instant;
 use serde_json::Value;
 
 use super::Error;
-use super::ch05::{Config, Integrator};
+use super::ch05::{Integrator, LightTransportConfig};
 use super::ch05_summary::{
     AblationRow, CompareSummary, DiagnosisSummary, EqualTime, PssAblationRow, ReferenceKey,
     RunSummary, acceptance_rates,
@@ -31,7 +31,7 @@ use crate::render::integrators::path_tracer::PathTracer;
 use crate::render::scene::Scene;
 
 /// What the comparison runs: the flags of `ch05_mlt --compare` (the renders' settings,
-/// seed, mutations, chains, bootstrap and reference, are chapter 5's [`Config`]).
+/// seed, mutations, chains, bootstrap and reference, are chapter 5's [`LightTransportConfig`]).
 #[derive(Clone, Debug, clap::Args)]
 pub struct CompareConfig {
     /// Compare path tracing, BDPT and MLT instead of one render: each at doubling budgets,
@@ -194,7 +194,7 @@ pub fn read_independent_reference(
 /// The reference image and its own estimated RMSE (cached under `out`).
 pub fn reference(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     out: &Path,
     cancel: &AtomicBool,
 ) -> Result<(Film, f64), Error> {
@@ -257,7 +257,7 @@ pub fn reference(
 /// Renders one method at one effort and measures it.
 fn render_one(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     method: &'static str,
     effort: f64,
     index: u64,
@@ -314,7 +314,7 @@ fn render_one(
 #[allow(clippy::too_many_arguments)]
 fn render_pss_method(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     method: &str,
     effort: f64,
     p_large: f64,
@@ -388,7 +388,7 @@ pub const METHODS: [(&str, f64); 6] = [
 /// The RMSE counts the pixels of [`reference_mask`].
 pub fn compare(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     out: &Path,
     cancel: &AtomicBool,
 ) -> Result<(Vec<CompareRun>, String), Error> {
@@ -585,7 +585,7 @@ fn run_summaries(runs: &[CompareRun], equal: &[EqualTime]) -> Vec<RunSummary> {
 /// source, and returns the diagnosis as JSON (`None` if there was no MLT run).
 fn diagnose_equal_time(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     runs: &[CompareRun],
     reference: &Film,
     mask: &[bool],
@@ -675,7 +675,7 @@ pub fn ablation_mixes(all: MutationMix) -> Vec<(&'static str, MutationMix)> {
 /// seconds and acceptance rates, and the bar chart `ablation.svg/png`.
 fn ablation(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     out: &Path,
     reference: &Film,
     mask: &[bool],
@@ -814,7 +814,7 @@ pub fn pss_ablation_variants(
 /// mutations: RMSE, seconds and acceptance rates, and the bar chart `ablation_pss.svg/png`.
 fn pss_ablation(
     scene: &Scene,
-    cfg: &Config,
+    cfg: &LightTransportConfig,
     out: &Path,
     reference: &Film,
     mask: &[bool],
@@ -836,7 +836,7 @@ fn pss_ablation(
         let start = Instant::now();
         let seed = cfg.seed + 2000 + i as u64;
         let mpp = cfg.compare.pss_ablation_mpp;
-        let cfg = &Config {
+        let cfg = &LightTransportConfig {
             direct_spp: if v.direct { cfg.direct_spp } else { Some(0) },
             large_step_mis: cfg.large_step_mis && v.large_step_mis,
             bootstrap_mis: cfg.bootstrap_mis && v.large_step_mis,

@@ -281,7 +281,7 @@ pub fn mutation_stats(
 }
 
 /// The `summary.json` fields of a PSSMLT or MMLT render.
-pub fn pss_summary(r: &PssRender, cfg: &super::ch05::Config) -> PssSummary {
+pub fn pss_summary(r: &PssRender, cfg: &super::ch05::LightTransportConfig) -> PssSummary {
     let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
     PssSummary {
         mutations: r.mutations,
