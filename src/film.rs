@@ -1,19 +1,8 @@
-//! The film: an RGB image accumulated in `f64`, compared with other films and written out.
-//!
-//! A renderer adds weighted RGB samples into pixels. Pixel `(px, py)` covers the square
-//! `[px, px + 1) × [py, py + 1)` of the image plane (u right, v down), so a sample at a
-//! continuous point `(u, v)` lands in pixel `(⌊u⌋, ⌊v⌋)`: this is the box reconstruction
-//! filter `h_j` of the deck, 1 inside pixel `j` and 0 elsewhere. The point `u = width` (or
-//! `v = height`) on the far border belongs to the last pixel, so the whole closed image
-//! `[0, width] × [0, height]` is covered. The film stores sums: a Metropolis image is its sum
-//! of weights times `b / N` (see [`Film::scale`]), a stratified image its sum over the number
-//! of samples per pixel. Two films filled by two threads add with [`Film::merge`].
-//!
-//! Films are compared by their root-mean-square error [`rmse`], and written as PNG (8-bit
-//! sRGB, clamped, for looking at) and as OpenEXR (linear `f32`, the values themselves, for
-//! keeping reference images). Every write goes to a temporary file that is then renamed, so
-//! a reader never sees half an image. A pixel that is NaN or infinite is a bug upstream: it
-//! is refused on write with its position, never silently painted black or white.
+//! The film: an RGB image accumulated in `f64` by chapters 3 and 5, compared by its
+//! root-mean-square error ([`rmse`]) and written as PNG (8-bit sRGB, clamped, for looking at)
+//! and OpenEXR (linear `f32`, the values themselves, for keeping references). Every write goes
+//! to a temporary file that is then renamed; a NaN or infinite pixel is refused on write with
+//! its position. Book: chapter 3, *Recording, filters and parallel chains*.
 
 use std::io::Cursor;
 use std::path::Path;
@@ -74,6 +63,15 @@ pub struct Region {
 pub const MAX_SIDE: usize = 1 << 16;
 
 /// An RGB image of `width × height` pixels holding sums of weighted samples.
+///
+/// Pixel `(px, py)` covers the square `[px, px + 1) × [py, py + 1)` of the image plane (u
+/// right, v down), so a sample at a continuous point `(u, v)` lands in pixel `(⌊u⌋, ⌊v⌋)`:
+/// this is the box reconstruction filter `h_j` of the deck, 1 inside pixel `j` and 0
+/// elsewhere. The point `u = width` (or `v = height`) on the far border belongs to the last
+/// pixel, so the whole closed image `[0, width] × [0, height]` is covered. The film stores
+/// sums: a Metropolis image is its sum of weights times `b / N` (see [`Film::scale`]), a
+/// stratified image its sum over the number of samples per pixel. Two films filled by two
+/// threads add with [`Film::merge`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
     width: usize,

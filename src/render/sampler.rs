@@ -1,19 +1,7 @@
 //! Stratified numbers for the first dimensions of the path tracer and of BDPT: the samples
 //! of one pixel share a (0, 2)-sequence per pair of dimensions, so that any power-of-two
-//! count of them puts exactly one point in each of that many equal boxes of the unit square
-//! (chapter 5, *Sampling f with a path tracer*).
-//!
-//! [`PixelSampler`] hands out numbers in slots: the `k`-th call of [`Sampler::next_1d`] or
-//! [`Sampler::next_2d`] takes slot `k`, the first (or both) coordinates of a point of the
-//! two-dimensional Sobol sequence. Each slot of each pixel has its own random permutation
-//! of the sample indices (a nested scramble of the index bits, which maps the first `2^m`
-//! samples onto an aligned block of `2^m` points of the sequence, itself a net) and its own
-//! random digital shift (an XOR of the point's bits with uniform random bits), plus random
-//! bits below the last of the sequence. The shift alone makes every point exactly uniform on
-//! [0, 1)² and the slots independent of each other, so each sample is distributed as with
-//! independent numbers and the image's mean is unchanged; only the spread of a pixel's
-//! samples shrinks. After the sampler's slots ([`STRATIFIED_SLOTS`] unless it is made
-//! with others) the numbers come from the sample's stream.
+//! count of them puts exactly one point in each of that many equal boxes of the unit square.
+//! Book: chapter 5, *Sampling f with a path tracer*.
 
 use crate::rng::{Rng, Sampler, mix64, uniform};
 
@@ -98,6 +86,18 @@ pub fn pixel_key(seed: u64, pixel: u64) -> u64 {
 }
 
 /// The numbers of one sample of one pixel: stratified slots, then its stream.
+///
+/// The `k`-th call of [`Sampler::next_1d`] or [`Sampler::next_2d`] takes slot `k`, the first
+/// (or both) coordinates of a point of the two-dimensional Sobol sequence. Each slot of each
+/// pixel has its own random permutation of the sample indices (a nested scramble of the
+/// index bits, which maps the first `2^m` samples onto an aligned block of `2^m` points of
+/// the sequence, itself a net) and its own random digital shift (an XOR of the point's bits
+/// with uniform random bits), plus random bits below the last of the sequence. The shift
+/// alone makes every point exactly uniform on [0, 1)² and the slots independent of each
+/// other, so each sample is distributed as with independent numbers and the image's mean is
+/// unchanged; only the spread of a pixel's samples shrinks. After the sampler's slots
+/// ([`STRATIFIED_SLOTS`] unless it is made with others) the numbers come from the sample's
+/// stream.
 #[derive(Clone, Debug)]
 pub struct PixelSampler {
     /// The pixel's key: every slot's scramble derives from it.

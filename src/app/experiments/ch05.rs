@@ -108,10 +108,8 @@ pub fn default_direct_spp(integrator: Integrator, mutations_per_pixel: f64) -> u
 
 // ANCHOR: default_small_step
 /// The small step `integrator` takes unless told otherwise: PSSMLT's offsets reach 1/16,
-/// four times Kelemen's largest, MMLT keeps Kelemen's 1/1024 to 1/64. Measured with
-/// `tools/sweep.sh` at 16 mutations per pixel, three seeds, one thread: against 1/64,
-/// PSSMLT's efficiency by CPU time with offsets up to 1/16 is 1.09 on the glass sphere,
-/// 1.15 on the Cornell box and 1.22 on the door-ajar scene (up to 1/32: 1.02, 1.12, 1.13).
+/// four times Kelemen's largest, which did better at equal time on the three scenes (chapter
+/// 5, *Primary sample space*, gives the sweep); MMLT keeps Kelemen's 1/1024 to 1/64.
 pub fn default_small_step(integrator: Integrator) -> SmallStep {
     match integrator {
         Integrator::Pssmlt => SmallStep {

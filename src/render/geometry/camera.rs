@@ -1,19 +1,7 @@
-//! The pinhole camera.
-//!
-//! A pinhole camera sits at a point `origin`, looks towards `look_at`, and holds its image
-//! upright along `up`. The image is a `width × height` grid of pixels; an *image point*
-//! `(u, v)` is a position in pixel units, `u` from 0 (left edge) to `width` (right edge) and
-//! `v` from 0 (top) to `height` (bottom), so pixel `(i, j)` covers `[i, i+1) × [j, j+1)`.
-//!
-//! The field of view is the angle spanned along the *smaller* image axis (for a square
-//! image, both), as in the Cornell box description of chapter 5. Through a plane at
-//! distance 1 in front of the pinhole, the image covers `[-tx, tx] × [-ty, ty]` with
-//! `min(tx, ty) = tan(fov / 2)`.
-//!
-//! [`Camera::generate_ray`] maps an image point to the ray through it;
-//! [`Camera::image_point`] maps a world direction back to the image point it lands on.
-//! Metropolis light transport needs both: lens perturbations move a path's first vertex on
-//! the image, and light tracing connects scene points to the camera.
+//! The pinhole camera: [`Camera::generate_ray`] maps an image point to the ray through it,
+//! [`Camera::image_point`] a world direction back to the image point it lands on (lens
+//! perturbations move a path's first vertex on the image; light tracing joins scene points
+//! to the camera). Book: chapter 5, *The three factors of our scenes*.
 
 use glam::DVec3;
 
@@ -21,6 +9,15 @@ use crate::render::error::SceneError;
 use crate::render::geometry::ray::{MAX_COORDINATE, Ray};
 
 /// A pinhole perspective camera with an image of `width × height` pixels.
+///
+/// The camera sits at a point `origin`, looks towards `look_at`, and holds its image upright
+/// along `up`. An *image point* `(u, v)` is a position in pixel units, `u` from 0 (left edge)
+/// to `width` (right edge) and `v` from 0 (top) to `height` (bottom), so pixel `(i, j)`
+/// covers `[i, i+1) × [j, j+1)`.
+///
+/// The field of view is the angle spanned along the *smaller* image axis (for a square
+/// image, both), as in the Cornell box description. Through a plane at distance 1 in front
+/// of the pinhole, the image covers `[-tx, tx] × [-ty, ty]` with `min(tx, ty) = tan(fov / 2)`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     origin: DVec3,

@@ -1,24 +1,16 @@
-//! Triangles and the watertight ray–triangle test.
-//!
-//! Every surface of an OBJ scene is cut into triangles. A triangle's *winding* (the order of
-//! its three corners) fixes its front side: the geometric normal is
-//! `(p1 - p0) × (p2 - p0)`, normalised, and a one-sided area light emits only to that side.
-//!
-//! The intersection test is the *watertight* one of Woop, Benthin and Wald (2013): the ray
-//! is moved to the origin and sheared so that it runs along +z, and then the three signed
-//! edge functions of the projected triangle decide inside/outside. Two triangles sharing an
-//! edge compute that edge's function from the same numbers with opposite signs, so a ray
-//! exactly through the edge cannot slip between them (a gap a light path could leak
-//! through); Möller–Trumbore, with its per-triangle edge vectors, gives no such guarantee.
-//!
-//! A triangle whose corners (nearly) coincide or lie on one line has no usable normal and
-//! is dropped when a scene is loaded ([`Triangle::is_degenerate`]).
+//! Triangles, every surface of an OBJ scene, and the watertight ray–triangle test of Woop,
+//! Benthin and Wald (2013) ([`ShearedRay`], [`Triangle::intersect`]). A triangle whose
+//! corners (nearly) coincide or lie on one line is dropped when a scene is loaded
+//! ([`Triangle::is_degenerate`]). Book: chapter 5, *The three factors of our scenes*.
 
 use glam::DVec3;
 
 use crate::render::geometry::ray::Ray;
 
 /// A triangle with the index of its material in the scene's material list.
+///
+/// Its *winding* (the order of its three corners) fixes its front side: the geometric normal
+/// is `(p1 - p0) × (p2 - p0)`, normalised, and a one-sided area light emits only to that side.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Triangle {
     /// The corners, in winding order (read them; a triangle with other corners is made by
@@ -33,6 +25,12 @@ pub struct Triangle {
 
 /// A ray prepared for the watertight test: the axis permutation and shear that take its
 /// direction to +z. Computed once per ray, used for every triangle it meets.
+///
+/// With the ray moved to the origin and sheared to run along +z, the three signed edge
+/// functions of the projected triangle decide inside/outside. Two triangles sharing an edge
+/// compute that edge's function from the same numbers with opposite signs, so a ray exactly
+/// through the edge cannot slip between them (a gap a light path could leak through);
+/// Möller–Trumbore, with its per-triangle edge vectors, gives no such guarantee.
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: DVec3,

@@ -1,19 +1,11 @@
 //! The image render loop shared by the integrators that estimate each pixel on its own
-//! (path tracing, BDPT): an integrator says how to take one sample of one pixel
-//! ([`PixelIntegrator`]), and [`render`] does the rest, as pbrt-v4's
-//! `ImageTileIntegrator::Render` does around `Li` and Mitsuba 3's `render_block` around
-//! `sample`: threads, passes, progress, cancellation and the film that light tracing splats
-//! onto. Chapter 5 of the book describes both integrators.
-//!
-//! **Passes.** Pass `k` takes sample `k` of every pixel, so a render stopped after `k`
-//! passes is the image of `k` samples per pixel, the very image a render of `k` samples
-//! makes; stopped within a pass, each pixel is the mean of the `k` or `k + 1` samples it
-//! got, and the splats are scaled by the samples taken.
-//!
-//! **Determinism.** The pixels are cut into [`BLOCKS`] runs of consecutive pixels, each
-//! rendered in each pass by one task with its own splat film, and the films are added in
-//! block order at the end. Sample `s` of pixel `j` draws only from its own random stream,
-//! so the image does not depend on the number of threads.
+//! (path tracing, BDPT): an integrator takes one sample of one pixel ([`PixelIntegrator`]),
+//! and [`render`] owns threads, passes, progress, cancellation and the films light tracing
+//! splats onto, as pbrt-v4's `ImageTileIntegrator::Render` does around `Li` and Mitsuba 3's
+//! `render_block` around `sample`. Pass `k` takes sample `k` of every pixel, so a render
+//! stopped after `k` passes is the image of `k` samples per pixel; stopped within a pass,
+//! each pixel is the mean of the `k` or `k + 1` samples it got, and the splats are scaled by
+//! the samples taken. Book: chapter 5, *Sampling f with a path tracer*.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -54,7 +46,10 @@ pub trait PixelIntegrator: Sync {
     ) -> DVec3;
 }
 
-/// The number of blocks the pixels are cut into.
+/// The number of blocks the pixels are cut into: runs of consecutive pixels, each rendered
+/// in each pass by one task with its own splat film. The films are added in block order at
+/// the end, and sample `s` of pixel `j` draws only from its own random stream, so the image
+/// does not depend on the number of threads.
 pub const BLOCKS: usize = 16;
 
 /// The memory [`render`] takes for a `width × height` image, in bytes: the image, each
