@@ -8,6 +8,7 @@ use rand::SeedableRng;
 
 use crate::exponential::{log_uniform, log_uniform_cdf};
 use crate::mcmc::chain::{Mutation, Transition};
+use crate::mlt::driver::MltError;
 use crate::rng::{Rng, RngExt, Sampler, uniform};
 
 /// The number of streams.
@@ -181,11 +182,11 @@ impl SmallStep {
     };
 
     /// A small step with offsets in `[s1, s2]`: `0 < s1 ≤ s2 ≤ 1/2`.
-    pub fn new(s1: f64, s2: f64) -> Result<SmallStep, String> {
+    pub fn new(s1: f64, s2: f64) -> Result<SmallStep, MltError> {
         if !(s1.is_finite() && s2.is_finite() && s1 > 0.0 && s1 <= s2 && s2 <= 0.5) {
-            return Err(format!(
+            return Err(MltError(format!(
                 "small step sizes [{s1}, {s2}]: need 0 < smallest <= largest <= 0.5"
-            ));
+            )));
         }
         Ok(SmallStep { s1, s2 })
     }

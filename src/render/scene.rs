@@ -118,8 +118,8 @@ pub struct Scene {
 
 /// Reads files named relative to a scene (OBJ, MTL, textures) from disk or from memory.
 struct Source<'a> {
-    /// A file's text, or an error message naming it.
-    read: &'a dyn Fn(&str) -> Result<String, String>,
+    /// A file's text, or an error naming it.
+    read: &'a dyn Fn(&str) -> Result<String, SceneError>,
     /// Whether a file exists.
     exists: &'a dyn Fn(&str) -> bool,
     /// The name used for a file in messages.
@@ -186,7 +186,7 @@ impl Scene {
         let path_of = |f: &str| -> PathBuf { dir.join(f) };
         let read = |f: &str| {
             std::fs::read_to_string(path_of(f))
-                .map_err(|e| format!("{}: cannot read: {e}", path_of(f).display()))
+                .map_err(|e| SceneError(format!("{}: cannot read: {e}", path_of(f).display())))
         };
         let exists = |f: &str| path_of(f).is_file();
         let label = |f: &str| path_of(f).display().to_string();
@@ -232,7 +232,7 @@ impl Scene {
         let read = |f: &str| {
             find(f)
                 .map(str::to_string)
-                .ok_or_else(|| format!("{name}/{f}: no such file"))
+                .ok_or_else(|| SceneError(format!("{name}/{f}: no such file")))
         };
         let exists = |f: &str| find(f).is_some();
         let label = |f: &str| format!("{name}/{f}");
@@ -257,7 +257,7 @@ impl Scene {
             .camera()
             .map_err(|e| SceneError(format!("{name}: {e}")))?;
         let obj_label = (source.label)(&description.obj);
-        let obj_text = (source.read)(&description.obj).map_err(SceneError)?;
+        let obj_text = (source.read)(&description.obj)?;
         // 1. tobj reads the OBJ (polygons cut into triangles); its material loader reads
         //    each `mtllib` file with our MTL parser, so its material ids index our list.
         let materials = RefCell::new(Vec::new());

@@ -237,9 +237,9 @@ impl crate::app::cli::ChapterFlags for LightTransportConfig {
         };
         for &i in std::iter::once(&self.integrator).chain(compared) {
             let s = self.small_step_of(i);
-            SmallStep::new(s.s1, s.s2).map_err(|why| FlagsError {
+            SmallStep::new(s.s1, s.s2).map_err(|e| FlagsError {
                 flags: format!("--small-step-min/--small-step-max ({})", i.name()),
-                why,
+                why: e.to_string(),
             })?;
         }
         Ok(LightTransportConfig {
