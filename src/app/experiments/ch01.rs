@@ -76,11 +76,12 @@ pub fn run(cfg: &TwoStateConfig, out: &Path, progress: Progress) -> Result<TwoSt
                 m, recording, cfg.steps, cfg.chains, cfg.seed, stream0, progress,
             );
             report.push_str(&format!(
-                "  {:<15} fraction in a {:.5} (error {:.1e}), acceptance rate {:.4}, tau {:.3} (exact {:.3}), ESS {:.0} per chain\n",
+                "  {:<15} fraction in a {:.5} (error {:.1e}), acceptance rate {:.4},\n  {:<15} tau {:.3} (exact {:.3}), ESS {:.0} per chain\n",
                 recording.name(),
                 s.fraction_a,
                 s.error,
                 s.acceptance_rate,
+                "",
                 s.tau,
                 s.tau_exact,
                 s.ess
