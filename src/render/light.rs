@@ -26,14 +26,20 @@ pub struct LightSample {
 }
 
 impl LightSample {
-    /// Whether the light point sends light to the point `p`: `p` must lie in front of the
-    /// light's plane by more than a surface offset ([`surface_offset`]). A point on that
-    /// plane (on the emitter itself, or on a coplanar surface) sees the light edge-on and
-    /// receives nothing; the sign of the cosine alone would light it with cosines of
-    /// rounding size.
+    /// Whether the light point sends light to the point `p` ([`sends_light`]).
     pub fn lights(&self, p: DVec3) -> bool {
-        self.n.dot(p - self.p) > surface_offset(p.abs().max(self.p.abs()))
+        sends_light(self.p, self.n, p)
     }
+}
+
+/// Whether the light point `p_light` (front normal `n_light`) sends light to the point `p`:
+/// `p` must lie in front of the light's plane by more than a surface offset
+/// ([`surface_offset`]). A point on that plane (on the emitter itself, or on a coplanar
+/// surface) sees the light edge-on and receives nothing; the sign of the cosine alone would
+/// light it with cosines of rounding size. The path tracer's next-event estimation
+/// ([`LightSample::lights`]) and BDPT's connections to a light vertex both use it.
+pub fn sends_light(p_light: DVec3, n_light: DVec3, p: DVec3) -> bool {
+    n_light.dot(p - p_light) > surface_offset(p.abs().max(p_light.abs()))
 }
 
 /// Picks points on the emitters of a scene, uniformly over their total area.
@@ -128,6 +134,25 @@ pub fn emitted(material: &Material, n: DVec3, w: DVec3) -> DVec3 {
     }
 }
 
+/// An emitting square (two triangles) in the tilted plane z = 0.3 x + 0.7 y, whose
+/// points have rounding in every coordinate.
+#[cfg(test)]
+pub(crate) fn tilted_square_light() -> Scene {
+    let description = crate::render::scene::SceneDescription::parse(
+        r#"{"obj": "square.obj", "resolution": [4, 4], "camera": {"origin": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 40}}"#,
+        "square/scene.json",
+    )
+    .unwrap();
+    let obj = "mtllib square.mtl\nusemtl light\nv -0.5 -0.5 -0.5\nv 0.5 -0.5 -0.2\nv 0.5 0.5 0.5\nv -0.5 0.5 0.2\nf 1 2 3 4\n";
+    let mtl = "newmtl light\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
+    Scene::from_memory(
+        &description,
+        "square",
+        &[("square.obj", obj), ("square.mtl", mtl)],
+    )
+    .unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -165,27 +190,9 @@ mod tests {
         assert!((left - 0.5 * count as f64).abs() < 5.0 * sd, "{left}");
     }
 
-    /// An emitting square (two triangles) in the tilted plane z = 0.3 x + 0.7 y, whose
-    /// points have rounding in every coordinate.
-    fn square_light() -> Scene {
-        let description = crate::render::scene::SceneDescription::parse(
-            r#"{"obj": "square.obj", "resolution": [4, 4], "camera": {"origin": [0, 0, 3], "look_at": [0, 0, 0], "up": [0, 1, 0], "fov_degrees": 40}}"#,
-            "square/scene.json",
-        )
-        .unwrap();
-        let obj = "mtllib square.mtl\nusemtl light\nv -0.5 -0.5 -0.5\nv 0.5 -0.5 -0.2\nv 0.5 0.5 0.5\nv -0.5 0.5 0.2\nf 1 2 3 4\n";
-        let mtl = "newmtl light\nKd 0.5 0.5 0.5\nKe 1 1 1\n";
-        Scene::from_memory(
-            &description,
-            "square",
-            &[("square.obj", obj), ("square.mtl", mtl)],
-        )
-        .unwrap()
-    }
-
     #[test]
     fn points_on_the_lights_plane_receive_nothing_from_it() {
-        let scene = square_light();
+        let scene = tilted_square_light();
         let lights = LightSampler::new(&scene);
         assert_eq!(scene.emitters.len(), 2);
         let mut rng = rng::stream(11, 0);

@@ -21,7 +21,7 @@ use crate::render::geometry::camera::Camera;
 use crate::render::geometry::ray::{Ray, offset_origin};
 use crate::render::integrators::image_render::{self, PixelIntegrator};
 use crate::render::integrators::roulette;
-use crate::render::light::{LightSampler, emitted};
+use crate::render::light::{LightSampler, emitted, sends_light};
 use crate::render::material::Material;
 use crate::render::sampler::{PixelSampler, pixel_key};
 use crate::render::scene::Scene;
@@ -177,22 +177,23 @@ pub fn generate_light_subpath(
     path.len()
 }
 
-/// The scattering factor at `v` for light passing between directions `to_a` and `to_b`
-/// (unit, away from `v`): the BSDF at a surface, the one-sided emission profile at a light
-/// vertex (1 in front, 0 behind: its radiance is in its throughput), 1 at the camera (its
-/// importance is applied by the caller).
-fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, to_b: DVec3) -> DVec3 {
+/// The scattering factor at `v` for light passing between the unit direction `to_a` (away
+/// from `v`) and the vertex `b`: the BSDF at a surface, the one-sided emission profile at a
+/// light vertex (1 if `b` is lit by it as next-event estimation decides, [`sends_light`];
+/// 0 otherwise: its radiance is in its throughput), 1 at the camera (its importance is
+/// applied by the caller).
+fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, b: &Vertex) -> DVec3 {
     match v.kind {
         VertexKind::Camera => DVec3::ONE,
         VertexKind::Light => {
-            if v.n_geo.dot(to_b) > 0.0 {
+            if sends_light(v.p, v.n_geo, b.p) {
                 DVec3::ONE
             } else {
                 DVec3::ZERO
             }
         }
         VertexKind::Surface => match material_of(scene, v) {
-            Some(m) => bsdf::f(&m.surface, to_a, to_b, v.n_geo),
+            Some(m) => bsdf::f(&m.surface, to_a, direction(v, b), v.n_geo),
             None => DVec3::ZERO,
         },
     }
@@ -265,14 +266,14 @@ pub fn connect(
         let uv = cam.image_point(y.p - z.p)?;
         (DVec3::splat(camera_pdf_dir(cam, zy)), Some(uv))
     } else {
-        (scatter(scene, z, direction(z, &camera[t - 2]), zy), None)
+        (scatter(scene, z, direction(z, &camera[t - 2]), y), None)
     };
     let to_y_prev = if s >= 2 {
         direction(y, &light[s - 2])
     } else {
         DVec3::ZERO
     };
-    let fy = scatter(scene, y, to_y_prev, -zy);
+    let fy = scatter(scene, y, to_y_prev, z);
     let l = z.beta * fz * geometry_term(z, y) * fy * y.beta;
     if l == DVec3::ZERO || !l.is_finite() {
         return None;
@@ -681,6 +682,59 @@ mod tests {
             }
         }
         assert!(checked.iter().all(|&c| c > 500), "{checked:?}");
+    }
+
+    #[test]
+    fn a_light_vertex_lights_only_what_next_event_estimation_lights() {
+        // A surface point on the light's own plane, beyond its edge, facing the light (a
+        // wall meeting the light's plane): the light sees it edge-on, yet the cosine's sign
+        // there is rounding, positive for some pairs. The connection (s, t) = (1, 2) to it
+        // must carry nothing, as the path tracer's next-event estimation gives nothing;
+        // lifted just in front of the plane it is lit, just behind it it is not.
+        let scene = crate::render::light::tilted_square_light();
+        let cam = scene.camera;
+        let lights = LightSampler::new(&scene);
+        let mut rng = rng::stream(11, 0);
+        let along = DVec3::new(1.0, 0.0, 0.3).normalize();
+        let (mut pairs, mut rounding_front) = (0, 0);
+        for _ in 0..2000 {
+            let ls = lights.sample(
+                &scene,
+                [uniform(&mut rng), uniform(&mut rng), uniform(&mut rng)],
+            );
+            let y = Vertex {
+                beta: ls.le / ls.pdf_area,
+                ..Vertex::on_light(&scene, &ls)
+            };
+            for d in [2.0, 3.0, 5.0] {
+                let on_plane = ls.p + d * along;
+                for (h, lit) in [(0.0, false), (1e-6, true), (-1e-6, false)] {
+                    let p = on_plane + h * ls.n;
+                    assert_eq!(ls.lights(p), lit, "{p} from {}", ls.p);
+                    let z = Vertex {
+                        kind: VertexKind::Surface,
+                        p,
+                        n_geo: -along,
+                        n_shading: -along,
+                        beta: DVec3::ONE,
+                        ..y
+                    };
+                    let camera = [Vertex::camera(p - along + 0.5 * ls.n), z];
+                    let c = connect(&scene, &cam, &camera, &[y]);
+                    assert_eq!(c.is_some(), lit, "{p} from {}: {c:?}", ls.p);
+                    if h == 0.0 {
+                        pairs += 1;
+                        if ls.n.dot(p - ls.p) > 0.0 {
+                            rounding_front += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            rounding_front > 0 && rounding_front < pairs,
+            "{rounding_front} of {pairs}"
+        );
     }
 
     #[test]
