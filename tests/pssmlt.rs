@@ -5,6 +5,8 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 mod common;
+#[allow(dead_code)]
+mod scenes_for_tests;
 use common::film_stats::{bound, z_scores};
 use metropolis::film::Film;
 use metropolis::mcmc::chain::{Chain, Mutation, Target, Transition};
@@ -15,6 +17,7 @@ use metropolis::mlt::primary_sample::{
 };
 use metropolis::rng::{self, Rng, RngExt, Sampler, uniform};
 use metropolis::stats::gof;
+use scenes_for_tests::specular_cornell;
 
 // ---------------------------------------------------------------------------------------
 // The hypercube targets
@@ -340,11 +343,12 @@ fn the_small_step_has_a_symmetric_transition_density() {
 // Images
 
 use metropolis::mlt::pssmlt::{
-    BEstimate, Integrand, Multiplexed, PssBootstrap, PssConfig, PssRender, Splat, render_mmlt,
-    render_pss, render_pssmlt,
+    BEstimate, ChainPaths, Integrand, Multiplexed, PssBootstrap, PssConfig, PssRender, Splat,
+    render_mmlt, render_pss, render_pssmlt,
 };
 use metropolis::render::integrators::bdpt::{Bdpt, Subpaths};
-use metropolis::render::integrators::path_tracer::render_path;
+use metropolis::render::integrators::image_render;
+use metropolis::render::integrators::path_tracer::{PathTracer, render_path};
 use metropolis::render::scene::Scene;
 
 const SIDE: u32 = 24;
@@ -500,6 +504,7 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
         .collect();
     let with_direct = |i: u64| PssConfig {
         direct_spp: Some(16),
+        bootstrap: 4_000,
         ..config(64, 1100 + i)
     };
     let pssmlt: Vec<Film> = (0..RUNS)
@@ -529,6 +534,7 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
             let integrand = metropolis::mlt::pssmlt::Kelemen {
                 bdpt: Bdpt::new(&scene, None, cfg.seed),
                 min_depth: 0,
+                paths: ChainPaths::All,
             };
             let mut r = render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap();
             r.film
@@ -549,6 +555,87 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
         z[0] > bound,
         "the doubled direct lighting went unnoticed: {z:.2?}"
     );
+}
+
+/// PSSMLT whose chains render only the paths with a specular vertex, the path tracer on the
+/// side every other path, agrees with the path tracer on the Cornell box with a mirror box
+/// and a glass box. Wrong splits are rejected, each made from the right one by adding an
+/// independent path tracer render and taking away another: the smooth paths dropped (the
+/// side renders only the direct lighting), the specular paths counted twice (the side
+/// renders every path).
+#[test]
+fn chains_on_the_specular_paths_and_the_path_tracer_on_the_rest_agree_with_the_path_tracer() {
+    let scene = specular_cornell(SIDE);
+    let never = AtomicBool::new(false);
+    let pt = |spp: usize, max_depth: Option<u32>, smooth: bool, seed: u64| -> Film {
+        let tracer = PathTracer {
+            specular_max_depth: smooth.then_some(1),
+            ..PathTracer::new(&scene, max_depth, seed)
+        };
+        image_render::render(&tracer, spp, &|_| {}, &never).film
+    };
+    let path: Vec<Film> = (0..RUNS).map(|i| pt(32, None, false, 3900 + i)).collect();
+    let split: Vec<Film> = (0..RUNS)
+        .map(|i| {
+            let cfg = PssConfig {
+                direct_spp: Some(16),
+                chain_paths: ChainPaths::Specular,
+                bootstrap: 4_000,
+                ..config(16, 3100 + i)
+            };
+            let r = render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap();
+            assert!(r.complete && r.film.check_finite().is_ok());
+            r.film
+        })
+        .collect();
+    // The split's films with `add` path traced (its depth, smooth paths only or not) and an
+    // independent estimate of the side's smooth paths taken away
+    let altered = |add: (Option<u32>, bool)| -> Vec<Film> {
+        (0..RUNS)
+            .map(|i| {
+                let seed = 5000 + 10 * i;
+                let mut f = split[i as usize].clone();
+                f.merge(&pt(16, add.0, add.1, seed)).unwrap();
+                let mut side = pt(16, None, true, seed + 1);
+                side.scale(-1.0);
+                f.merge(&side).unwrap();
+                f
+            })
+            .collect()
+    };
+    let bound = bound(RUNS as usize);
+    let z = z_scores(&split, &path);
+    println!("specular paths by the chains: z = {z:.2?} (bound {bound:.2})");
+    assert!(z.iter().all(|z| z.abs() < bound), "{z:.2?}");
+    for (name, add, sign) in [
+        ("the smooth paths dropped", (Some(1), false), -1.0),
+        ("the specular paths counted twice", (None, false), 1.0),
+    ] {
+        let z = z_scores(&altered(add), &path);
+        println!("{name}: z = {z:.2?}");
+        assert!(sign * z[0] > bound, "{name} went unnoticed: {z:.2?}");
+    }
+}
+
+/// PSSMLT's chains that render only the specular paths with no path tracer on the side are
+/// an error, and so are multiplexed MLT's.
+#[test]
+fn specular_chains_without_the_path_tracer_on_the_side_are_an_error() {
+    let scene = cornell();
+    let cfg = PssConfig {
+        chain_paths: ChainPaths::Specular,
+        ..config(1, 1)
+    };
+    let never = AtomicBool::new(false);
+    let e = render_pssmlt(&scene, &cfg, &|_| {}, &never).unwrap_err();
+    assert!(e.to_string().contains("path tracer on the side"), "{e}");
+    // Multiplexed MLT's chains render every path
+    let cfg = PssConfig {
+        direct_spp: Some(1),
+        ..cfg
+    };
+    let e = render_mmlt(&scene, &cfg, &|_| {}, &never).unwrap_err();
+    assert!(e.to_string().contains("every path"), "{e}");
 }
 
 /// Kelemen's PSSMLT with every evaluation tampered with afterwards (its primary sample and
@@ -651,6 +738,7 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         let integrand = metropolis::mlt::pssmlt::Kelemen {
             bdpt: Bdpt::new(&scene, None, cfg.seed),
             min_depth: 0,
+            paths: ChainPaths::All,
         };
         let boot = PssBootstrap::run(&integrand, cfg.bootstrap, cfg.seed);
         let (b, pixels) = (boot.b[0], (SIDE * SIDE) as f64);
@@ -668,6 +756,7 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         let integrand = large_steps_uncounted(metropolis::mlt::pssmlt::Kelemen {
             bdpt: Bdpt::new(&scene, None, cfg.seed),
             min_depth: 0,
+            paths: ChainPaths::All,
         });
         render_pss(&scene, &integrand, &cfg, &|_| {}, &never).unwrap()
     });
@@ -740,6 +829,7 @@ fn non_finite_contributions_are_counted_and_never_reach_the_image() {
     let integrand = poisoned(metropolis::mlt::pssmlt::Kelemen {
         bdpt: Bdpt::new(&scene, None, cfg.seed),
         min_depth: 0,
+        paths: ChainPaths::All,
     });
     let r = render_pss(&scene, &integrand, &cfg, &|_| {}, &AtomicBool::new(false)).unwrap();
     assert!(r.film.check_finite().is_ok());

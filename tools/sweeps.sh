@@ -92,6 +92,12 @@ scene_of() {
     esac
 }
 
+# PSSMLT's sweeps measure its chains on every path (on a scene with a specular surface its
+# default is to leave the paths without a specular vertex to the path tracer on the side)
+all_paths() {
+    [ "$1" = pssmlt ] && echo "--chain-paths all" || true
+}
+
 # Runs the sweep $1
 one() {
     local name=$1 integrator mpp scene chains n
@@ -101,7 +107,7 @@ one() {
     doubling_glass_pssmlt_bdpt)
         # PSSMLT's mutations against BDPT's samples, doubling, interleaved
         for n in 1 2 4 8 16 32; do
-            settings+=("pssmlt $n mpp|--integrator pssmlt --mutations-per-pixel $n"
+            settings+=("pssmlt $n mpp|--integrator pssmlt --chain-paths all --mutations-per-pixel $n"
                 "bdpt $n spp|--integrator bdpt --spp $n")
         done
         sweep "$name" "$scene" 3 "${settings[@]}"
@@ -121,7 +127,7 @@ one() {
         chains=(1024 64 256 4096 16384)
         [ "$mpp" = 64 ] && chains=(1024 4096 16384)
         for n in "${chains[@]}"; do
-            settings+=("chains=$n|--integrator $integrator --mutations-per-pixel $mpp --chains $n")
+            settings+=("chains=$n|--integrator $integrator $(all_paths "$integrator") --mutations-per-pixel $mpp --chains $n")
         done
         n=3
         [ "$mpp" = 64 ] && n=2
@@ -129,7 +135,7 @@ one() {
         ;;
     direct_spp_glass_pssmlt_4)
         # The direct pass's samples per pixel around the default (8), relative to it
-        with "--integrator pssmlt --mutations-per-pixel 4" \
+        with "--integrator pssmlt --chain-paths all --mutations-per-pixel 4" \
             "direct-spp=8|--direct-spp 8" "direct-spp=2|--direct-spp 2" \
             "direct-spp=4|--direct-spp 4" "direct-spp=16|--direct-spp 16"
         sweep "$name" "$scene" 3 "${settings[@]}"
@@ -142,7 +148,7 @@ one() {
         ;;
     direct_*_pss)
         # PSSMLT and MMLT with and without the direct pass, at their defaults
-        with "--integrator pssmlt --mutations-per-pixel 4" \
+        with "--integrator pssmlt --chain-paths all --mutations-per-pixel 4" \
             "pssmlt no direct pass|--direct-spp 0" "pssmlt default|"
         with "--integrator mmlt --mutations-per-pixel 16" \
             "mmlt no direct pass|--direct-spp 0" "mmlt default|"
@@ -173,7 +179,7 @@ one() {
         integrator=${name#bootstrap_glass_}
         mpp=${integrator##*_}
         integrator=${integrator%_*}
-        with "--integrator $integrator --mutations-per-pixel $mpp" \
+        with "--integrator $integrator $(all_paths "$integrator") --mutations-per-pixel $mpp" \
             "bootstrap=100000|--bootstrap 100000" "bootstrap=30000|--bootstrap 30000" \
             "bootstrap=10000|--bootstrap 10000"
         sweep "$name" "$scene" 2 "${settings[@]}"

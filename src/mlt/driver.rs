@@ -636,6 +636,24 @@ pub(crate) fn render_direct(
     image_render::render(&tracer, spp, &|_| {}, cancel)
 }
 
+/// Renders by the path tracer with `spp` samples per pixel the direct lighting (paths of
+/// at most one bounce) and every path of at most `max_depth` bounces (`None`: unbounded)
+/// with no specular vertex: the part of the image that chains rendering only the paths
+/// with a specular vertex (of two bounces or more) leave out.
+pub(crate) fn render_smooth(
+    scene: &Scene,
+    spp: usize,
+    max_depth: Option<u32>,
+    seed: u64,
+    cancel: &AtomicBool,
+) -> image_render::Render {
+    let tracer = PathTracer {
+        specular_max_depth: Some(1),
+        ..PathTracer::new(scene, max_depth, seed ^ DIRECT_SEED)
+    };
+    image_render::render(&tracer, spp, &|_| {}, cancel)
+}
+
 /// The most states of a diagnosed chain whose statistic is kept (8 bytes each).
 const MAX_SERIES: usize = 1 << 20;
 

@@ -13,13 +13,14 @@ use rayon::prelude::*;
 use crate::film::{Film, luminance};
 use crate::mcmc::chain::{Chain, MutationStats, Target};
 use crate::mcmc::recording::{Recorder, Recording};
-use crate::mlt::driver::{DIAGNOSED_CHAINS, MltError, render_direct};
+use crate::mlt::driver::{DIAGNOSED_CHAINS, MltError, render_direct, render_smooth};
 use crate::mlt::path_space::MAX_VERTICES;
 use crate::mlt::primary_sample::{
     CAMERA_STREAM, CONNECTION_STREAM, LIGHT_STREAM, PrimarySample, SmallStep, pss_mutations,
 };
 use crate::render::integrators::bdpt::{
-    Bdpt, Subpaths, connect, generate_camera_subpath, generate_light_subpath, mis_weight,
+    Bdpt, Subpaths, connect, first_specular, generate_camera_subpath, generate_light_subpath,
+    mis_weight,
 };
 use crate::render::scene::{Scene, counting_rays};
 use crate::render::vertex::Vertex;
@@ -118,6 +119,52 @@ fn bdpt_subpaths(bdpt: &Bdpt, x: &mut PrimarySample, paths: &mut Subpaths) -> (f
     uv
 }
 
+// ANCHOR: chain_paths
+/// The paths the chains render.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ChainPaths {
+    /// Every path.
+    #[default]
+    All,
+    /// Only the paths with at least one specular vertex (a mirror, a dielectric): the
+    /// others, smooth, are left to the path tracer on the side.
+    Specular,
+}
+
+impl ChainPaths {
+    /// Whether strategy `(s, t)` of two subpaths whose first specular vertices are
+    /// `first = (camera, light)` ([`first_specular`]) makes a path the chains render. The
+    /// class is the path's: every strategy of a path agrees, so the MIS weights of the
+    /// strategies kept still sum to one on each path kept.
+    pub fn keeps(self, first: (usize, usize), (s, t): (usize, usize)) -> bool {
+        match self {
+            ChainPaths::All => true,
+            ChainPaths::Specular => first.0 < t || first.1 < s,
+        }
+    }
+
+    /// The name used on the command line and in `summary.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ChainPaths::All => "all",
+            ChainPaths::Specular => "specular",
+        }
+    }
+}
+// ANCHOR_END: chain_paths
+
+/// The first specular vertices of the two subpaths of `paths`, `(camera, light)`, as
+/// [`ChainPaths::keeps`] takes them; none looked for if the chains render every path.
+fn first_speculars(scene: &Scene, which: ChainPaths, paths: &Subpaths) -> (usize, usize) {
+    match which {
+        ChainPaths::All => (0, 0),
+        ChainPaths::Specular => (
+            first_specular(scene, &paths.camera),
+            first_specular(scene, &paths.light),
+        ),
+    }
+}
+
 /// Kelemen's PSSMLT (Kelemen et al. 2002): the numbers are one whole BDPT sample, a camera
 /// and a light subpath joined by every strategy; the target is the luminance of the sum of
 /// its MIS-weighted contributions.
@@ -128,6 +175,8 @@ pub struct Kelemen<'a> {
     /// The smallest depth (bounces) the chains render: shallower strategies are left to
     /// another estimator (0: every path).
     pub min_depth: usize,
+    /// The paths the chains render (the others are left to another estimator).
+    pub paths: ChainPaths,
 }
 
 // ANCHOR: kelemen
@@ -149,13 +198,15 @@ impl Integrand for Kelemen<'_> {
     ) {
         splats.clear();
         let uv = bdpt_subpaths(&self.bdpt, x, paths);
-        // Every strategy of depth min_depth or more: light tracing lands anywhere, the rest
-        // at the image point
+        // Every strategy of depth min_depth or more making a path of the chains' class:
+        // light tracing lands anywhere, the rest at the image point
+        let first = first_speculars(self.bdpt.scene, self.paths, paths);
         let mut own = DVec3::ZERO;
         self.bdpt.for_each_strategy_from(
             self.min_depth,
             paths,
-            &mut |_, c, w| match c.image_point {
+            &mut |st, c, w| match c.image_point {
+                _ if !self.paths.keeps(first, st) => {}
                 Some((u, v)) => splats.push(Splat { u, v, l: c.l * w }),
                 None => own += c.l * w,
             },
@@ -474,6 +525,10 @@ pub struct PssConfig {
     /// with this many samples per pixel, and only the longer paths by the chains (`None`:
     /// the chains render every path).
     pub direct_spp: Option<usize>,
+    /// The paths the chains render; with [`ChainPaths::Specular`] the path tracer on the
+    /// side (`direct_spp`, which must then be set) renders, beside the direct lighting,
+    /// every path with no specular vertex.
+    pub chain_paths: ChainPaths,
     /// The seed of all streams.
     pub seed: u64,
 }
@@ -494,6 +549,7 @@ impl PssConfig {
             large_step_mis: true,
             bootstrap_mis: true,
             direct_spp: None,
+            chain_paths: ChainPaths::All,
             seed,
         }
     }
@@ -806,8 +862,9 @@ pub fn render_pssmlt(
     let integrand = Kelemen {
         bdpt: Bdpt::new(scene, cfg.max_depth, cfg.seed),
         min_depth: direct_depth(cfg),
+        paths: cfg.chain_paths,
     };
-    with_direct(scene, cfg, cancel, || {
+    with_direct(scene, cfg, cfg.max_depth, cancel, || {
         render_pss(scene, &integrand, cfg, progress, cancel)
     })
 }
@@ -817,24 +874,39 @@ fn direct_depth(cfg: &PssConfig) -> usize {
     if cfg.direct_spp.is_some() { 2 } else { 0 }
 }
 
-/// Runs `render` and, if `cfg` asks for it, adds the direct lighting rendered by the path
-/// tracer (paths of at most one bounce) with `cfg.direct_spp` samples per pixel.
+// ANCHOR: with_direct
+/// Runs `render` and, if `cfg` asks for it, adds what the path tracer renders on the side
+/// with `cfg.direct_spp` samples per pixel: the direct lighting (paths of at most one
+/// bounce) and, if the chains render only the paths with a specular vertex, every path
+/// without one too, of at most `max_depth` bounces (`None`: unbounded). Errors if the
+/// chains leave paths to a path tracer that is not asked for.
 fn with_direct(
     scene: &Scene,
     cfg: &PssConfig,
+    max_depth: Option<u32>,
     cancel: &AtomicBool,
     render: impl FnOnce() -> Result<PssRender, MltError>,
 ) -> Result<PssRender, MltError> {
     let Some(spp) = cfg.direct_spp else {
+        if cfg.chain_paths != ChainPaths::All {
+            return Err(MltError(format!(
+                "chains that render only the {} paths need the path tracer on the side for the others (direct lighting samples per pixel at least 1)",
+                cfg.chain_paths.name()
+            )));
+        }
         return render();
     };
-    let direct = render_direct(scene, spp, cfg.seed, cancel);
+    let direct = match cfg.chain_paths {
+        ChainPaths::All => render_direct(scene, spp, cfg.seed, cancel),
+        ChainPaths::Specular => render_smooth(scene, spp, max_depth, cfg.seed, cancel),
+    };
     let mut r = render()?;
     r.film.merge(&direct.film).expect("same size");
     r.rays += direct.rays;
     r.complete &= direct.complete;
     Ok(r)
 }
+// ANCHOR_END: with_direct
 
 /// The largest depth multiplexed MLT renders when none is given: the path space's.
 pub const MMLT_MAX_DEPTH: u32 = MAX_VERTICES as u32 - 2;
@@ -847,12 +919,19 @@ pub fn render_mmlt(
     progress: &(dyn Fn(u64) + Sync),
     cancel: &AtomicBool,
 ) -> Result<PssRender, MltError> {
+    if cfg.chain_paths != ChainPaths::All {
+        return Err(MltError(format!(
+            "multiplexed MLT's chains render every path, not only the {} ones",
+            cfg.chain_paths.name()
+        )));
+    }
+    let max_depth = cfg.max_depth.unwrap_or(MMLT_MAX_DEPTH);
     let integrand = Multiplexed {
         bdpt: Bdpt::new(scene, None, cfg.seed),
-        max_depth: cfg.max_depth.unwrap_or(MMLT_MAX_DEPTH),
+        max_depth,
         min_depth: direct_depth(cfg),
     };
-    with_direct(scene, cfg, cancel, || {
+    with_direct(scene, cfg, Some(max_depth), cancel, || {
         render_pss(scene, &integrand, cfg, progress, cancel)
     })
 }

@@ -30,7 +30,8 @@ use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt_with};
 use crate::mlt::primary_sample::{SmallStep, parse_offset};
-use crate::mlt::pssmlt::{PssConfig, render_mmlt, render_pssmlt};
+use crate::mlt::pssmlt::{ChainPaths, PssConfig, render_mmlt, render_pssmlt};
+use crate::render::bsdf;
 use crate::render::integrators::bdpt::Bdpt;
 use crate::render::integrators::image_render::{self, Render, render};
 use crate::render::integrators::path_tracer::PathTracer;
@@ -90,20 +91,49 @@ pub fn default_bootstrap(mutations: u64) -> usize {
 // ANCHOR_END: default_bootstrap
 
 // ANCHOR: default_direct_spp
-/// The samples per pixel of direct lighting that `integrator` renders on the side unless
-/// told otherwise, at least 1: MLT half its mutations per pixel, MMLT as many, PSSMLT
-/// twice as many (each of its mutations is a whole BDPT sample). Measured with
-/// `tools/sweep.sh` on the three scenes: MLT against none, a sixteenth, an eighth and a
-/// quarter; PSSMLT against none, a half, one and four; MMLT against none, a quarter, a
-/// half and two.
-pub fn default_direct_spp(integrator: Integrator, mutations_per_pixel: f64) -> usize {
-    let per_mutation = match integrator {
-        Integrator::Pssmlt => 2.0,
-        Integrator::Mmlt => 1.0,
+/// The samples per pixel that `integrator` renders on the side by the path tracer unless
+/// told otherwise, at least 1, when its chains render `paths`: of the direct lighting
+/// alone, MLT half its mutations per pixel, MMLT as many, PSSMLT twice as many (each of its
+/// mutations is a whole BDPT sample); of every path without a specular vertex, sixteen
+/// times as many. Measured with `tools/sweep.sh` on the three scenes: MLT against none, a
+/// sixteenth, an eighth and a quarter; PSSMLT against none, a half, one and four; MMLT
+/// against none, a quarter, a half and two; PSSMLT with its chains on the specular paths,
+/// on the glass sphere at 4 mutations per pixel, against 8 and 32 times as many (0.92 and
+/// 0.80 times as efficient by CPU time).
+pub fn default_direct_spp(
+    integrator: Integrator,
+    mutations_per_pixel: f64,
+    paths: ChainPaths,
+) -> usize {
+    let per_mutation = match (integrator, paths) {
+        (_, ChainPaths::Specular) => 16.0,
+        (Integrator::Pssmlt, _) => 2.0,
+        (Integrator::Mmlt, _) => 1.0,
         _ => 0.5,
     };
     ((mutations_per_pixel * per_mutation).round() as usize).max(1)
 }
+// ANCHOR_END: default_direct_spp
+
+// ANCHOR: default_chain_paths
+/// The paths `integrator`'s chains render unless told otherwise: PSSMLT's only those with
+/// a specular vertex if `scene` has a specular surface (the path tracer on the side renders
+/// the rest), every path otherwise and for the other integrators. Measured with
+/// `tools/sweep.sh` on the glass sphere, three seeds, one thread: PSSMLT with the split at 4
+/// mutations per pixel and 64 samples per pixel on the side is 1.5 times as efficient by
+/// CPU time as BDPT at 16 samples per pixel, and PSSMLT without it 0.97 times.
+pub fn default_chain_paths(integrator: Integrator, scene: &Scene) -> ChainPaths {
+    let specular = scene
+        .materials
+        .iter()
+        .any(|m| bsdf::is_specular(&m.surface));
+    if integrator == Integrator::Pssmlt && specular {
+        ChainPaths::Specular
+    } else {
+        ChainPaths::All
+    }
+}
+// ANCHOR_END: default_chain_paths
 // ANCHOR_END: default_direct_spp
 
 // ANCHOR: default_small_step
@@ -172,6 +202,12 @@ pub struct LightTransportConfig {
     /// one, PSSMLT two; at least 1].
     #[arg(long, value_parser = clap::value_parser!(u32).range(0..=1_000_000).map(|n| n as usize))]
     pub direct_spp: Option<usize>,
+    /// PSSMLT: the paths the chains render: all, or only those with a specular vertex (a
+    /// mirror, glass), the others then rendered by the path tracer on the side with
+    /// --direct-spp samples per pixel (MMLT: all) [default: specular on a scene with a
+    /// specular surface, else all; all with --direct-spp 0].
+    #[arg(long, value_enum)]
+    pub chain_paths: Option<ChainPaths>,
     /// Measure against an independent reference in DIR (`reference.exr` and its
     /// `pass-<i>.exr`, as tools/mitsuba_reference.py writes them): --compare uses it instead
     /// of the BDPT reference; a single render reports its RMSE against it, writes its error
@@ -314,15 +350,41 @@ impl LightTransportConfig {
         self.small_step_of(self.integrator)
     }
 
-    /// The samples per pixel of MLT's separate direct lighting, if any.
-    pub fn direct_spp(&self) -> Option<usize> {
+    /// The samples per pixel of MLT's separate direct lighting, if any, on `scene`.
+    pub fn direct_spp(&self, scene: &Scene) -> Option<usize> {
+        self.direct_spp_of(self.integrator, self.mutations_per_pixel, scene)
+    }
+
+    /// The samples per pixel that `integrator` at `mutations_per_pixel` renders on the side
+    /// by the path tracer on `scene`, if any.
+    pub fn direct_spp_of(
+        &self,
+        integrator: Integrator,
+        mutations_per_pixel: f64,
+        scene: &Scene,
+    ) -> Option<usize> {
         match self.direct_spp {
             Some(0) => None,
             Some(n) => Some(n),
             None => Some(default_direct_spp(
-                self.integrator,
-                self.mutations_per_pixel,
+                integrator,
+                mutations_per_pixel,
+                self.chain_paths_of(integrator, scene),
             )),
+        }
+    }
+
+    /// The paths `integrator`'s chains render on `scene`: every path but for PSSMLT; for
+    /// PSSMLT the flag's, else every path without the path tracer on the side, else the
+    /// default.
+    pub fn chain_paths_of(&self, integrator: Integrator, scene: &Scene) -> ChainPaths {
+        if integrator != Integrator::Pssmlt {
+            return ChainPaths::All;
+        }
+        match (self.chain_paths, self.direct_spp) {
+            (Some(paths), _) => paths,
+            (None, Some(0)) => ChainPaths::All,
+            (None, _) => default_chain_paths(integrator, scene),
         }
     }
 
@@ -416,7 +478,7 @@ fn mlt_config(cfg: &LightTransportConfig, scene: &Scene) -> MltConfig {
         } else {
             Recording::Plain
         },
-        direct_spp: cfg.direct_spp(),
+        direct_spp: cfg.direct_spp(scene),
         ..MltConfig::new(cfg.mutations(scene), cfg.seed)
     }
 }
@@ -536,7 +598,7 @@ pub fn run(
                 unstarted_chains: r.unstarted_chains,
                 no_light: r.no_light,
                 diagnostics: diagnostics(&r.diagnostics, "lands in the top half"),
-                separate_direct: cfg.direct_spp(),
+                separate_direct: cfg.direct_spp(scene),
                 expected_values: cfg.expected_values,
             }));
             Render {
@@ -561,7 +623,8 @@ pub fn run(
                 } else {
                     Recording::Plain
                 },
-                direct_spp: cfg.direct_spp(),
+                direct_spp: cfg.direct_spp(scene),
+                chain_paths: cfg.chain_paths_of(cfg.integrator, scene),
                 ..PssConfig::new(cfg.mutations(scene), cfg.seed)
             };
             let render = if cfg.integrator == Integrator::Pssmlt {
@@ -570,7 +633,7 @@ pub fn run(
                 render_mmlt
             };
             let r = render(scene, &pss, progress, cancel).map_err(|e| e.to_string())?;
-            mlt_summary = Some(ChainSummary::Pss(pss_summary(&r, cfg)));
+            mlt_summary = Some(ChainSummary::Pss(pss_summary(&r, cfg, &pss)));
             Render {
                 film: r.film,
                 rays: r.rays,

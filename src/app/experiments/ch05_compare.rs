@@ -24,7 +24,7 @@ use crate::film::{Film, luminance, rmse};
 use crate::mlt::diagnosis::ErrorProbe;
 use crate::mlt::driver::{MltConfig, MutationMix, render_mlt, render_mlt_with};
 use crate::mlt::primary_sample::SmallStep;
-use crate::mlt::pssmlt::{PssConfig, PssRender, render_mmlt, render_pssmlt};
+use crate::mlt::pssmlt::{ChainPaths, PssConfig, PssRender, render_mmlt, render_pssmlt};
 use crate::render::integrators::bdpt::Bdpt;
 use crate::render::integrators::image_render::render;
 use crate::render::integrators::path_tracer::PathTracer;
@@ -294,8 +294,9 @@ fn render_one(
                 chains: cfg.chains_of(Integrator::Mlt),
                 bootstrap: cfg.bootstrap_of((effort * pixels) as u64),
                 mix: cfg.mix,
-                direct_spp: (method == "mlt-direct")
-                    .then(|| super::ch05::default_direct_spp(Integrator::Mlt, effort)),
+                direct_spp: (method == "mlt-direct").then(|| {
+                    super::ch05::default_direct_spp(Integrator::Mlt, effort, ChainPaths::All)
+                }),
                 ..MltConfig::new((effort * pixels) as u64, seed)
             };
             render_mlt(scene, &mlt, &|_| {}, cancel)
@@ -331,11 +332,8 @@ fn render_pss_method(
         large_step_mis: cfg.large_step_mis,
         bootstrap_mis: cfg.bootstrap_mis,
         small,
-        direct_spp: match cfg.direct_spp {
-            Some(0) => None,
-            Some(n) => Some(n),
-            None => Some(super::ch05::default_direct_spp(integrator, effort)),
-        },
+        direct_spp: cfg.direct_spp_of(integrator, effort, scene),
+        chain_paths: cfg.chain_paths_of(integrator, scene),
         ..PssConfig::new((effort * pixels) as u64, seed)
     };
     let render = if method == "pssmlt" {
@@ -538,6 +536,7 @@ pub fn compare(
         reference_rmse: noise,
         reference_mean: reference.mean().to_vec(),
         repeats: cfg.compare.repeats.max(1),
+        pssmlt_chain_paths: cfg.chain_paths_of(Integrator::Pssmlt, scene).name(),
         diagnosis,
         masked_pixels: mask.iter().filter(|&&m| !m).count(),
         error_image: scale,
@@ -755,15 +754,20 @@ pub struct PssVariant {
     /// Whether the large steps (and the start points) are weighted against the chains by
     /// MIS, as the settings say (else the chains' samples alone).
     pub large_step_mis: bool,
+    /// The paths the chains render (`None`: as the settings say).
+    pub paths: Option<ChainPaths>,
 }
 
 /// The variants of the primary-sample ablation: each integrator with its default mix of
 /// small and large steps, with small steps only, with large steps only, with small steps
 /// four times as large, with the direct lighting rendered by the chains instead of on the
-/// side, and without large-step MIS. `small` gives each integrator's small step.
+/// side, and without large-step MIS; and if PSSMLT's chains render only the paths with a
+/// specular vertex (`pssmlt_split`), PSSMLT with its chains on every path. `small` gives
+/// each integrator's small step.
 pub fn pss_ablation_variants(
     p_large: f64,
     small: impl Fn(Integrator) -> SmallStep,
+    pssmlt_split: bool,
 ) -> Vec<PssVariant> {
     let mut v = Vec::new();
     for method in ["pssmlt", "mmlt"] {
@@ -779,6 +783,7 @@ pub fn pss_ablation_variants(
             small,
             direct: true,
             large_step_mis: true,
+            paths: None,
         };
         v.push(defaults);
         v.push(PssVariant {
@@ -799,8 +804,16 @@ pub fn pss_ablation_variants(
         v.push(PssVariant {
             variant: "direct lighting in the chains",
             direct: false,
+            paths: Some(ChainPaths::All),
             ..defaults
         });
+        if method == "pssmlt" && pssmlt_split {
+            v.push(PssVariant {
+                variant: "chains on every path",
+                paths: Some(ChainPaths::All),
+                ..defaults
+            });
+        }
         v.push(PssVariant {
             variant: "without large-step MIS",
             large_step_mis: false,
@@ -824,7 +837,8 @@ fn pss_ablation(
         return Ok(Vec::new());
     }
     let mut rows = Vec::new();
-    let variants = pss_ablation_variants(cfg.p_large, |i| cfg.small_step_of(i));
+    let split = cfg.chain_paths_of(Integrator::Pssmlt, scene) == ChainPaths::Specular;
+    let variants = pss_ablation_variants(cfg.p_large, |i| cfg.small_step_of(i), split);
     for (i, v) in variants.into_iter().enumerate() {
         let PssVariant {
             method,
@@ -838,6 +852,7 @@ fn pss_ablation(
         let mpp = cfg.compare.pss_ablation_mpp;
         let cfg = &LightTransportConfig {
             direct_spp: if v.direct { cfg.direct_spp } else { Some(0) },
+            chain_paths: v.paths.or(cfg.chain_paths),
             large_step_mis: cfg.large_step_mis && v.large_step_mis,
             bootstrap_mis: cfg.bootstrap_mis && v.large_step_mis,
             ..cfg.clone()

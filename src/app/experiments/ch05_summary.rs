@@ -10,7 +10,7 @@ use crate::figures::error_image::ErrorScale;
 use crate::figures::output::number;
 use crate::mcmc::chain::MutationStats;
 use crate::mlt::diagnosis::{Diagnosis, class_name};
-use crate::mlt::pssmlt::PssRender;
+use crate::mlt::pssmlt::{PssConfig, PssRender};
 use crate::stats::autocorr::Iat;
 
 /// `summary.json` of a chapter 5 render.
@@ -181,6 +181,9 @@ pub struct PssSummary {
     /// Samples per pixel of direct lighting rendered by the path tracer on the side (`null`:
     /// none).
     pub separate_direct: Option<usize>,
+    /// The paths the chains render: "all", or "specular" (those with a specular vertex; the
+    /// path tracer on the side renders the others with `separate_direct` samples per pixel).
+    pub chain_paths: &'static str,
 }
 
 /// A part (path depth) of a PSSMLT or MMLT render.
@@ -281,7 +284,11 @@ pub fn mutation_stats(
 }
 
 /// The `summary.json` fields of a PSSMLT or MMLT render.
-pub fn pss_summary(r: &PssRender, cfg: &super::ch05::LightTransportConfig) -> PssSummary {
+pub fn pss_summary(
+    r: &PssRender,
+    cfg: &super::ch05::LightTransportConfig,
+    pss: &PssConfig,
+) -> PssSummary {
     let (acceptance_rate, per_mutation) = mutation_stats(&r.stats);
     PssSummary {
         mutations: r.mutations,
@@ -323,7 +330,8 @@ pub fn pss_summary(r: &PssRender, cfg: &super::ch05::LightTransportConfig) -> Ps
         stuck_chains: r.stuck_chains,
         diagnostics: diagnostics(&r.diagnostics, "share in the top half"),
         expected_values: cfg.expected_values,
-        separate_direct: cfg.direct_spp(),
+        separate_direct: pss.direct_spp,
+        chain_paths: pss.chain_paths.name(),
     }
 }
 
@@ -449,6 +457,9 @@ pub struct CompareSummary {
     pub reference_mean: Vec<f64>,
     /// Repeats per budget.
     pub repeats: usize,
+    /// The paths PSSMLT's chains render: "all", or "specular" (those with a specular
+    /// vertex; the path tracer on the side renders the others).
+    pub pssmlt_chain_paths: &'static str,
     /// Where the equal-time MLT run's error comes from (`null`: no MLT run).
     pub diagnosis: Option<DiagnosisSummary>,
     /// Pixels left out of the RMSE.

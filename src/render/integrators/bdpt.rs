@@ -219,6 +219,16 @@ fn pdf_dir_at(
     }
 }
 
+/// The number of vertices of `path` before its first one on a specular surface (a mirror,
+/// a dielectric): its length if it has none. A strategy `(s, t)` makes a path with a
+/// specular vertex if and only if `t` is more than this for the camera subpath or `s` for
+/// the light subpath; every strategy of one path agrees.
+pub fn first_specular(scene: &Scene, path: &[Vertex]) -> usize {
+    path.iter()
+        .position(|v| material_of(scene, v).is_some_and(|m| bsdf::is_specular(&m.surface)))
+        .unwrap_or(path.len())
+}
+
 /// An unweighted contribution of one strategy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contribution {

@@ -35,6 +35,11 @@ pub struct PathTracer<'a> {
     /// Next-event estimation on (the default). Off, lights are found only by BSDF sampling:
     /// a slower estimator of the same image, which the tests compare against.
     pub nee: bool,
+    /// The largest depth (bounces) of the paths through a specular vertex it renders
+    /// (`None`: every depth). The paths with no specular vertex are rendered at every
+    /// depth: with `Some(d)` a walk ends at its first specular vertex once its depth
+    /// passes `d`, and the deeper specular paths are left to another estimator.
+    pub specular_max_depth: Option<u32>,
 }
 
 /// The power heuristic with exponent 2 for one sample of density `pa` against `pb`.
@@ -52,6 +57,7 @@ impl<'a> PathTracer<'a> {
             max_depth,
             seed,
             nee: true,
+            specular_max_depth: None,
         }
     }
 
@@ -86,15 +92,21 @@ impl<'a> PathTracer<'a> {
         // The previous bounce: was it specular, and its BSDF density (solid angle).
         let mut specular_bounce = true;
         let mut pdf_bsdf = 0.0;
+        // Has the path a specular vertex, and may a path of `depth` bounces through one count
+        let mut through_specular = false;
+        let counts = |through: bool, depth: u32| {
+            !through || self.specular_max_depth.is_none_or(|d| depth <= d)
+        };
         while let Some(hit) = scene.intersect(&ray, f64::INFINITY) {
             let triangle = scene.triangle(&hit);
             let material = scene.material(triangle);
             let p = ray.at(hit.t);
             let n = triangle.normal();
             let wo = -ray.direction;
+            through_specular |= bsdf::is_specular(&material.surface);
             // 1. Light found by the previous bounce, MIS-weighted against light sampling.
             let le = emitted(material, n, wo);
-            if le != DVec3::ZERO {
+            if le != DVec3::ZERO && counts(through_specular, depth) {
                 let weight = if specular_bounce || !self.nee {
                     1.0
                 } else {
@@ -104,6 +116,10 @@ impl<'a> PathTracer<'a> {
                 radiance += beta * le * weight;
             }
             if self.max_depth.is_some_and(|m| depth >= m) {
+                break;
+            }
+            // The deeper paths through a specular vertex are left to another estimator.
+            if !counts(through_specular, depth + 1) {
                 break;
             }
             let surface = &material.surface;
