@@ -362,7 +362,7 @@ fn measured_acceptance_rates(seed: u64) -> Result<[f64; 3], CheckError> {
             .stats
             .iter()
             .find(|s| s.name == "perturbation")
-            .ok_or_else(|| CheckError::Wrong("the chain has no perturbation statistics".into()))?
+            .ok_or(CheckError::NoMutationStatistics("perturbation"))?
             .acceptance_rate();
     }
     Ok(rates)

@@ -37,6 +37,10 @@ pub enum CheckError {
     /// The first wrong case: what was returned and what was expected.
     #[error("{0}")]
     Wrong(String),
+    /// The library's chain kept no statistics for a mutation it ran: a broken invariant of
+    /// the library, not a wrong answer.
+    #[error("the chain has no {0} statistics")]
+    NoMutationStatistics(&'static str),
     /// A statistic of the learner's samples could not be computed.
     #[error(transparent)]
     Stats(#[from] StatsError),
@@ -265,6 +269,11 @@ mod tests {
         assert_eq!(
             close("x", 1e-10, 3e200, 1e-9).unwrap_err().to_string(),
             "x: you returned 1e-10, expected 3e200"
+        );
+        // The library's own failure reads as it did when it was a `Wrong`
+        assert_eq!(
+            CheckError::NoMutationStatistics("perturbation").to_string(),
+            "the chain has no perturbation statistics"
         );
         assert_eq!(show(0.25), "0.25");
         assert_eq!(show(-0.0), "0");
