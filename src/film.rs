@@ -474,14 +474,13 @@ pub fn rmse(a: &Film, b: &Film, mask: Option<&[bool]>) -> Result<f64, FilmError>
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::PathBuf;
 
-    /// A fresh folder for one test's files.
-    fn temp_dir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("metropolis-film-{}-{name}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh folder for one test's files, removed when the test ends.
+    fn temp_dir(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("metropolis-film-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
@@ -573,7 +572,8 @@ mod tests {
 
     #[test]
     fn exr_round_trip_keeps_values_above_one() {
-        let dir = temp_dir("exr");
+        let tmp = temp_dir("exr");
+        let dir = tmp.path();
         let path = dir.join("ref.exr");
         let film = Film::from_fn(5, 3, |x, y| {
             [
@@ -592,13 +592,14 @@ mod tests {
         }
         assert!(back.get(4, 2).unwrap()[1] > 1.0);
         // No temporary file is left beside it.
-        let names: Vec<_> = std::fs::read_dir(&dir).unwrap().collect();
+        let names: Vec<_> = std::fs::read_dir(dir).unwrap().collect();
         assert_eq!(names.len(), 1);
     }
 
     #[test]
     fn exr_read_errors_are_clear() {
-        let dir = temp_dir("exr-errors");
+        let tmp = temp_dir("exr-errors");
+        let dir = tmp.path();
         let missing = dir.join("missing.exr");
         let e = Film::read_exr(&missing, 2, 2).unwrap_err();
         assert!(e.message.contains("missing.exr"), "{e}");
@@ -617,7 +618,8 @@ mod tests {
 
     #[test]
     fn png_decodes_to_the_srgb_values() {
-        let dir = temp_dir("png");
+        let tmp = temp_dir("png");
+        let dir = tmp.path();
         let path = dir.join("image.png");
         let film = Film::from_fn(3, 2, |x, y| match (x, y) {
             (0, 0) => [0.0, 0.5, 1.0],
@@ -639,7 +641,8 @@ mod tests {
 
     #[test]
     fn an_enlarged_region_repeats_each_pixel_in_a_square() {
-        let dir = temp_dir("enlarged");
+        let tmp = temp_dir("enlarged");
+        let dir = tmp.path();
         let path = dir.join("crop.png");
         // Every pixel a different grey, so a square taken from the wrong pixel shows
         let film = Film::from_fn(5, 4, |x, y| [(x + 5 * y) as f64 / 20.0; 3]).unwrap();
@@ -704,7 +707,8 @@ mod tests {
 
     #[test]
     fn non_finite_pixels_are_refused_on_write() {
-        let dir = temp_dir("nan");
+        let tmp = temp_dir("nan");
+        let dir = tmp.path();
         let mut film = Film::new(4, 2).unwrap();
         film.set(2, 1, [0.0, f64::NAN, 0.0]).unwrap();
         let e = film.write_png(&dir.join("a.png"), 0.0).unwrap_err();
@@ -714,6 +718,6 @@ mod tests {
         film.set(2, 1, [0.0, 1e300, 0.0]).unwrap();
         let e = film.write_exr(&dir.join("a.exr")).unwrap_err();
         assert!(e.message.contains("does not fit in f32"), "{e}");
-        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        assert_eq!(std::fs::read_dir(dir).unwrap().count(), 0);
     }
 }

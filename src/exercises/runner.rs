@@ -284,13 +284,13 @@ pub fn run_exercise(
     exe: &Path,
     id: &str,
 ) -> (Result<CheckOutcome, Failure>, f64) {
-    let file = std::env::temp_dir().join(format!(
-        "metropolis-exercise-{}-{id}.json",
-        std::process::id()
-    ));
     let start = Instant::now();
-    let result = run_checker(config, exe, id, &file);
-    let _ = std::fs::remove_file(&file);
+    // The checker writes its outcome into a folder of its own, removed when this returns
+    let result = tempfile::Builder::new()
+        .prefix("metropolis-exercise-")
+        .tempdir()
+        .map_err(|e| Failure::Crashed(format!("cannot make a folder for its verdict: {e}")))
+        .and_then(|dir| run_checker(config, exe, id, &dir.path().join(format!("{id}.json"))));
     (result, start.elapsed().as_secs_f64())
 }
 

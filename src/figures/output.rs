@@ -244,32 +244,33 @@ mod tests {
         }
     }
 
-    fn temp_dir(name: &str) -> PathBuf {
-        let d =
-            std::env::temp_dir().join(format!("metropolis-output-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        create_dir(&d).unwrap();
-        d
+    /// A fresh folder for one test's files, removed when the test ends.
+    fn temp_dir(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("metropolis-output-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     #[test]
     fn atomic_write_replaces_and_leaves_no_temp_file() {
-        let d = temp_dir("atomic");
+        let tmp = temp_dir("atomic");
+        let d = tmp.path();
         let p = d.join("a.txt");
         write_atomic(&p, b"one").unwrap();
         write_atomic(&p, b"two").unwrap();
         assert_eq!(std::fs::read(&p).unwrap(), b"two");
-        let names: Vec<_> = std::fs::read_dir(&d)
+        let names: Vec<_> = std::fs::read_dir(d)
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn opening_a_folder_clears_the_last_summary_and_the_temp_files_of_killed_runs() {
-        let d = temp_dir("open");
+        let tmp = temp_dir("open");
+        let d = tmp.path();
         // Process 4194399 cannot exist (ids stop at 2^22); process 1 always runs
         let stale = [".image.png.tmp-4194399-0", ".image.exr.tmp-4194399-abc123"];
         let alive = ".image.png.tmp-1-0";
@@ -279,8 +280,8 @@ mod tests {
         {
             std::fs::write(d.join(name), b"x").unwrap();
         }
-        let out = OutputDir::open(&d).unwrap();
-        let mut left: Vec<String> = std::fs::read_dir(&d)
+        let out = OutputDir::open(d).unwrap();
+        let mut left: Vec<String> = std::fs::read_dir(d)
             .unwrap()
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
@@ -292,14 +293,14 @@ mod tests {
         expected.sort();
         assert_eq!(left, expected);
         assert_eq!(out.path(), d);
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[test]
     fn a_failed_run_takes_back_its_files_and_the_folder_it_made() {
-        let d = temp_dir("discard");
+        let tmp = temp_dir("discard");
+        let d = tmp.path();
         std::fs::write(d.join("earlier.txt"), b"x").unwrap();
-        let out = OutputDir::open(&d).unwrap();
+        let out = OutputDir::open(d).unwrap();
         write_atomic(&d.join("a.txt"), b"a").unwrap();
         write_atomic(&d.join("cache.txt"), b"c").unwrap();
         keep(&d.join("cache.txt"));
@@ -312,7 +313,6 @@ mod tests {
         write_atomic(&new.join("b.txt"), b"b").unwrap();
         out.discard();
         assert!(!new.exists());
-        std::fs::remove_dir_all(&d).unwrap();
     }
 
     #[cfg(target_os = "linux")]
@@ -331,7 +331,8 @@ mod tests {
 
     #[test]
     fn csv_and_json() {
-        let d = temp_dir("csv");
+        let tmp = temp_dir("csv");
+        let d = tmp.path();
         let p = d.join("t.csv");
         write_csv(&p, &["x", "y"], &[vec![0.1, 2.0]]).unwrap();
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "x,y\n0.1,2.0\n");
@@ -352,6 +353,5 @@ mod tests {
             serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
         assert!(v["a"].is_null());
         assert_eq!(v["b"], 0.5);
-        std::fs::remove_dir_all(&d).unwrap();
     }
 }

@@ -4,12 +4,12 @@
 
 use super::*;
 
-/// A fresh, empty directory for one test's figures.
-fn scratch_dir(test: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("metropolis-plot-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("create test directory");
-    dir
+/// A fresh, empty directory for one test's figures, removed when the test ends.
+fn scratch_dir(test: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("metropolis-plot-{test}-"))
+        .tempdir()
+        .expect("create test directory")
 }
 
 /// The file names in `dir`, sorted.
@@ -110,7 +110,8 @@ fn log_chart(series: &[Series]) -> LineChart<'_> {
 
 #[test]
 fn line_chart_writes_svg_and_png() {
-    let dir = scratch_dir("line");
+    let tmp = scratch_dir("line");
+    let dir = tmp.path();
     let series = error_curves();
     let svg = dir.join("error.svg");
     log_chart(&series).write(&svg).expect("SVG line chart");
@@ -136,13 +137,13 @@ fn line_chart_writes_svg_and_png() {
     .expect("PNG line chart");
     assert_png(&png, (640, 400));
     // No temporary file is left beside the figures.
-    assert_eq!(listing(&dir), ["error.png", "error.svg"]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(listing(dir), ["error.png", "error.svg"]);
 }
 
 #[test]
 fn histogram_chart_writes_svg_and_png() {
-    let dir = scratch_dir("histogram");
+    let tmp = scratch_dir("histogram");
+    let dir = tmp.path();
     let edges: Vec<f64> = (0..=20).map(|i| i as f64 / 20.0).collect();
     let density: Vec<f64> = (0..20).map(|i| 2.0 * (i as f64 + 0.5) / 20.0).collect();
     let pdf = |x: f64| 2.0 * x;
@@ -155,19 +156,19 @@ fn histogram_chart_writes_svg_and_png() {
         size: (700, 450),
         ..Default::default()
     };
-    chart.write_svg_and_png(&dir, "hist").expect("histogram");
+    chart.write_svg_and_png(dir, "hist").expect("histogram");
     assert_svg(
         &dir.join("hist.svg"),
         &["Density 2x", "x", "density", "estimate", "exact pdf"],
     );
     assert_png(&dir.join("hist.png"), (700, 450));
-    assert_eq!(listing(&dir), ["hist.png", "hist.svg"]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(listing(dir), ["hist.png", "hist.svg"]);
 }
 
 #[test]
 fn bar_chart_writes_svg_and_png() {
-    let dir = scratch_dir("bars");
+    let tmp = scratch_dir("bars");
+    let dir = tmp.path();
     let categories: Vec<String> = ["uniform", "flip", "lazy"].map(String::from).to_vec();
     let one = [BarGroup {
         name: "fraction".into(),
@@ -211,14 +212,13 @@ fn bar_chart_writes_svg_and_png() {
         size: (600, 420),
         ..chart
     };
-    grouped.write_svg_and_png(&dir, "grouped").expect("grouped");
+    grouped.write_svg_and_png(dir, "grouped").expect("grouped");
     assert_png(&dir.join("grouped.png"), (600, 420));
     assert_svg(
         &dir.join("grouped.svg"),
         &["plain", "expected values", "exact 0.9"],
     );
-    assert_eq!(listing(&dir), ["bars.svg", "grouped.png", "grouped.svg"]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(listing(dir), ["bars.svg", "grouped.png", "grouped.svg"]);
 }
 
 #[test]
@@ -236,7 +236,8 @@ fn log_axes_skip_non_positive_and_non_finite_points() {
             (1e5, 1e-3),
         ],
     )];
-    let dir = scratch_dir("logskip");
+    let tmp = scratch_dir("logskip");
+    let dir = tmp.path();
     let chart = LineChart {
         series: &series,
         log_x: true,
@@ -258,12 +259,12 @@ fn log_axes_skip_non_positive_and_non_finite_points() {
     }
     .write(&dir.join("linear.png"))
     .expect("linear");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn nothing_drawable_is_an_error_naming_the_file() {
-    let dir = scratch_dir("nan");
+    let tmp = scratch_dir("nan");
+    let dir = tmp.path();
     let path = dir.join("nan.svg");
     let lines = |series: &[Series], log_y: bool| {
         LineChart {
@@ -301,16 +302,16 @@ fn nothing_drawable_is_an_error_naming_the_file() {
         "{err}"
     );
     assert!(
-        listing(&dir).is_empty(),
+        listing(dir).is_empty(),
         "a failed figure left {:?}",
-        listing(&dir)
+        listing(dir)
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn unknown_or_missing_extension_is_an_error() {
-    let dir = scratch_dir("ext");
+    let tmp = scratch_dir("ext");
+    let dir = tmp.path();
     let series = error_curves();
     for name in ["figure.jpg", "figure", "figure.svg.txt"] {
         let path = dir.join(name);
@@ -322,8 +323,7 @@ fn unknown_or_missing_extension_is_an_error() {
     log_chart(&series)
         .write(&dir.join("upper.PNG"))
         .expect("PNG");
-    assert_eq!(listing(&dir), ["upper.PNG"]);
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(listing(dir), ["upper.PNG"]);
 }
 
 #[test]
@@ -402,13 +402,13 @@ fn bad_histograms_and_bars_are_errors() {
 
 #[test]
 fn missing_directory_is_an_error_naming_the_file() {
-    let dir = scratch_dir("missing");
+    let tmp = scratch_dir("missing");
+    let dir = tmp.path();
     let path = dir.join("no-such-folder").join("error.svg");
     let err = log_chart(&error_curves()).write(&path).unwrap_err();
     assert_eq!(err.path, path);
     assert!(err.to_string().contains("error.svg"), "{err}");
-    assert!(listing(&dir).is_empty());
-    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(listing(dir).is_empty());
 }
 
 #[test]
