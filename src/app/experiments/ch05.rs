@@ -81,10 +81,8 @@ impl Integrator {
 
 // ANCHOR: default_bootstrap
 /// The bootstrap's size unless told otherwise: an eighth of the mutations, from 10,000 to
-/// 100,000 samples. Its error in `b` and its time then stay in proportion to the chains'
-/// (measured with `tools/sweep.sh`: for PSSMLT and MMLT a smaller bootstrap at short
-/// budgets changes the RMSE little and saves much of the time; MLT's chains, which stay
-/// near the samples they start from, lose more).
+/// 100,000 samples, so that its error in `b` and its time stay in proportion to the
+/// chains' (chapter 5, *How many chains, how large a bootstrap*, gives the sweep).
 pub fn default_bootstrap(mutations: u64) -> usize {
     (mutations / 8).clamp(10_000, 100_000) as usize
 }
@@ -95,11 +93,8 @@ pub fn default_bootstrap(mutations: u64) -> usize {
 /// told otherwise, at least 1, when its chains render `paths`: of the direct lighting
 /// alone, MLT half its mutations per pixel, MMLT as many, PSSMLT twice as many (each of its
 /// mutations is a whole BDPT sample); of every path without a specular vertex, sixteen
-/// times as many. Measured with `tools/sweep.sh` on the three scenes: MLT against none, a
-/// sixteenth, an eighth and a quarter; PSSMLT against none, a half, one and four; MMLT
-/// against none, a quarter, a half and two; PSSMLT with its chains on the specular paths,
-/// on the glass sphere at 4 mutations per pixel, against 8 and 32 times as many (0.92 and
-/// 0.80 times as efficient by CPU time).
+/// times as many. Chapter 5 gives the sweeps (*PSSMLT and multiplexed MLT in code*; *How
+/// many chains, how large a bootstrap* for MLT).
 pub fn default_direct_spp(
     integrator: Integrator,
     mutations_per_pixel: f64,
@@ -134,7 +129,6 @@ pub fn default_chain_paths(integrator: Integrator, scene: &Scene) -> ChainPaths 
     }
 }
 // ANCHOR_END: default_chain_paths
-// ANCHOR_END: default_direct_spp
 
 // ANCHOR: default_small_step
 /// The small step `integrator` takes unless told otherwise: PSSMLT's offsets reach 1/16,
