@@ -33,7 +33,7 @@
 //! - **A mutation of light paths**: a file in [`mlt::mutations`] with a `propose` that
 //!   returns its [`Transition`](mcmc::chain::Transition) densities, a variant of
 //!   [`PathMutation`](mlt::driver::PathMutation) and a weight in
-//!   [`MutationMix`](mlt::driver::MutationMix); its stationarity test goes in `tests/`.
+//!   [`MutationMix`](mlt::driver::MutationMix); its stationarity test goes in `tests/suite/`.
 //! - **An unbiased integrator**: a file in [`render::integrators`], rendering a
 //!   [`Scene`](render::scene::Scene) into a [`Film`](film::Film); the experiment of
 //!   [`app::experiments::ch05`] selects it.

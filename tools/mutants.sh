@@ -16,15 +16,17 @@ if ! command -v cargo-mutants >/dev/null; then
     exit 2
 fi
 
-# Each core file and the test targets that guard it.
+# Each core file and the test targets that guard it: the library's unit tests and the
+# integration tests (one program, tests/suite, whose test names cannot be filtered by file
+# here without also filtering the library's, so all of it runs).
 declare -A TESTS=(
-    [src/mcmc/chain.rs]="--lib --test=chain --test=stationarity --test=startup --test=extremes"
-    [src/mcmc/recording.rs]="--lib --test=chain"
-    [src/exponential.rs]="--lib --test=exponential"
-    [src/mlt/path_space.rs]="--lib --test=mlt --test=bidirectional --test=perturbations"
-    [src/mlt/mutations/bidirectional.rs]="--lib --test=bidirectional"
-    [src/render/integrators/roulette.rs]="--lib --test=path_tracer --test=bdpt"
-    [src/render/integrators/image_render.rs]="--lib --test=path_tracer --test=bdpt"
+    [src/mcmc/chain.rs]="--lib --test=suite"
+    [src/mcmc/recording.rs]="--lib --test=suite"
+    [src/exponential.rs]="--lib --test=suite"
+    [src/mlt/path_space.rs]="--lib --test=suite"
+    [src/mlt/mutations/bidirectional.rs]="--lib --test=suite"
+    [src/render/integrators/roulette.rs]="--lib --test=suite"
+    [src/render/integrators/image_render.rs]="--lib --test=suite"
 )
 
 if [ $# -gt 0 ]; then

@@ -2,7 +2,7 @@
 # Runs the tests whose statistics chapter 5b quotes (the bidirectional mutation's and the
 # large step's stationarity and density tests, right and deliberately wrong) with
 # METROPOLIS_TEST_STATS set, so that each writes what it measured as a JSON table
-# (tests/common/stats_table.rs); the book quotes the tables in book/pages/figures/ch05/tests/
+# (tests/suite/common/stats_table.rs); the book quotes the tables in book/pages/figures/ch05/tests/
 # with {{#value}}. The tests use fixed seeds: the tables change only when the code does.
 #
 # Complete or nothing: the tests write into a fresh folder beside the tables, and only when
@@ -19,7 +19,7 @@ old=$out.old.$$
 trap 'rm -rf -- "$new" "$old"' EXIT
 chmod 755 "$new"
 if ! METROPOLIS_TEST_STATS="$PWD/$new" \
-    cargo test --quiet --release --test bidirectional --test large_step; then
+    cargo test --quiet --release --test suite -- bidirectional:: large_step::; then
     echo "test_stats.sh: a test failed; the tables in $out are unchanged" >&2
     exit 1
 fi

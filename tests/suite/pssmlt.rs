@@ -4,10 +4,8 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
-mod common;
-#[allow(dead_code)]
-mod scenes_for_tests;
-use common::film_stats::{bound, z_scores};
+use crate::common::film_stats::{bound, z_scores};
+use crate::scenes_for_tests::specular_cornell;
 use metropolis::film::Film;
 use metropolis::mcmc::chain::{Chain, Mutation, Target, Transition};
 use metropolis::mcmc::recording::Discard;
@@ -17,7 +15,6 @@ use metropolis::mlt::primary_sample::{
 };
 use metropolis::rng::{self, Rng, RngExt, Sampler, uniform};
 use metropolis::stats::gof;
-use scenes_for_tests::specular_cornell;
 
 // ---------------------------------------------------------------------------------------
 // The hypercube targets

@@ -18,8 +18,7 @@ use metropolis::render::scene::Scene;
 use metropolis::rng::{self, uniform};
 use rayon::prelude::*;
 
-mod scenes_for_tests;
-use scenes_for_tests::{LE, RHO, furnace, furnace_with, specular_cornell};
+use crate::scenes_for_tests::{LE, RHO, furnace, furnace_with, specular_cornell};
 
 /// The image mean and its standard error per channel from `spp` BDPT samples per pixel.
 /// A sample's total (its pixel's estimate plus all its splats) is an independent estimate

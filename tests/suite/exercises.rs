@@ -7,7 +7,7 @@
 //!
 //! The runs build the checkers as `cargo test --workspace` (the README's test command) builds
 //! the library, same profile and the workspace's features, so that they reuse that build:
-//! run these tests alone as `cargo test --workspace --test exercises`.
+//! run these tests alone as `cargo test --workspace --test suite exercises::`.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

@@ -4,8 +4,6 @@
 //!
 //! Every statistical check uses a fixed seed; the false-alarm rate of each is stated at it.
 
-mod common;
-
 use metropolis::exponential::ExponentialPerturbation;
 use metropolis::mcmc::chain::{Mutation, Transition};
 use metropolis::mcmc::recording::Recording;
@@ -15,7 +13,7 @@ use metropolis::motion_blur::image_chain::{
 use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
 
-use common::{Analytic, COLOUR, one_step_p_values};
+use crate::common::{Analytic, COLOUR, one_step_p_values};
 
 /// Step lengths and time-step sizes of `n` proposals of `m`.
 fn sizes(m: &ExponentialPerturbation, n: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {

@@ -12,7 +12,8 @@ use metropolis::stats::histogram::Histogram;
 use metropolis::two_state::{self, State};
 
 /// Counts allocations per thread so that a test can assert a chain step makes none, while
-/// the other tests of this file allocate on their own threads.
+/// the other tests allocate on their own threads. It is the allocator of the whole test
+/// program (every file of tests/suite), at the cost of a thread-local count per allocation.
 struct Counting;
 
 thread_local! {

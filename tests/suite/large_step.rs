@@ -1,5 +1,5 @@
 //! The large step (an independence proposal from BDPT): one step of it leaves the target
-//! invariant (the paired Hotelling test of `tests/perturbations.rs`), the density it reports
+//! invariant (the paired Hotelling test of `tests/suite/perturbations.rs`), the density it reports
 //! is the density it samples (an importance-sampling identity per path length), and a
 //! deliberately wrong density fails both.
 //!
@@ -10,10 +10,8 @@
 //! over its standard error; `Σ z_k²` is chi-square with one degree of freedom per length
 //! under the hypothesis. False-alarm rate 1e-3, fixed seeds.
 
-mod common;
-
-use common::path_candidates::{bdpt_sample, image_region, scene, stationarity};
-use common::stats_table;
+use crate::common::path_candidates::{bdpt_sample, image_region, scene, stationarity};
+use crate::common::stats_table;
 use metropolis::mcmc::chain::Transition;
 use metropolis::mlt::driver::Bootstrap;
 use metropolis::mlt::mutations::large_step::{LargeStep, StrategyTable};

@@ -13,9 +13,7 @@
 //! components of `d` sum to zero), which is chi-square under the hypothesis. False-alarm
 //! rate 1e-3 (fixed seeds: a correct mutation fails for about one seed in a thousand).
 
-mod common;
-
-use common::path_candidates::{
+use crate::common::path_candidates::{
     check_proposals, find_path, image_region, not_applicable, scalar_drift, scene, stationarity,
 };
 use metropolis::mcmc::chain::Transition;

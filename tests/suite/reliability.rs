@@ -8,11 +8,8 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-mod common;
-use common::cli::{OutDir, out_dir, read_summary, stderr};
-#[allow(dead_code)]
-mod scenes_for_tests;
-use scenes_for_tests::inward_cube_obj;
+use crate::common::cli::{OutDir, out_dir, read_summary, stderr};
+use crate::scenes_for_tests::inward_cube_obj;
 
 const CH05: &str = env!("CARGO_BIN_EXE_ch05_mlt");
 

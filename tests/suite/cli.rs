@@ -4,8 +4,7 @@
 
 use std::process::Command;
 
-mod common;
-use common::cli::{out_dir, read_summary, run_into};
+use crate::common::cli::{out_dir, read_summary, run_into};
 
 /// Runs a chapter 3 or 4 binary on a 32 × 24 image with the budgets `spp`, reference and
 /// study samples per pixel, quietly into `out`, with `extra` flags.

@@ -10,8 +10,7 @@ use metropolis::render::integrators::image_render::render;
 use metropolis::render::integrators::path_tracer::{PathTracer, render_path};
 use metropolis::render::scene::{Scene, SceneDescription};
 
-mod scenes_for_tests;
-use scenes_for_tests::{LE, RHO, furnace, specular_cornell};
+use crate::scenes_for_tests::{LE, RHO, furnace, specular_cornell};
 
 #[test]
 fn the_furnace_box_gives_le_over_one_minus_rho_at_every_pixel() {

@@ -3,9 +3,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-mod common;
-use common::film_stats::{assert_agree, bound, region_means, z_scores};
-use common::path_candidates::scene;
+use crate::common::film_stats::{assert_agree, bound, region_means, z_scores};
+use crate::common::path_candidates::scene;
 use metropolis::film::{Film, luminance};
 use metropolis::mlt::driver::{MltConfig, MltRender, render_mlt};
 use metropolis::mlt::path_space::{Generation, LightPath, Lobes, PathSpace};

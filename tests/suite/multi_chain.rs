@@ -1,7 +1,7 @@
 //! The multi-chain perturbation: one-step stationarity against weighted BDPT candidates on
 //! the glass scene, a wrong density that the test catches, and edge cases.
 //!
-//! **The stationarity test** is the one of `tests/perturbations.rs`: BDPT draws candidate
+//! **The stationarity test** is the one of `tests/suite/perturbations.rs`: BDPT draws candidate
 //! paths `x_i` with weights `w_i` (each strategy's path weighted by `lum(w_{s,t} C_{s,t})`),
 //! so `Σ w_i h(x_i)` estimates `∫ lum(f) h dμ`; one Metropolis–Hastings step of a mutation
 //! with the right densities leaves `lum(f)` invariant, so the weighted change
@@ -17,9 +17,7 @@
 //! drift of the quantity they get wrong instead: a chain with the densities multiplied by
 //! `h(y)` (forward) and `h(x)` (reverse) is stationary for `f / h`, so `ln h` drifts down.
 
-mod common;
-
-use common::path_candidates::{
+use crate::common::path_candidates::{
     check_proposals, find_path, image_region, not_applicable, scalar_drift, scene, stationarity,
 };
 use metropolis::mcmc::chain::Transition;

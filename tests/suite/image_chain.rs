@@ -2,8 +2,6 @@
 //! unbiasedness against the exact pixel integrals, stationarity of the perturbation on
 //! (u, v, t), independence of the thread count, and the extremes.
 
-mod common;
-
 use metropolis::film::{Rgb, luminance};
 use metropolis::mcmc::chain::Mutation;
 use metropolis::mcmc::recording::Recording;
@@ -15,7 +13,7 @@ use metropolis::rng::{self, Rng};
 use metropolis::stats::gof;
 use metropolis::stats::histogram::Histogram;
 
-use common::{Analytic, COLOUR, one_step_p_values};
+use crate::common::{Analytic, COLOUR, one_step_p_values};
 
 fn config(seed: u64) -> MetropolisConfig {
     MetropolisConfig {

@@ -43,15 +43,14 @@ impl Drop for OutDir {
     }
 }
 
-/// An output folder for the test `name` under the temporary folder (named for the test
-/// crate and the process, so that parallel test runs do not share it), not yet created: the
-/// binaries under test make it.
+/// An output folder for the test `name` under the temporary folder (named for the calling
+/// file, so that two files' tests of the same name do not share it, and for the process, so
+/// that parallel test runs do not), not yet created: the binaries under test make it.
+#[track_caller]
 pub fn out_dir(name: &str) -> OutDir {
-    let d = std::env::temp_dir().join(format!(
-        "metropolis-{}-{name}-{}",
-        env!("CARGO_CRATE_NAME"),
-        std::process::id()
-    ));
+    let file = Path::new(std::panic::Location::caller().file());
+    let stem = file.file_stem().unwrap_or_default().to_string_lossy();
+    let d = std::env::temp_dir().join(format!("metropolis-{stem}-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     OutDir(d)
 }

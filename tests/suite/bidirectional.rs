@@ -6,9 +6,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-mod common;
-use common::path_candidates::bdpt_sample;
-use common::stats_table;
+use crate::common::path_candidates::bdpt_sample;
+use crate::common::stats_table;
 
 use glam::DVec3;
 use metropolis::mcmc::chain::{Chain, Transition, acceptance};

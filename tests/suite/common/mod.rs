@@ -4,8 +4,6 @@
 //! candidates; [`cli`], running the chapter binaries; [`film_stats`], images against images
 //! over independent runs; [`stats_table`], the statistics a test measured, written for the
 //! book's tables.
-// Each test crate includes this module and uses only part of it.
-#![allow(dead_code)]
 
 pub mod cli;
 pub mod film_stats;
