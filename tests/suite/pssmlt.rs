@@ -2,6 +2,7 @@
 //! the small step's offset density and its symmetry, each with a deliberately wrong variant
 //! that must fail), PSSMLT and MMLT images against the path tracer, and the extremes.
 
+use std::sync::OnceLock;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::common::film_stats::{bound, z_scores};
@@ -363,6 +364,25 @@ fn config(mpp: u64, seed: u64) -> PssConfig {
     }
 }
 
+/// The path tracer's images of the Cornell box that the image tests compare with: `RUNS`
+/// independent renders at 64 samples per pixel, rendered once for all of them (each test's
+/// false-alarm rate is as before; their false alarms are no longer independent).
+fn path_reference() -> &'static [Film] {
+    static PATH: OnceLock<Vec<Film>> = OnceLock::new();
+    PATH.get_or_init(|| {
+        let start = std::time::Instant::now();
+        let scene = cornell();
+        let films = (0..RUNS)
+            .map(|i| render_path(&scene, 64, None, 2900 + i, &|_| {}))
+            .collect();
+        println!(
+            "the path tracer's reference: {:.1} s",
+            start.elapsed().as_secs_f64()
+        );
+        films
+    })
+}
+
 /// Multiplexed MLT with pbrt-v4's bootstrap (each depth's b from its own uniform points)
 /// and, if `count` is false, without the factor `d + 2` (the inverse probability of the
 /// strategy): a right and a wrong variant.
@@ -398,9 +418,7 @@ impl Integrand for PerDepthBootstrap<'_> {
 fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
     let scene = cornell();
     let never = AtomicBool::new(false);
-    let path: Vec<Film> = (0..RUNS)
-        .map(|i| render_path(&scene, 64, None, 900 + i, &|_| {}))
-        .collect();
+    let path = path_reference();
     let films = |f: &dyn Fn(u64) -> PssRender| -> Vec<Film> {
         (0..RUNS)
             .map(|i| {
@@ -437,14 +455,14 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
         ("mmlt", &mmlt),
         ("mmlt, per-depth b", &pbrt),
     ] {
-        let z = z_scores(films, &path);
+        let z = z_scores(films, path);
         println!("{name}: z = {z:.2?} (bound {bound:.2})");
         assert!(
             z.iter().all(|z| z.abs() < bound),
             "{name} disagrees: {z:.2?}"
         );
     }
-    let z = z_scores(&uncounted, &path);
+    let z = z_scores(&uncounted, path);
     println!("mmlt without the strategy count: z = {z:.2?}");
     assert!(
         z[0] < -bound,
@@ -461,9 +479,7 @@ fn pssmlt_and_mmlt_agree_with_the_path_tracer_on_the_cornell_box() {
 #[test]
 fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
     let scene = cornell();
-    let path: Vec<Film> = (0..RUNS)
-        .map(|i| render_path(&scene, 64, None, 2900 + i, &|_| {}))
-        .collect();
+    let path = path_reference();
     let cut: Vec<Film> = (0..RUNS)
         .map(|i| {
             let cfg = config(64, 2100 + i);
@@ -481,7 +497,7 @@ fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
         })
         .collect();
     let bound = bound(RUNS as usize);
-    let z = z_scores(&cut, &path);
+    let z = z_scores(&cut, path);
     println!("pssmlt cancelled halfway: z = {z:.2?} (bound {bound:.2})");
     assert!(
         z.iter().all(|z| z.abs() < bound),
@@ -496,9 +512,7 @@ fn a_pssmlt_render_cancelled_halfway_agrees_with_the_path_tracer() {
 fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer() {
     let scene = cornell();
     let never = AtomicBool::new(false);
-    let path: Vec<Film> = (0..RUNS)
-        .map(|i| render_path(&scene, 64, None, 1900 + i, &|_| {}))
-        .collect();
+    let path = path_reference();
     let with_direct = |i: u64| PssConfig {
         direct_spp: Some(16),
         bootstrap: 4_000,
@@ -542,11 +556,11 @@ fn pssmlt_and_mmlt_with_direct_lighting_on_the_side_agree_with_the_path_tracer()
         .collect();
     let bound = bound(RUNS as usize);
     for (name, films) in [("pssmlt", &pssmlt), ("mmlt", &mmlt)] {
-        let z = z_scores(films, &path);
+        let z = z_scores(films, path);
         println!("{name}, direct on the side: z = {z:.2?} (bound {bound:.2})");
         assert!(z.iter().all(|z| z.abs() < bound), "{name}: {z:.2?}");
     }
-    let z = z_scores(&twice, &path);
+    let z = z_scores(&twice, path);
     println!("direct lighting counted twice: z = {z:.2?}");
     assert!(
         z[0] > bound,
@@ -677,9 +691,7 @@ fn large_steps_uncounted(
 fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
     let scene = cornell();
     let never = AtomicBool::new(false);
-    let path: Vec<Film> = (0..RUNS)
-        .map(|i| render_path(&scene, 64, None, 2900 + i, &|_| {}))
-        .collect();
+    let path = path_reference();
     let mis = |mpp: u64, seed: u64| PssConfig {
         large_step_mis: true,
         ..config(mpp, seed)
@@ -772,17 +784,17 @@ fn large_step_mis_and_without_it_agree_with_the_path_tracer() {
         ),
         ("pssmlt without large-step MIS", &without),
     ] {
-        let z = z_scores(films, &path);
+        let z = z_scores(films, path);
         println!("{name}: z = {z:.2?} (bound {bound:.2})");
         assert!(z.iter().all(|z| z.abs() < bound), "{name}: {z:.2?}");
     }
-    let z = z_scores(&uncounted, &path);
+    let z = z_scores(&uncounted, path);
     println!("large steps not counted as uniform samples: z = {z:.2?}");
     assert!(
         z[0] < -bound,
         "the missing uniform samples went unnoticed: {z:.2?}"
     );
-    let z = z_scores(&starts_uncounted, &path);
+    let z = z_scores(&starts_uncounted, path);
     println!("start points added but left out of the weights: z = {z:.2?}");
     assert!(
         z[0] > bound,
