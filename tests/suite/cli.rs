@@ -201,7 +201,11 @@ fn bad_flags_are_rejected_with_a_message() {
 
 #[test]
 fn an_unwritable_output_folder_is_a_clear_error() {
-    let file = std::env::temp_dir().join(format!("metropolis-cli-file-{}", std::process::id()));
+    let tmp = tempfile::Builder::new()
+        .prefix("metropolis-cli-file-")
+        .tempdir()
+        .unwrap();
+    let file = tmp.path().join("not-a-folder");
     std::fs::write(&file, b"not a folder").unwrap();
     let o = run_into(
         env!("CARGO_BIN_EXE_ch01_two_state"),
@@ -211,7 +215,6 @@ fn an_unwritable_output_folder_is_a_clear_error() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(&*file.to_string_lossy()), "{err}");
-    std::fs::remove_file(&file).unwrap();
 }
 
 fn run_ch03(out: &std::path::Path, extra: &[&str]) -> std::process::Output {
@@ -1046,5 +1049,6 @@ fn output_folders_are_removed_unless_the_test_fails() {
         .downcast::<std::path::PathBuf>()
         .unwrap();
     assert!(path.is_dir(), "{}", path.display());
-    std::fs::remove_dir_all(&path).unwrap();
+    // The kept folder is `out` inside the test's temporary folder: both go
+    std::fs::remove_dir_all(path.parent().unwrap()).unwrap();
 }

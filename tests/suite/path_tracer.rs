@@ -140,9 +140,11 @@ fn a_camera_inside_a_closed_box_sees_a_finite_black_image() {
 
 #[test]
 fn a_render_cancelled_before_it_starts_writes_nothing() {
-    let out = std::env::temp_dir().join(format!("metropolis-ch05-cancel-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&out);
-    std::fs::create_dir_all(&out).unwrap();
+    let tmp = tempfile::Builder::new()
+        .prefix("metropolis-ch05-cancel-")
+        .tempdir()
+        .unwrap();
+    let out = tmp.path();
     let cfg = ch05::LightTransportConfig {
         width: Some(8),
         height: Some(6),
@@ -162,18 +164,17 @@ fn a_render_cancelled_before_it_starts_writes_nothing() {
             integrator,
             ..cfg.clone()
         };
-        let e = ch05::run(&cfg, &scene, &out, &|_| {}, &AtomicBool::new(true))
+        let e = ch05::run(&cfg, &scene, out, &|_| {}, &AtomicBool::new(true))
             .err()
             .unwrap();
         assert!(e.to_string().contains("nothing written"), "{e}");
-        assert_eq!(std::fs::read_dir(&out).unwrap().count(), 0);
+        assert_eq!(std::fs::read_dir(out).unwrap().count(), 0);
     }
     // Not cancelled: complete, every sample taken.
     let tracer = PathTracer::new(&scene, None, 1);
     let done = render(&tracer, 2, &|_| {}, &AtomicBool::new(false));
     assert!(done.complete);
     assert_eq!((done.samples, done.spp_done), (8 * 6 * 2, 2));
-    std::fs::remove_dir_all(&out).unwrap();
 }
 
 /// The image mean and its standard error per channel, from `spp` samples per pixel.

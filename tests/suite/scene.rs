@@ -734,14 +734,14 @@ fn in_the_door_scene_light_reaches_the_near_room_only_through_the_gap() {
 // Bad files on disk
 // ---------------------------------------------------------------------------------------
 
-fn temp_scene(tag: &str, files: &[(&str, &str)]) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!(
-        "metropolis-scene-test-{tag}-{}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&dir).unwrap();
+/// A fresh folder holding `files` (name, text), removed when the test ends.
+fn temp_scene(tag: &str, files: &[(&str, &str)]) -> tempfile::TempDir {
+    let dir = tempfile::Builder::new()
+        .prefix(&format!("metropolis-scene-test-{tag}-"))
+        .tempdir()
+        .unwrap();
     for (name, text) in files {
-        std::fs::write(dir.join(name), text).unwrap();
+        std::fs::write(dir.path().join(name), text).unwrap();
     }
     dir
 }
@@ -751,7 +751,7 @@ const OBJ: &str = "mtllib t.mtl\nusemtl light\nv -1 -1 0\nv 1 -1 0\nv 0 1 0\nf 1
 
 #[test]
 fn unknown_mtl_field_is_a_warning_with_file_and_line() {
-    let dir = temp_scene(
+    let tmp = temp_scene(
         "warn",
         &[
             ("scene.json", JSON),
@@ -759,7 +759,8 @@ fn unknown_mtl_field_is_a_warning_with_file_and_line() {
             ("t.mtl", "newmtl light\nKe 1 1 1\nglow 3\n"),
         ],
     );
-    let s = Scene::load(&dir).unwrap();
+    let dir = tmp.path();
+    let s = Scene::load(dir).unwrap();
     assert_eq!(s.warnings.len(), 1);
     let w = &s.warnings[0];
     assert_eq!(
@@ -767,13 +768,13 @@ fn unknown_mtl_field_is_a_warning_with_file_and_line() {
         (dir.join("t.mtl").as_path(), Some(3))
     );
     assert!(w.message.contains("glow"));
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]
 fn missing_files_and_nan_are_errors_naming_the_file() {
-    let dir = temp_scene("missing", &[("scene.json", JSON), ("t.obj", OBJ)]);
-    let e = Scene::load(&dir).unwrap_err().0;
+    let tmp = temp_scene("missing", &[("scene.json", JSON), ("t.obj", OBJ)]);
+    let dir = tmp.path();
+    let e = Scene::load(dir).unwrap_err().0;
     assert!(
         e.contains("t.obj:1: material library not found") && e.contains("t.mtl"),
         "{e}"
@@ -783,25 +784,24 @@ fn missing_files_and_nan_are_errors_naming_the_file() {
         "newmtl light\nKe 1 1 1\nmap_Kd wood.png\n",
     )
     .unwrap();
-    let e = Scene::load(&dir).unwrap_err().0;
+    let e = Scene::load(dir).unwrap_err().0;
     assert!(e.contains("t.mtl:3: texture 'wood.png' not found"), "{e}");
     std::fs::write(dir.join("t.mtl"), "newmtl light\nKe 1 1 1\n").unwrap();
-    assert!(Scene::load(&dir).is_ok());
+    assert!(Scene::load(dir).is_ok());
     std::fs::write(dir.join("t.obj"), OBJ.replace("v 0 1 0", "v 0 nan 0")).unwrap();
-    let e = Scene::load(&dir).unwrap_err().0;
+    let e = Scene::load(dir).unwrap_err().0;
     assert!(
         e.contains(&format!("{}:5:", dir.join("t.obj").display())) && e.contains("not finite"),
         "{e}"
     );
     std::fs::remove_file(dir.join("t.obj")).unwrap();
-    let e = Scene::load(&dir).unwrap_err().0;
+    let e = Scene::load(dir).unwrap_err().0;
     assert!(e.contains("t.obj: cannot read"), "{e}");
     let e = Scene::load(&dir.join("nosuch.json")).unwrap_err().0;
     assert!(
         e.contains("nosuch.json: cannot read scene description"),
         "{e}"
     );
-    std::fs::remove_dir_all(dir).unwrap();
 }
 
 #[test]

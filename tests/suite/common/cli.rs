@@ -6,53 +6,62 @@ use std::ops::Deref;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-/// A test's own output folder, removed when the test ends. A failing test (one that
-/// panics) keeps it for a look and names it on standard error.
-pub struct OutDir(PathBuf);
-
-impl Deref for OutDir {
-    type Target = Path;
-
-    fn deref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<Path> for OutDir {
-    fn as_ref(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl AsRef<OsStr> for OutDir {
-    fn as_ref(&self) -> &OsStr {
-        self.0.as_os_str()
-    }
+/// A test's own output folder, not yet created (the binaries under test make it), inside a
+/// temporary folder that is removed when the test ends. A failing test (one that panics)
+/// keeps it for a look and names it on standard error.
+pub struct OutDir {
+    path: PathBuf,
+    parent: Option<tempfile::TempDir>,
 }
 
 impl Drop for OutDir {
     fn drop(&mut self) {
         if std::thread::panicking() {
+            if let Some(parent) = self.parent.take() {
+                let _ = parent.keep();
+            }
             eprintln!(
                 "the failed test's output folder is kept: {}",
-                self.0.display()
+                self.path.display()
             );
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
         }
     }
 }
 
-/// An output folder for the test `name` under the temporary folder (named for the calling
-/// file, so that two files' tests of the same name do not share it, and for the process, so
-/// that parallel test runs do not), not yet created: the binaries under test make it.
+impl Deref for OutDir {
+    type Target = Path;
+
+    fn deref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl AsRef<Path> for OutDir {
+    fn as_ref(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl AsRef<OsStr> for OutDir {
+    fn as_ref(&self) -> &OsStr {
+        self.path.as_os_str()
+    }
+}
+
+/// An output folder for the test `name`, `out` inside a fresh temporary folder named for the
+/// calling file and the test.
 #[track_caller]
 pub fn out_dir(name: &str) -> OutDir {
     let file = Path::new(std::panic::Location::caller().file());
     let stem = file.file_stem().unwrap_or_default().to_string_lossy();
-    let d = std::env::temp_dir().join(format!("metropolis-{stem}-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    OutDir(d)
+    let parent = tempfile::Builder::new()
+        .prefix(&format!("metropolis-{stem}-{name}-"))
+        .tempdir()
+        .unwrap();
+    OutDir {
+        path: parent.path().join("out"),
+        parent: Some(parent),
+    }
 }
 
 /// Runs `bin` with `args` (which end with `--out`) and then the folder `out`.
