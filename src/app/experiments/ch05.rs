@@ -113,10 +113,8 @@ pub fn default_direct_spp(
 // ANCHOR: default_chain_paths
 /// The paths `integrator`'s chains render unless told otherwise: PSSMLT's only those with
 /// a specular vertex if `scene` has a specular surface (the path tracer on the side renders
-/// the rest), every path otherwise and for the other integrators. Measured with
-/// `tools/sweep.sh` on the glass sphere, three seeds, one thread: PSSMLT with the split at 4
-/// mutations per pixel and 64 samples per pixel on the side is 1.5 times as efficient by
-/// CPU time as BDPT at 16 samples per pixel, and PSSMLT without it 0.97 times.
+/// the rest), every path otherwise and for the other integrators (chapter 5b, *PSSMLT and
+/// multiplexed MLT in code*, measures the split against chains on every path).
 pub fn default_chain_paths(integrator: Integrator, scene: &Scene) -> ChainPaths {
     let specular = scene
         .materials
