@@ -177,12 +177,12 @@ pub fn generate_light_subpath(
     path.len()
 }
 
-/// The scattering factor at `v` for light passing between the unit direction `to_a` (away
-/// from `v`) and the vertex `b`: the BSDF at a surface, the one-sided emission profile at a
-/// light vertex (1 if `b` is lit by it as next-event estimation decides, [`sends_light`];
-/// 0 otherwise: its radiance is in its throughput), 1 at the camera (its importance is
-/// applied by the caller).
-fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, b: &Vertex) -> DVec3 {
+/// The scattering factor at `v` for light passing between the unit direction `to_a` and the
+/// vertex `b` in the unit direction `to_b` (both away from `v`): the BSDF at a surface, the
+/// one-sided emission profile at a light vertex (1 if `b` is lit by it as next-event
+/// estimation decides, [`sends_light`]; 0 otherwise: its radiance is in its throughput), 1
+/// at the camera (its importance is applied by the caller).
+fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, to_b: DVec3, b: &Vertex) -> DVec3 {
     match v.kind {
         VertexKind::Camera => DVec3::ONE,
         VertexKind::Light => {
@@ -193,7 +193,7 @@ fn scatter(scene: &Scene, v: &Vertex, to_a: DVec3, b: &Vertex) -> DVec3 {
             }
         }
         VertexKind::Surface => match material_of(scene, v) {
-            Some(m) => bsdf::f(&m.surface, to_a, direction(v, b), v.n_geo),
+            Some(m) => bsdf::f(&m.surface, to_a, to_b, v.n_geo),
             None => DVec3::ZERO,
         },
     }
@@ -276,14 +276,14 @@ pub fn connect(
         let uv = cam.image_point(y.p - z.p)?;
         (DVec3::splat(camera_pdf_dir(cam, zy)), Some(uv))
     } else {
-        (scatter(scene, z, direction(z, &camera[t - 2]), y), None)
+        (scatter(scene, z, direction(z, &camera[t - 2]), zy, y), None)
     };
     let to_y_prev = if s >= 2 {
         direction(y, &light[s - 2])
     } else {
         DVec3::ZERO
     };
-    let fy = scatter(scene, y, to_y_prev, z);
+    let fy = scatter(scene, y, to_y_prev, -zy, z);
     let l = z.beta * fz * geometry_term(z, y) * fy * y.beta;
     if l == DVec3::ZERO || !l.is_finite() {
         return None;
